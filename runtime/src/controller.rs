@@ -1,0 +1,63 @@
+//! The simulated controller loop: the policy closes the loop over a plant from
+//! [`lawer_shared`], exactly as firmware would (f32 policy, f64 plant).
+
+use crate::{EvalError, Policy};
+use lawer_shared::Task;
+
+/// Default support threshold: a step whose total kernel weight `sum_j w_j(s)` is below this
+/// counts as outside the data (the state is farther than about one kernel width from every
+/// support point).
+pub const DEFAULT_SUPPORT_THRESHOLD: f32 = 0.5;
+
+/// The outcome of one episode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Episode<const S: usize> {
+    /// Steps run.
+    pub steps: usize,
+    /// Undiscounted sum of rewards.
+    pub total_return: f64,
+    /// Steps whose total kernel weight was below the threshold.
+    pub low_support_steps: usize,
+    /// The state after the last step.
+    pub final_state: [f64; S],
+    /// Steps, counted from the end, that the plant has spent in its goal region.
+    pub steps_at_goal_at_end: usize,
+}
+
+/// Runs one exploration-free episode (mean action) of `steps` steps from `start`.
+pub fn run_episode<T, const S: usize, const A: usize, const M: usize>(
+    policy: &Policy<S, A, M>,
+    task: &T,
+    start: [f64; S],
+    steps: usize,
+    support_threshold: f32,
+) -> Result<Episode<S>, EvalError>
+where
+    T: Task<S, A>,
+{
+    let mut state = start;
+    let mut ep = Episode {
+        steps: 0,
+        total_return: 0.0,
+        low_support_steps: 0,
+        final_state: start,
+        steps_at_goal_at_end: 0,
+    };
+    for _ in 0..steps {
+        let out = policy.evaluate(&state.map(|x| x as f32))?;
+        if out.kernel_weight < support_threshold {
+            ep.low_support_steps += 1;
+        }
+        let step = task.step(&state, &out.mean.map(f64::from));
+        ep.total_return += step.reward;
+        state = step.next;
+        ep.steps += 1;
+        if task.at_goal(&state) {
+            ep.steps_at_goal_at_end += 1;
+        } else {
+            ep.steps_at_goal_at_end = 0;
+        }
+    }
+    ep.final_state = state;
+    Ok(ep)
+}

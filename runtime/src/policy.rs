@@ -1,0 +1,141 @@
+//! Loading a snapshot into fixed-capacity storage and evaluating it.
+
+use heapless::Vec;
+use lawer_shared::kernel::Kernel;
+use lawer_shared::policy::{EvalError, PolicyOutput, PolicyParams, SupportPoint};
+use lawer_shared::snapshot::{self, Payload, SnapshotError};
+use lawer_shared::TaskId;
+
+/// A loaded policy with `S` state dims, `A` action dims and room for `M` support points.
+///
+/// Its size is fixed at compile time: about `M * 4 * (S + 2 A + 1)` bytes plus a header
+/// (see [`Policy::ram_bytes`]).
+#[derive(Clone, Debug)]
+pub struct Policy<const S: usize, const A: usize, const M: usize> {
+    task: TaskId,
+    params: PolicyParams<f32, S, A>,
+    support: Vec<SupportPoint<f32, S, A>, M>,
+}
+
+fn field<const N: usize>(a: &snapshot::F32s<'_>) -> Result<[f32; N], SnapshotError> {
+    let mut out = [0.0; N];
+    for (k, v) in out.iter_mut().enumerate() {
+        *v = a.get(k).ok_or(SnapshotError::Decode)?;
+    }
+    Ok(out)
+}
+
+impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
+    /// The bytes of RAM this policy type occupies.
+    pub const fn ram_bytes() -> usize {
+        core::mem::size_of::<Self>()
+    }
+
+    /// The capacity `M`.
+    pub const fn capacity() -> usize {
+        M
+    }
+
+    /// Loads and validates a snapshot.
+    ///
+    /// The value is returned on the stack; for large `M` prefer [`Policy::load_into`].
+    pub fn load(bytes: &[u8]) -> Result<Self, SnapshotError> {
+        let payload = snapshot::parse(bytes)?;
+        let mut p = Policy {
+            task: TaskId::Pendulum,
+            params: Self::params_of(&payload)?,
+            support: Vec::new(),
+        };
+        p.fill(&payload)?;
+        Ok(p)
+    }
+
+    /// Loads and validates a snapshot into `self`. On error `self` is left empty (no support
+    /// points), so it can never hold a half-loaded policy.
+    pub fn load_into(&mut self, bytes: &[u8]) -> Result<(), SnapshotError> {
+        self.support.clear();
+        let payload = snapshot::parse(bytes)?;
+        self.params = Self::params_of(&payload)?;
+        let r = self.fill(&payload);
+        if r.is_err() {
+            self.support.clear();
+        }
+        r
+    }
+
+    fn params_of(p: &Payload<'_>) -> Result<PolicyParams<f32, S, A>, SnapshotError> {
+        let found = (p.state_dim as usize, p.action_dim as usize);
+        if found != (S, A) {
+            return Err(SnapshotError::DimensionMismatch {
+                expected: (S, A),
+                found,
+            });
+        }
+        let mut angle = [false; S];
+        for (k, a) in angle.iter_mut().enumerate() {
+            *a = (p.angle_mask >> k) & 1 == 1;
+        }
+        Ok(PolicyParams {
+            kernel: Kernel::from_bandwidth(&field::<S>(&p.bandwidth)?, angle),
+            ridge: p.ridge,
+            action_low: field::<A>(&p.action_low)?,
+            action_high: field::<A>(&p.action_high)?,
+            sigma_init: field::<A>(&p.sigma_init)?,
+            alpha0: p.alpha0,
+        })
+    }
+
+    fn fill(&mut self, p: &Payload<'_>) -> Result<(), SnapshotError> {
+        let m = p.support_len();
+        if m > M {
+            return Err(SnapshotError::CapacityExceeded {
+                needed: m,
+                capacity: M,
+            });
+        }
+        self.task = TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
+        for j in 0..m {
+            let mut point = SupportPoint {
+                state: [0.0; S],
+                action: [0.0; A],
+                log_weight: p.log_weights.get(j).ok_or(SnapshotError::Decode)?,
+                residual: [0.0; A],
+            };
+            for k in 0..S {
+                point.state[k] = p.states.get(j * S + k).ok_or(SnapshotError::Decode)?;
+            }
+            for k in 0..A {
+                point.action[k] = p.actions.get(j * A + k).ok_or(SnapshotError::Decode)?;
+                point.residual[k] = p.residuals.get(j * A + k).ok_or(SnapshotError::Decode)?;
+            }
+            self.support
+                .push(point)
+                .map_err(|_| SnapshotError::CapacityExceeded {
+                    needed: m,
+                    capacity: M,
+                })?;
+        }
+        Ok(())
+    }
+
+    /// The task the snapshot was trained on.
+    pub fn task(&self) -> TaskId {
+        self.task
+    }
+
+    /// The number of support points loaded.
+    pub fn support_len(&self) -> usize {
+        self.support.len()
+    }
+
+    /// The policy's parameters (kernel, ridge, bounds, `sigma_init`, `alpha_0`).
+    pub fn params(&self) -> &PolicyParams<f32, S, A> {
+        &self.params
+    }
+
+    /// Evaluates eq. 15 at `state`: mean action (within bounds), its std and the total kernel
+    /// weight. NaN or infinite state components give an error.
+    pub fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
+        self.params.evaluate(&self.support, state)
+    }
+}

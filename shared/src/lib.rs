@@ -1,0 +1,26 @@
+//! `lawer-shared`: the `no_std`, allocation-free core that the trainer, the runtime and the
+//! firmware agree on.
+//!
+//! - [`task`] and its implementations ([`pendulum`], [`acrobot`], [`puddle`]): the paper's
+//!   benchmark plants exactly as `design.md` defines them (dynamics, rewards, bounds, starts).
+//! - [`kernel`]: the Gaussian kernels `w_i(s) = exp(-(s_i - s)^T D (s_i - s))` with wrapped
+//!   angle differences (paper section 4).
+//! - [`ridge`]: the locally weighted ridge regression behind eqs. 13, 14 and 15.
+//! - [`policy`]: the Gaussian policy of eq. 15, generic over `f32`/`f64`, the one
+//!   implementation that both the trainer (f64) and the runtime (f32) run.
+//! - [`snapshot`]: the byte format of an exported policy (framing, schema, CRC).
+#![no_std]
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod acrobot;
+pub mod angle;
+pub mod kernel;
+pub mod pendulum;
+pub mod policy;
+pub mod puddle;
+pub mod ridge;
+pub mod snapshot;
+pub mod task;
+
+pub use task::{Step, Task, TaskId};

@@ -1,0 +1,246 @@
+//! The Gaussian policy of eq. 15, one implementation for the trainer (`f64`) and the runtime
+//! (`f32`):
+//!
+//! `mu(s) = s~ (S^T U S)^-1 S^T U A` — the advantage-weighted local linear regression of the
+//! actions on the states, with weights `w_j(s) u_j` ([`crate::ridge`] adds the ridge), and
+//! `sigma^2(s) = (sigma_init^2 alpha_0 + sum_j w_j(s) u_j (a_j - mu(s_j))^2) /
+//! (alpha_0 + sum_j w_j(s) u_j)`.
+//!
+//! Every support point stores `ln u_j` (so `u_j = exp(tau A_bar_j)` neither overflows nor
+//! underflows in `f32`) and its squared residual `(a_j - mu(s_j))^2`, which the trainer
+//! computes with this same function. The weights are accumulated relative to the running
+//! maximum of `ln(w_j(s) u_j)`, so far from the data the mean is still a well-defined fit of
+//! the nearest support, while the returned total kernel weight `sum_j w_j(s)` shows how far
+//! from the data the state is.
+
+use crate::kernel::Kernel;
+use crate::ridge::LocalRidge;
+use nalgebra::RealField;
+
+/// One support point of the policy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupportPoint<T, const S: usize, const A: usize> {
+    /// The state `s_j`.
+    pub state: [T; S],
+    /// The action `a_j` taken there.
+    pub action: [T; A],
+    /// `ln u_j`, the log advantage weight `tau (A_j - m_A(s_j)) / sigma_A(s_j)`.
+    pub log_weight: T,
+    /// `(a_j - mu(s_j))^2` per action component.
+    pub residual: [T; A],
+}
+
+/// Everything of the policy but its support.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicyParams<T, const S: usize, const A: usize> {
+    /// The state kernel (`D`).
+    pub kernel: Kernel<T, S>,
+    /// The ridge `kappa` of the mean regression (relative to the local weight mass).
+    pub ridge: T,
+    /// Lower action bounds.
+    pub action_low: [T; A],
+    /// Upper action bounds.
+    pub action_high: [T; A],
+    /// `sigma_init` per action component (half the action range).
+    pub sigma_init: [T; A],
+    /// `alpha_0`, the weight of `sigma_init^2` against the data.
+    pub alpha0: T,
+}
+
+/// What one policy evaluation returns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicyOutput<T, const A: usize> {
+    /// The mean action `mu(s)`, clipped to the bounds.
+    pub mean: [T; A],
+    /// The exploration standard deviation `sigma(s)`.
+    pub std: [T; A],
+    /// `sum_j w_j(s)`: small means the state is outside the data.
+    pub kernel_weight: T,
+}
+
+/// Why a state could not be evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum EvalError {
+    /// A state component is NaN or infinite.
+    NonFiniteState,
+}
+
+impl core::fmt::Display for EvalError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            EvalError::NonFiniteState => f.write_str("state has a NaN or infinite component"),
+        }
+    }
+}
+
+impl<T: RealField + Copy, const S: usize, const A: usize> PolicyParams<T, S, A> {
+    /// Evaluates eq. 15 at `state` over `support`.
+    pub fn evaluate(
+        &self,
+        support: &[SupportPoint<T, S, A>],
+        state: &[T; S],
+    ) -> Result<PolicyOutput<T, A>, EvalError> {
+        if state.iter().any(|x| !x.is_finite()) {
+            return Err(EvalError::NonFiniteState);
+        }
+        let mut reg = LocalRidge::<T, S, A>::new();
+        let mut residual = [T::zero(); A];
+        let mut log_ref = T::zero();
+        let mut kernel_weight = T::zero();
+        for p in support {
+            let z = self.kernel.scaled_difference(&p.state, state);
+            let d2 = self.kernel.distance2(&z);
+            kernel_weight += (-d2).exp();
+            let e = p.log_weight - d2;
+            let w = if reg.mass() <= T::zero() {
+                log_ref = e;
+                T::one()
+            } else if e > log_ref {
+                let f = (log_ref - e).exp();
+                reg.rescale(f);
+                for r in residual.iter_mut() {
+                    *r *= f;
+                }
+                log_ref = e;
+                T::one()
+            } else {
+                (e - log_ref).exp()
+            };
+            reg.push(w, &z, &p.action);
+            for k in 0..A {
+                residual[k] += w * p.residual[k];
+            }
+        }
+        let mut out = PolicyOutput {
+            mean: [T::zero(); A],
+            std: self.sigma_init,
+            kernel_weight,
+        };
+        let half = T::one() / (T::one() + T::one());
+        match reg.solve(self.ridge) {
+            None => {
+                for k in 0..A {
+                    out.mean[k] = (self.action_low[k] + self.action_high[k]) * half;
+                }
+            }
+            Some(fit) => {
+                // lambda = alpha0 / (alpha0 + exp(log_ref) * mass), computed as a logistic
+                // function so that neither term overflows.
+                let z = log_ref + reg.mass().ln() - self.alpha0.ln();
+                let lambda = T::one() / (T::one() + z.exp());
+                for k in 0..A {
+                    out.mean[k] = fit.intercept[k].clamp(self.action_low[k], self.action_high[k]);
+                    let data_var = residual[k] / reg.mass();
+                    let var = lambda * self.sigma_init[k] * self.sigma_init[k]
+                        + (T::one() - lambda) * data_var;
+                    out.std[k] = var.max(T::zero()).sqrt();
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> PolicyParams<f64, 1, 1> {
+        PolicyParams {
+            kernel: Kernel::from_bandwidth(&[4.0], [false]),
+            ridge: 1e-6,
+            action_low: [-1.0],
+            action_high: [1.0],
+            sigma_init: [1.0],
+            alpha0: 3.0,
+        }
+    }
+
+    fn point(s: f64, a: f64, lw: f64, res: f64) -> SupportPoint<f64, 1, 1> {
+        SupportPoint {
+            state: [s],
+            action: [a],
+            log_weight: lw,
+            residual: [res],
+        }
+    }
+
+    #[test]
+    fn empty_support_gives_the_prior() {
+        let out = params().evaluate(&[], &[0.3]).unwrap();
+        assert_eq!(out.mean, [0.0]);
+        assert_eq!(out.std, [1.0]);
+        assert_eq!(out.kernel_weight, 0.0);
+    }
+
+    #[test]
+    fn mean_follows_a_linear_policy_and_is_clipped() {
+        let support: [_; 5] = core::array::from_fn(|i| {
+            let s = i as f64 * 0.25 - 0.5;
+            point(s, 0.5 * s, 0.0, 0.0)
+        });
+        let p = params();
+        let out = p.evaluate(&support, &[0.1]).unwrap();
+        assert!((out.mean[0] - 0.05).abs() < 1e-6, "{:?}", out);
+        // Far from the data the fit falls back to the nearest support point's action, and
+        // the kernel weight shows it.
+        let out = p.evaluate(&support, &[10.0]).unwrap();
+        assert!((out.mean[0] - 0.25).abs() < 0.01, "{out:?}");
+        assert!(out.kernel_weight < 1e-100);
+        // A steep policy extrapolated just past the data is clipped to the bound.
+        let steep: [_; 5] = core::array::from_fn(|i| {
+            let s = i as f64 * 0.25 - 0.5;
+            point(s, 2.0 * s, 0.0, 0.0)
+        });
+        assert_eq!(p.evaluate(&steep, &[0.6]).unwrap().mean, [1.0]);
+        assert_eq!(p.evaluate(&steep, &[-0.6]).unwrap().mean, [-1.0]);
+        assert!(p.evaluate(&support, &[f64::NAN]).is_err());
+    }
+
+    #[test]
+    fn variance_blends_prior_and_data_by_weight_mass() {
+        // Two points at the query with u = 1 each (log 0) and residual 0.25:
+        // sigma^2 = (1 * 3 + 2 * 0.25) / (3 + 2) = 0.7.
+        let support = [point(0.0, 0.2, 0.0, 0.25), point(0.0, 0.2, 0.0, 0.25)];
+        let out = params().evaluate(&support, &[0.0]).unwrap();
+        assert!((out.std[0] * out.std[0] - 0.7).abs() < 1e-12, "{out:?}");
+        // Huge advantage weights make the data dominate, without overflow.
+        let support = [point(0.0, 0.2, 500.0, 0.25), point(0.0, 0.2, 500.0, 0.25)];
+        let out = params().evaluate(&support, &[0.0]).unwrap();
+        assert!((out.std[0] - 0.5).abs() < 1e-12, "{out:?}");
+        // A heavily weighted point dominates the mean.
+        let support = [point(0.0, 0.9, 40.0, 0.0), point(0.0, -0.9, 0.0, 0.0)];
+        let out = params().evaluate(&support, &[0.0]).unwrap();
+        assert!((out.mean[0] - 0.9).abs() < 1e-9);
+    }
+
+    #[test]
+    fn f32_matches_f64() {
+        let support: [_; 7] = core::array::from_fn(|i| {
+            let s = i as f64 * 0.2 - 0.6;
+            point(s, (3.0 * s).sin() * 0.8, (i as f64) * 0.7 - 2.0, 0.01 * i as f64)
+        });
+        let p64 = params();
+        let p32 = PolicyParams::<f32, 1, 1> {
+            kernel: Kernel::from_bandwidth(&[4.0], [false]),
+            ridge: 1e-6,
+            action_low: [-1.0],
+            action_high: [1.0],
+            sigma_init: [1.0],
+            alpha0: 3.0,
+        };
+        let s32: [SupportPoint<f32, 1, 1>; 7] = core::array::from_fn(|i| SupportPoint {
+            state: [support[i].state[0] as f32],
+            action: [support[i].action[0] as f32],
+            log_weight: support[i].log_weight as f32,
+            residual: [support[i].residual[0] as f32],
+        });
+        for q in [-0.5, -0.1, 0.0, 0.33, 0.7] {
+            let a = p64.evaluate(&support, &[q]).unwrap();
+            let b = p32.evaluate(&s32, &[q as f32]).unwrap();
+            assert!((a.mean[0] - b.mean[0] as f64).abs() < 1e-4, "{a:?} {b:?}");
+            assert!((a.std[0] - b.std[0] as f64).abs() < 1e-4);
+        }
+    }
+}
