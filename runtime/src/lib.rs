@@ -14,6 +14,8 @@
 //! ```
 #![no_std]
 #![deny(unsafe_code)]
+// Index loops read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
 pub mod controller;

@@ -36,6 +36,26 @@ impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
         M
     }
 
+    /// A policy with no support (evaluates to the centre of zero-width bounds); fill it
+    /// with [`Policy::load_into`].
+    pub fn empty() -> Self {
+        Policy {
+            task: TaskId::Pendulum,
+            params: PolicyParams {
+                kernel: Kernel {
+                    scale: [1.0; S],
+                    angle: [false; S],
+                },
+                ridge: 1.0,
+                action_low: [0.0; A],
+                action_high: [0.0; A],
+                sigma_init: [1.0; A],
+                alpha0: 1.0,
+            },
+            support: Vec::new(),
+        }
+    }
+
     /// Loads and validates a snapshot.
     ///
     /// The value is returned on the stack; for large `M` prefer [`Policy::load_into`].

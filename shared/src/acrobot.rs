@@ -62,7 +62,12 @@ impl Acrobot {
     /// One RK4 sub-step of length `h` on the book state, velocities clipped afterwards.
     pub fn rk4(x: &[f64; 4], tau: f64, h: f64) -> [f64; 4] {
         let add = |a: &[f64; 4], k: &[f64; 4], f: f64| {
-            [a[0] + f * k[0], a[1] + f * k[1], a[2] + f * k[2], a[3] + f * k[3]]
+            [
+                a[0] + f * k[0],
+                a[1] + f * k[1],
+                a[2] + f * k[2],
+                a[3] + f * k[3],
+            ]
         };
         let k1 = Self::derivative(x, tau);
         let k2 = Self::derivative(&add(x, &k1, h / 2.0), tau);
@@ -111,7 +116,12 @@ impl Task<4, 1> for Acrobot {
         [wrap(-PI), 0.0, 0.0, 0.0]
     }
     fn random_start(&self, u: &[f64; 4]) -> [f64; 4] {
-        [wrap(-PI + 2.0 * PI * u[0]), wrap(-PI + 2.0 * PI * u[1]), 0.0, 0.0]
+        [
+            wrap(-PI + 2.0 * PI * u[0]),
+            wrap(-PI + 2.0 * PI * u[1]),
+            0.0,
+            0.0,
+        ]
     }
     fn step(&self, s: &[f64; 4], a: &[f64; 1]) -> Step<4> {
         let tau = a[0].clamp(-MAX_TORQUE, MAX_TORQUE);
@@ -153,7 +163,9 @@ mod tests {
         assert!(close(d[2], -34.84259555233336), "{d:?}");
         assert!(close(d[3], 112.45104255027731), "{d:?}");
         // Hanging straight down at rest is an equilibrium.
-        assert!(Acrobot::derivative(&[0.0; 4], 0.0).iter().all(|v| v.abs() < 1e-12));
+        assert!(Acrobot::derivative(&[0.0; 4], 0.0)
+            .iter()
+            .all(|v| v.abs() < 1e-12));
     }
 
     #[test]

@@ -11,6 +11,8 @@
 //! - [`snapshot`]: the byte format of an exported policy (framing, schema, CRC).
 #![no_std]
 #![deny(unsafe_code)]
+// Index loops read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
 pub mod acrobot;

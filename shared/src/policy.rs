@@ -219,7 +219,12 @@ mod tests {
     fn f32_matches_f64() {
         let support: [_; 7] = core::array::from_fn(|i| {
             let s = i as f64 * 0.2 - 0.6;
-            point(s, (3.0 * s).sin() * 0.8, (i as f64) * 0.7 - 2.0, 0.01 * i as f64)
+            point(
+                s,
+                (3.0 * s).sin() * 0.8,
+                (i as f64) * 0.7 - 2.0,
+                0.01 * i as f64,
+            )
         });
         let p64 = params();
         let p32 = PolicyParams::<f32, 1, 1> {

@@ -19,7 +19,8 @@ pub const WALL_PENALTY: f64 = -5.0;
 /// Capsule radius of the puddles.
 pub const PUDDLE_RADIUS: f64 = 0.1;
 /// The puddles' segments in the `(x, y)` plane (Boyan & Moore).
-pub const PUDDLES: [[[f64; 2]; 2]; 2] = [[[0.10, 0.75], [0.45, 0.75]], [[0.45, 0.40], [0.45, 0.80]]];
+pub const PUDDLES: [[[f64; 2]; 2]; 2] =
+    [[[0.10, 0.75], [0.45, 0.75]], [[0.45, 0.40], [0.45, 0.80]]];
 /// The goal coordinate on every axis.
 pub const GOAL: f64 = 0.9;
 
@@ -132,13 +133,7 @@ macro_rules! puddle_task {
     };
 }
 
-puddle_task!(
-    2,
-    4,
-    TaskId::Puddle2d,
-    [10.0, 10.0, 2.5, 2.5],
-    [2.5, 2.5]
-);
+puddle_task!(2, 4, TaskId::Puddle2d, [10.0, 10.0, 2.5, 2.5], [2.5, 2.5]);
 puddle_task!(
     3,
     6,

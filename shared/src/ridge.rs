@@ -183,7 +183,11 @@ mod tests {
             r.push(w, &d, &[2.0 + 3.0 * d[0] - d[1]]);
         }
         let fit = r.solve(1e-12).unwrap();
-        assert!((fit.intercept[0] - 2.0).abs() < 1e-9, "{}", fit.intercept[0]);
+        assert!(
+            (fit.intercept[0] - 2.0).abs() < 1e-9,
+            "{}",
+            fit.intercept[0]
+        );
         assert!((fit.slopes[(0, 0)] - 3.0).abs() < 1e-9);
         // The smoother gives the same intercept for any targets, here with a real ridge.
         let fit = r.solve(0.3).unwrap();

@@ -46,7 +46,7 @@ impl<'a> F32s<'a> {
     }
     /// Whether the byte length is a whole number of `f32`s.
     pub fn is_whole(&self) -> bool {
-        self.0.len() % 4 == 0
+        self.0.len().is_multiple_of(4)
     }
     /// The `i`-th value, if present.
     pub fn get(&self, i: usize) -> Option<f32> {
@@ -273,9 +273,7 @@ pub fn parse(bytes: &[u8]) -> Result<Payload<'_>, SnapshotError> {
         return Err(SnapshotError::UnknownVersion(version));
     }
     let len = u32::from_le_bytes([bytes[6], bytes[7], bytes[8], bytes[9]]) as usize;
-    let expected = HEADER_LEN
-        .saturating_add(len)
-        .saturating_add(TRAILER_LEN);
+    let expected = HEADER_LEN.saturating_add(len).saturating_add(TRAILER_LEN);
     if bytes.len() < expected {
         return Err(SnapshotError::Truncated {
             expected,
@@ -361,12 +359,18 @@ fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
         return Err(SnapshotError::NonPositive { field: "bandwidth" });
     }
     if p.sigma_init.iter().any(|x| x <= 0.0) {
-        return Err(SnapshotError::NonPositive { field: "sigma_init" });
+        return Err(SnapshotError::NonPositive {
+            field: "sigma_init",
+        });
     }
     if p.residuals.iter().any(|x| x < 0.0) {
         return Err(SnapshotError::NonPositive { field: "residuals" });
     }
-    if p.action_low.iter().zip(p.action_high.iter()).any(|(lo, hi)| lo > hi) {
+    if p.action_low
+        .iter()
+        .zip(p.action_high.iter())
+        .any(|(lo, hi)| lo > hi)
+    {
         return Err(SnapshotError::InvalidBounds);
     }
     Ok(())

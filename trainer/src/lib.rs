@@ -1,1 +1,26 @@
-pub fn placeholder() {}
+//! `lawer-trainer`: LAWER on the host.
+//!
+//! Read it top to bottom next to the paper:
+//! - [`fqi`]: the FQI loop of eqs. 1-2 / Algorithm 1, generic over the regressors;
+//! - [`lawer`]: the LAWER regressors (eqs. 11-14), fast sparse path;
+//! - [`dense`]: the same equations, dense, as a reference;
+//! - [`policy`]: the eq. 15 policy in `f64` (the shared implementation) and its export;
+//! - [`data`]: the history, data collection and local forgetting (section 4.1);
+//! - [`train`]: the online loop of collections and FQI runs;
+//! - [`neighbours`]: fixed-radius neighbour search for the kernels;
+//! - [`cli`]: the `lawer` command line.
+#![deny(unsafe_code)]
+// Index loops read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+#![warn(missing_docs)]
+
+pub mod bench;
+pub mod cli;
+pub mod data;
+pub mod dense;
+pub mod fqi;
+pub mod lawer;
+pub mod neighbours;
+pub mod policy;
+pub mod tasks;
+pub mod train;

@@ -1,0 +1,397 @@
+//! The `lawer` command line (design.md, command-line contract).
+
+use crate::data::Forgetting;
+use crate::lawer::LawerConfig;
+use crate::tasks::{dispatch, TaskJob};
+use crate::train::{train, TrainConfig};
+use clap::{Parser, Subcommand};
+use lawer_runtime::controller::{run_episode, DEFAULT_SUPPORT_THRESHOLD};
+use lawer_runtime::Policy;
+use lawer_shared::snapshot;
+use lawer_shared::{Task, TaskId};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Support capacity of the runtime policies the host commands load.
+pub const HOST_CAPACITY: usize = 16_384;
+
+/// `lawer`: learn smooth continuous-action controllers with LAWER and run them.
+#[derive(Parser, Debug)]
+#[command(name = "lawer", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Train LAWER on a task; writes DIR/policy.lawer and DIR/report.json.
+    Train {
+        /// pendulum, pendulum-c2-0.025, acrobot, puddle-2d or puddle-3d.
+        task: String,
+        /// Seed of every random stream.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Data collections.
+        #[arg(long, default_value_t = 20)]
+        cycles: usize,
+        /// Greediness tau of the soft-max policy.
+        #[arg(long, default_value_t = LawerConfig::default().tau)]
+        tau: f64,
+        /// FQI iterations per collection (default: the task's L).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Output folder (default: out/TASK-seedN).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object (the report) on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Load a snapshot with the runtime and print a summary.
+    Inspect {
+        /// The snapshot file.
+        snapshot: PathBuf,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a snapshot with the runtime in the simulated control loop.
+    Run {
+        /// The snapshot file.
+        snapshot: PathBuf,
+        /// The plant to control.
+        #[arg(long)]
+        task: String,
+        /// Steps (default: the task's episode length).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time the sparse LAWER regressors against the dense reference on pendulum data.
+    Bench {
+        /// Transitions of pendulum data.
+        #[arg(long, default_value_t = 15_000)]
+        transitions: usize,
+        /// FQI iterations each implementation runs.
+        #[arg(long, default_value_t = 10)]
+        iterations: usize,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A failure with its exit status: 2 for bad input, 1 for anything else.
+#[derive(Debug)]
+pub struct CliError {
+    /// Exit status.
+    pub code: i32,
+    /// One-line message.
+    pub message: String,
+}
+
+impl CliError {
+    /// Bad input from the user: exit status 2.
+    pub fn input(message: impl Into<String>) -> Self {
+        CliError {
+            code: 2,
+            message: message.into(),
+        }
+    }
+    /// An internal or I/O failure: exit status 1.
+    pub fn other(message: impl Into<String>) -> Self {
+        CliError {
+            code: 1,
+            message: message.into(),
+        }
+    }
+}
+
+fn parse_task(name: &str) -> Result<TaskId, CliError> {
+    TaskId::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = TaskId::ALL.iter().map(|t| t.name()).collect();
+        CliError::input(format!(
+            "unknown task '{name}' (known: {})",
+            names.join(", ")
+        ))
+    })
+}
+
+fn read_snapshot(path: &Path) -> Result<Vec<u8>, CliError> {
+    std::fs::read(path).map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename, so an existing file is
+/// never lost or left half-written.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    std::fs::write(&tmp, bytes)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            CliError::other(format!("cannot write {}: {e}", path.display()))
+        })
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Train {
+            task,
+            seed,
+            cycles,
+            tau,
+            iterations,
+            out,
+            json,
+        } => {
+            let id = parse_task(&task)?;
+            if !(tau.is_finite() && tau > 0.0) {
+                return Err(CliError::input(format!(
+                    "--tau must be positive, got {tau}"
+                )));
+            }
+            if cycles == 0 {
+                return Err(CliError::input("--cycles must be at least 1"));
+            }
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{}-seed{seed}", id.name())));
+            std::fs::create_dir_all(&out)
+                .map_err(|e| CliError::input(format!("cannot create {}: {e}", out.display())))?;
+            let config = TrainConfig {
+                seed,
+                cycles,
+                lawer: LawerConfig {
+                    tau,
+                    ..LawerConfig::default()
+                },
+                forgetting: Forgetting::default(),
+                iterations,
+            };
+            dispatch(id, TrainJob { config, out, json })
+        }
+        Command::Inspect { snapshot, json } => {
+            let bytes = read_snapshot(&snapshot)?;
+            let payload = snapshot::parse(&bytes)
+                .map_err(|e| CliError::input(format!("{}: {e}", snapshot.display())))?;
+            let id = TaskId::from_code(payload.task)
+                .ok_or_else(|| CliError::input("snapshot names an unknown task"))?;
+            dispatch(id, InspectJob { bytes, json })
+        }
+        Command::Run {
+            snapshot,
+            task,
+            steps,
+            json,
+        } => {
+            let id = parse_task(&task)?;
+            let bytes = read_snapshot(&snapshot)?;
+            dispatch(
+                id,
+                RunJob {
+                    bytes,
+                    path: snapshot,
+                    steps,
+                    json,
+                },
+            )
+        }
+        Command::Bench {
+            transitions,
+            iterations,
+            json,
+        } => crate::bench::run(transitions, iterations, json),
+    }
+}
+
+/// Loads snapshot bytes into a boxed host-capacity runtime policy.
+pub fn load_runtime<const S: usize, const A: usize>(
+    bytes: &[u8],
+) -> Result<Box<Policy<S, A, HOST_CAPACITY>>, snapshot::SnapshotError> {
+    let mut p = Box::new(Policy::<S, A, HOST_CAPACITY>::empty());
+    p.load_into(bytes)?;
+    Ok(p)
+}
+
+struct TrainJob {
+    config: TrainConfig,
+    out: PathBuf,
+    json: bool,
+}
+
+impl TaskJob for TrainJob {
+    type Output = Result<(), CliError>;
+    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        self,
+        task: &T,
+    ) -> Self::Output {
+        let bar = indicatif::ProgressBar::new(self.config.cycles as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {prefix} [{bar:30}] {pos}/{len} collections {msg} ({elapsed})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar.set_prefix(task.id().name());
+        let outcome = train::<T, S, A, SA>(task, &self.config, |c| {
+            bar.set_message(format!(
+                "return {:.1}, {} transitions",
+                c.return_, c.transitions
+            ));
+            bar.inc(1);
+        });
+        bar.finish_and_clear();
+        let bytes = outcome.policy.to_snapshot();
+        let policy_path = self.out.join("policy.lawer");
+        write_atomic(&policy_path, &bytes)?;
+        // The main job: the exported snapshot, loaded and flown by the f32 runtime.
+        let rt = load_runtime::<S, A>(&bytes)
+            .map_err(|e| CliError::other(format!("exported snapshot does not load: {e}")))?;
+        let ep = run_episode(
+            &*rt,
+            task,
+            task.fixed_start(),
+            task.episode_steps(),
+            DEFAULT_SUPPORT_THRESHOLD,
+        )
+        .map_err(|e| CliError::other(format!("runtime evaluation failed: {e}")))?;
+        let final_return = outcome.cycles.last().map(|c| c.return_).unwrap_or(f64::NAN);
+        let report = json!({
+            "task": task.id().name(),
+            "algorithm": "lawer",
+            "seed": self.config.seed,
+            "tau": self.config.lawer.tau,
+            "cycles": outcome.cycles,
+            "final_return": final_return,
+            "runtime_return": ep.total_return,
+            "train_seconds": outcome.seconds,
+            "snapshot_bytes": bytes.len(),
+            "support_points": outcome.policy.support.len(),
+        });
+        let text =
+            serde_json::to_string_pretty(&report).map_err(|e| CliError::other(e.to_string()))?;
+        write_atomic(&self.out.join("report.json"), text.as_bytes())?;
+        if self.json {
+            println!(
+                "{}",
+                serde_json::to_string(&report).map_err(|e| CliError::other(e.to_string()))?
+            );
+        } else {
+            for c in &outcome.cycles {
+                println!(
+                    "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s",
+                    c.cycle, c.return_, c.transitions, c.seconds
+                );
+            }
+            println!(
+                "{}: final return {:.2} (trainer, f64), {:.2} (runtime, f32); {} support points, {} bytes -> {}",
+                task.id().name(),
+                final_return,
+                ep.total_return,
+                outcome.policy.support.len(),
+                bytes.len(),
+                policy_path.display()
+            );
+        }
+        Ok(())
+    }
+}
+
+struct InspectJob {
+    bytes: Vec<u8>,
+    json: bool,
+}
+
+impl TaskJob for InspectJob {
+    type Output = Result<(), CliError>;
+    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        self,
+        task: &T,
+    ) -> Self::Output {
+        let rt = load_runtime::<S, A>(&self.bytes).map_err(|e| CliError::input(e.to_string()))?;
+        let m = rt.support_len();
+        let ram = core::mem::size_of::<Policy<S, A, 0>>()
+            + m * core::mem::size_of::<lawer_shared::policy::SupportPoint<f32, S, A>>();
+        let p = rt.params();
+        let summary = json!({
+            "task": task.id().name(),
+            "state_dim": S,
+            "action_dim": A,
+            "support_points": m,
+            "bytes": self.bytes.len(),
+            "format_version": snapshot::VERSION,
+            "policy_ram_bytes": ram,
+            "ridge": p.ridge,
+            "alpha0": p.alpha0,
+            "sigma_init": p.sigma_init.to_vec(),
+            "action_low": p.action_low.to_vec(),
+            "action_high": p.action_high.to_vec(),
+        });
+        if self.json {
+            println!("{summary}");
+        } else {
+            println!(
+                "{} snapshot v{}: {} bytes, state dims {S}, action dims {A}, {m} support points, policy RAM {ram} bytes",
+                task.id().name(),
+                snapshot::VERSION,
+                self.bytes.len()
+            );
+        }
+        Ok(())
+    }
+}
+
+struct RunJob {
+    bytes: Vec<u8>,
+    path: PathBuf,
+    steps: Option<usize>,
+    json: bool,
+}
+
+impl TaskJob for RunJob {
+    type Output = Result<(), CliError>;
+    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        self,
+        task: &T,
+    ) -> Self::Output {
+        let rt = load_runtime::<S, A>(&self.bytes)
+            .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())))?;
+        let steps = self.steps.unwrap_or(task.episode_steps());
+        let ep = run_episode(
+            &*rt,
+            task,
+            task.fixed_start(),
+            steps,
+            DEFAULT_SUPPORT_THRESHOLD,
+        )
+        .map_err(|e| CliError::other(format!("runtime evaluation failed: {e}")))?;
+        let out = json!({
+            "task": task.id().name(),
+            "steps": ep.steps,
+            "return": ep.total_return,
+            "low_support_steps": ep.low_support_steps,
+            "final_state": ep.final_state.to_vec(),
+        });
+        if self.json {
+            println!("{out}");
+        } else {
+            println!(
+                "{}: return {:.3} over {} steps, {} steps below support {}, final state {:?}",
+                task.id().name(),
+                ep.total_return,
+                ep.steps,
+                ep.low_support_steps,
+                DEFAULT_SUPPORT_THRESHOLD,
+                ep.final_state
+            );
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,128 @@
+//! Online LAWER (paper section 2, last paragraph): collect episodes with the current
+//! stochastic policy, forget locally, run FQI by AWR on the history, rebuild the policy,
+//! evaluate it exploration-free from the fixed start; repeat.
+
+use crate::data::{collect, episode, Dataset, Forgetting};
+use crate::fqi::{fitted_q_iteration, Bellman};
+use crate::lawer::{LawerConfig, Queries, SparseLawer};
+use crate::policy::LawerPolicy;
+use lawer_shared::kernel::Kernel;
+use lawer_shared::Task;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Settings of a training run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrainConfig {
+    /// Seed of every random stream of the run.
+    pub seed: u64,
+    /// Data collections.
+    pub cycles: usize,
+    /// LAWER regressor settings (`tau`, cut-off, ridges).
+    pub lawer: LawerConfig,
+    /// Local forgetting.
+    pub forgetting: Forgetting,
+    /// FQI iterations per collection; `None` uses the task's `L`.
+    pub iterations: Option<usize>,
+}
+
+/// One line of the learning curve.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CycleReport {
+    /// 1-based collection number.
+    pub cycle: usize,
+    /// Transitions in the history after forgetting.
+    pub transitions: usize,
+    /// Exploration-free return from the fixed start after this collection's FQI run.
+    #[serde(rename = "return")]
+    pub return_: f64,
+    /// Wall time of this collection, FQI run and evaluation.
+    pub seconds: f64,
+}
+
+/// The result of [`train`].
+pub struct TrainOutcome<const S: usize, const A: usize> {
+    /// The policy after the last collection (the one exported).
+    pub policy: LawerPolicy<S, A>,
+    /// The learning curve.
+    pub cycles: Vec<CycleReport>,
+    /// The history at the end.
+    pub data: Dataset<S, A>,
+    /// Total wall time.
+    pub seconds: f64,
+}
+
+/// The exploration-free return of `policy` from the task's fixed start.
+pub fn evaluate<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    policy: &LawerPolicy<S, A>,
+) -> f64 {
+    episode(task, policy, task.fixed_start(), task.episode_steps(), None)
+        .iter()
+        .map(|t| t.r)
+        .sum()
+}
+
+/// One FQI-by-AWR run on `data` (Algorithm 1 with the LAWER regressors) and the policy of
+/// eq. 15 over the whole history.
+pub fn fit_policy<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+    task: &T,
+    data: &Dataset<S, A>,
+    config: &LawerConfig,
+    iterations: usize,
+) -> LawerPolicy<S, A> {
+    let transitions: Vec<_> = data.transitions().copied().collect();
+    let queries = Queries::of(&transitions);
+    let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+    let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
+    let lawer = SparseLawer::new::<A, SA>(*config, &transitions, &queries, &sk, &ak);
+    let rewards: Vec<f64> = transitions.iter().map(|t| t.r).collect();
+    let terminal: Vec<bool> = transitions.iter().map(|t| t.terminal).collect();
+    let bellman = Bellman {
+        rewards: &rewards,
+        next: &queries.next,
+        terminal: &terminal,
+        gamma: task.gamma(),
+    };
+    let out = fitted_q_iteration(&bellman, &lawer, &lawer, iterations, |_| {});
+    let support = transitions
+        .iter()
+        .zip(out.log_weights)
+        .map(|(t, lw)| (t.s, t.a, lw))
+        .collect();
+    LawerPolicy::initial(task, config.ridge_policy).with_support(support)
+}
+
+/// Trains LAWER on `task`; `progress` sees every collection's report as it finishes.
+pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+    task: &T,
+    config: &TrainConfig,
+    mut progress: impl FnMut(&CycleReport),
+) -> TrainOutcome<S, A> {
+    let start = Instant::now();
+    let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+    let iterations = config.iterations.unwrap_or(task.fqi_iterations());
+    let mut policy = LawerPolicy::initial(task, config.lawer.ridge_policy);
+    let mut data = Dataset::new();
+    let mut cycles = Vec::with_capacity(config.cycles);
+    for cycle in 1..=config.cycles {
+        let t0 = Instant::now();
+        data.extend(collect(task, &policy, config.seed, cycle));
+        data.forget(&sk, &config.forgetting);
+        policy = fit_policy::<T, S, A, SA>(task, &data, &config.lawer, iterations);
+        let report = CycleReport {
+            cycle,
+            transitions: data.len(),
+            return_: evaluate(task, &policy),
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        progress(&report);
+        cycles.push(report);
+    }
+    TrainOutcome {
+        policy,
+        cycles,
+        data,
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
