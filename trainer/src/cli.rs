@@ -43,6 +43,12 @@ pub enum Command {
         /// FQI iterations per collection (default: the task's L).
         #[arg(long)]
         iterations: Option<usize>,
+        /// Local forgetting: transitions kept per half-kernel-width state cell.
+        #[arg(long, default_value_t = Forgetting::default().per_cell)]
+        per_cell: usize,
+        /// Local forgetting: transitions kept in all.
+        #[arg(long, default_value_t = Forgetting::default().max_total)]
+        max_transitions: usize,
         /// Output folder (default: out/TASK-seedN).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -149,10 +155,17 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             cycles,
             tau,
             iterations,
+            per_cell,
+            max_transitions,
             out,
             json,
         } => {
             let id = parse_task(&task)?;
+            if per_cell == 0 || max_transitions == 0 || max_transitions > HOST_CAPACITY {
+                return Err(CliError::input(format!(
+                    "--per-cell must be positive and --max-transitions in 1..={HOST_CAPACITY}"
+                )));
+            }
             if !(tau.is_finite() && tau > 0.0) {
                 return Err(CliError::input(format!(
                     "--tau must be positive, got {tau}"
@@ -171,7 +184,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     tau,
                     ..LawerConfig::default()
                 },
-                forgetting: Forgetting::default(),
+                forgetting: Forgetting {
+                    per_cell,
+                    max_total: max_transitions,
+                    ..Forgetting::default()
+                },
                 iterations,
             };
             dispatch(id, TrainJob { config, out, json })

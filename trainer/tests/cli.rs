@@ -1,0 +1,189 @@
+//! The `lawer` command line: contract outputs, and exit status 2 with a one-line message on
+//! bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn lawer(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lawer"))
+        .args(args)
+        .output()
+        .expect("run lawer")
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lawer-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn assert_bad_input(out: &Output, needle: &str) {
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{err} should mention {needle}");
+    assert!(!err.contains("panicked"));
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8(out.stdout.clone()).unwrap();
+    assert_eq!(
+        text.trim_end().lines().count(),
+        1,
+        "exactly one JSON object: {text}"
+    );
+    serde_json::from_str(&text).unwrap()
+}
+
+fn train_small(dir: &Path) -> serde_json::Value {
+    let d = dir.to_str().unwrap();
+    json(&lawer(&[
+        "train",
+        "pendulum",
+        "--seed",
+        "3",
+        "--cycles",
+        "2",
+        "--iterations",
+        "20",
+        "--out",
+        d,
+        "--json",
+    ]))
+}
+
+#[test]
+fn train_inspect_run_follow_the_contract() {
+    let dir = tmpdir("contract");
+    let report = train_small(&dir);
+    for key in [
+        "task",
+        "algorithm",
+        "seed",
+        "cycles",
+        "final_return",
+        "train_seconds",
+        "snapshot_bytes",
+    ] {
+        assert!(report.get(key).is_some(), "report lacks {key}: {report}");
+    }
+    assert_eq!(report["task"], "pendulum");
+    let cycles = report["cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 2);
+    for key in ["cycle", "transitions", "return", "seconds"] {
+        assert!(cycles[1].get(key).is_some(), "cycle lacks {key}");
+    }
+    let on_disk: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    assert_eq!(on_disk["final_return"], report["final_return"]);
+    let snap = dir.join("policy.lawer");
+    let bytes = std::fs::read(&snap).unwrap();
+    assert_eq!(
+        bytes.len() as u64,
+        report["snapshot_bytes"].as_u64().unwrap()
+    );
+
+    let s = snap.to_str().unwrap();
+    let info = json(&lawer(&["inspect", s, "--json"]));
+    assert_eq!(info["task"], "pendulum");
+    assert_eq!(info["state_dim"], 2);
+    assert_eq!(info["action_dim"], 1);
+    assert_eq!(info["bytes"].as_u64().unwrap(), bytes.len() as u64);
+    assert_eq!(info["format_version"], 1);
+    assert!(info["support_points"].as_u64().unwrap() > 1000);
+
+    let run = json(&lawer(&["run", s, "--task", "pendulum", "--json"]));
+    for key in [
+        "task",
+        "steps",
+        "return",
+        "low_support_steps",
+        "final_state",
+    ] {
+        assert!(run.get(key).is_some(), "run lacks {key}: {run}");
+    }
+    assert_eq!(run["steps"], 150);
+    let (a, b) = (
+        run["return"].as_f64().unwrap(),
+        report["final_return"].as_f64().unwrap(),
+    );
+    assert!(
+        (a - b).abs() <= 0.01 * b.abs(),
+        "runtime {a} vs trainer {b}"
+    );
+    let short = json(&lawer(&[
+        "run", s, "--task", "pendulum", "--steps", "10", "--json",
+    ]));
+    assert_eq!(short["steps"], 10);
+    // Human output too.
+    let human = lawer(&["inspect", s]);
+    assert!(human.status.success());
+    assert!(String::from_utf8_lossy(&human.stdout).contains("support points"));
+
+    // Bad snapshots: truncated, bit-flipped, random, empty.
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("trunc", bytes[..100].to_vec(), "truncated"),
+        (
+            "flip",
+            {
+                let mut b = bytes.clone();
+                b[bytes.len() / 3] ^= 0x04;
+                b
+            },
+            "checksum",
+        ),
+        (
+            "random",
+            (0..500u32)
+                .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+                .collect(),
+            "magic",
+        ),
+        ("empty", Vec::new(), "truncated"),
+    ];
+    for (name, b, needle) in cases {
+        let p = dir.join(format!("{name}.lawer"));
+        std::fs::write(&p, b).unwrap();
+        let p = p.to_str().unwrap();
+        assert_bad_input(&lawer(&["inspect", p]), needle);
+        assert_bad_input(&lawer(&["run", p, "--task", "pendulum"]), needle);
+    }
+    // A pendulum snapshot cannot fly the acrobot.
+    assert_bad_input(&lawer(&["run", s, "--task", "acrobot"]), "dims");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_arguments_exit_2() {
+    assert_bad_input(&lawer(&["train", "cartpole"]), "unknown task");
+    assert_bad_input(
+        &lawer(&["run", "x.lawer", "--task", "nope"]),
+        "unknown task",
+    );
+    assert_bad_input(
+        &lawer(&["inspect", "/nonexistent/policy.lawer"]),
+        "cannot read",
+    );
+    assert_bad_input(&lawer(&["train", "pendulum", "--tau", "-1"]), "tau");
+    assert_eq!(
+        lawer(&["train"]).status.code(),
+        Some(2),
+        "clap usage errors exit 2"
+    );
+}
+
+#[test]
+fn a_failed_train_leaves_existing_files_alone() {
+    let dir = tmpdir("keep");
+    std::fs::write(dir.join("report.json"), b"{\"old\": true}").unwrap();
+    let d = dir.to_str().unwrap();
+    let out = lawer(&["train", "pendulum", "--cycles", "0", "--out", d]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        std::fs::read(dir.join("report.json")).unwrap(),
+        b"{\"old\": true}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
