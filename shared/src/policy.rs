@@ -91,8 +91,12 @@ impl<T: RealField + Copy, const S: usize, const A: usize> PolicyParams<T, S, A> 
         for p in support {
             let z = self.kernel.scaled_difference(&p.state, state);
             let d2 = self.kernel.distance2(&z);
-            kernel_weight += (-d2).exp();
             let e = p.log_weight - d2;
+            // Overflowing distances (absurd but finite snapshot values) weigh nothing.
+            if !e.is_finite() {
+                continue;
+            }
+            kernel_weight += (-d2).exp();
             let w = if reg.mass() <= T::zero() {
                 log_ref = e;
                 T::one()
@@ -129,12 +133,27 @@ impl<T: RealField + Copy, const S: usize, const A: usize> PolicyParams<T, S, A> 
                 // function so that neither term overflows.
                 let z = log_ref + reg.mass().ln() - self.alpha0.ln();
                 let lambda = T::one() / (T::one() + z.exp());
+                let mean_y = reg.mean_y();
                 for k in 0..A {
-                    out.mean[k] = fit.intercept[k].clamp(self.action_low[k], self.action_high[k]);
+                    // Guard against overflow inside the solve: fall back to the weighted mean,
+                    // then to the centre of the bounds, never NaN.
+                    let centre = (self.action_low[k] + self.action_high[k]) * half;
+                    let m = if fit.intercept[k].is_finite() {
+                        fit.intercept[k]
+                    } else if mean_y[k].is_finite() {
+                        mean_y[k]
+                    } else {
+                        centre
+                    };
+                    out.mean[k] = m.clamp(self.action_low[k], self.action_high[k]);
                     let data_var = residual[k] / reg.mass();
                     let var = lambda * self.sigma_init[k] * self.sigma_init[k]
                         + (T::one() - lambda) * data_var;
-                    out.std[k] = var.max(T::zero()).sqrt();
+                    out.std[k] = if var.is_finite() {
+                        var.max(T::zero()).sqrt()
+                    } else {
+                        self.sigma_init[k]
+                    };
                 }
             }
         }
@@ -213,6 +232,22 @@ mod tests {
         let support = [point(0.0, 0.9, 40.0, 0.0), point(0.0, -0.9, 0.0, 0.0)];
         let out = params().evaluate(&support, &[0.0]).unwrap();
         assert!((out.mean[0] - 0.9).abs() < 1e-9);
+    }
+
+    #[test]
+    fn absurd_but_finite_values_never_give_nan() {
+        let support = [point(3e38, 0.5, 1e30, 1e30), point(-3e38, -0.5, -1e30, 0.0)];
+        for q in [0.0, 3e38, -3e38, 1e-30] {
+            let out = params().evaluate(&support, &[q]).unwrap();
+            assert!(
+                out.mean[0].is_finite() && out.mean[0].abs() <= 1.0,
+                "{out:?}"
+            );
+            assert!(
+                out.std[0].is_finite() && out.kernel_weight.is_finite(),
+                "{out:?}"
+            );
+        }
     }
 
     #[test]

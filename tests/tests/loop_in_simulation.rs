@@ -7,7 +7,7 @@ use lawer_trainer::cli::load_runtime;
 use lawer_trainer::data::Forgetting;
 use lawer_trainer::lawer::LawerConfig;
 use lawer_trainer::tasks::{dispatch, TaskJob};
-use lawer_trainer::train::{evaluate, train, TrainConfig};
+use lawer_trainer::train::{evaluate, train, Export, TrainConfig};
 use rand::{Rng, SeedableRng};
 
 fn config(seed: u64, cycles: usize, iterations: Option<usize>) -> TrainConfig {
@@ -17,6 +17,7 @@ fn config(seed: u64, cycles: usize, iterations: Option<usize>) -> TrainConfig {
         lawer: LawerConfig::default(),
         forgetting: Forgetting::default(),
         iterations,
+        export: Export::Last,
     }
 }
 

@@ -76,6 +76,9 @@ pub fn run(n: usize, iterations: usize, json: bool) -> Result<(), CliError> {
         .map(|(a, b)| (a - b).abs())
         .collect();
     let max_diff = diffs.iter().copied().fold(0.0, f64::max);
+    let mut sorted = diffs.clone();
+    sorted.sort_by(f64::total_cmp);
+    let p99 = sorted[(sorted.len() * 99 / 100).min(sorted.len() - 1)];
     let mean_diff = diffs.iter().sum::<f64>() / diffs.len() as f64;
     let pairs = n as f64 * n as f64;
     let report = json!({
@@ -94,6 +97,7 @@ pub fn run(n: usize, iterations: usize, json: bool) -> Result<(), CliError> {
         "v_max_abs_diff": max_diff,
         "v_mean_abs_diff": mean_diff,
         "v_max_rel_diff": max_diff / range,
+        "v_p99_abs_diff": p99,
         "threads": rayon::current_num_threads(),
     });
     if json {
@@ -115,7 +119,7 @@ pub fn run(n: usize, iterations: usize, json: bool) -> Result<(), CliError> {
         println!("dense reference: {dense_s:.2} s");
         println!("speed ratio dense/sparse: {:.1}x", dense_s / sparse_s);
         println!(
-            "V agreement: max |dV| {max_diff:.3e} ({:.3e} of the V range {range:.1}), mean |dV| {mean_diff:.3e}",
+            "V agreement: max |dV| {max_diff:.3e} ({:.3e} of the V range {range:.1}), 99th percentile {p99:.3e}, mean |dV| {mean_diff:.3e}",
             max_diff / range
         );
     }

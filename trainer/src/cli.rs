@@ -1,9 +1,11 @@
 //! The `lawer` command line (design.md, command-line contract).
 
+use crate::compact::compact;
 use crate::data::Forgetting;
 use crate::lawer::LawerConfig;
+use crate::policy::LawerPolicy;
 use crate::tasks::{dispatch, TaskJob};
-use crate::train::{train, TrainConfig};
+use crate::train::{evaluate, train, Export, TrainConfig};
 use clap::{Parser, Subcommand};
 use lawer_runtime::controller::{run_episode, DEFAULT_SUPPORT_THRESHOLD};
 use lawer_runtime::Policy;
@@ -49,10 +51,39 @@ pub enum Command {
         /// Local forgetting: transitions kept in all.
         #[arg(long, default_value_t = Forgetting::default().max_total)]
         max_transitions: usize,
+        /// Ridge of the V regression (eq. 14), relative to the local weight mass.
+        #[arg(long, default_value_t = LawerConfig::default().ridge_v)]
+        ridge_v: f64,
+        /// Ridge of the Q smoother (eq. 13), relative to the local weight mass.
+        #[arg(long, default_value_t = LawerConfig::default().ridge_q)]
+        ridge_q: f64,
+        /// Ridge of the policy mean (eq. 15), relative to the local weight mass.
+        #[arg(long, default_value_t = LawerConfig::default().ridge_policy)]
+        ridge_policy: f64,
+        /// Which collection's policy to export: the best evaluated one, or the last.
+        #[arg(long, value_enum, default_value_t = ExportArg::Best)]
+        export: ExportArg,
+        /// Export at most this many support points (see `lawer compact`).
+        #[arg(long)]
+        budget: Option<usize>,
         /// Output folder (default: out/TASK-seedN).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print one JSON object (the report) on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Shrink a snapshot to at most M support points, changing the policy as little as possible.
+    Compact {
+        /// The snapshot file.
+        snapshot: PathBuf,
+        /// Support points to keep.
+        #[arg(long)]
+        budget: usize,
+        /// Output file (default: SNAPSHOT with `-mM` before the extension).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object on stdout.
         #[arg(long)]
         json: bool,
     },
@@ -78,6 +109,15 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Regenerate fixtures/: the compact pendulum snapshot, golden vectors, runtime return.
+    Fixtures {
+        /// Folder to write into.
+        #[arg(long, default_value = "fixtures")]
+        dir: PathBuf,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Time the sparse LAWER regressors against the dense reference on pendulum data.
     Bench {
         /// Transitions of pendulum data.
@@ -90,6 +130,15 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// `--export` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportArg {
+    /// The policy with the best exploration-free return over the collections.
+    Best,
+    /// The policy after the last collection.
+    Last,
 }
 
 /// A failure with its exit status: 2 for bad input, 1 for anything else.
@@ -157,9 +206,26 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             iterations,
             per_cell,
             max_transitions,
+            ridge_v,
+            ridge_q,
+            ridge_policy,
+            export,
+            budget,
             out,
             json,
         } => {
+            if budget == Some(0) {
+                return Err(CliError::input("--budget must be at least 1"));
+            }
+            for (name, x) in [
+                ("--ridge-v", ridge_v),
+                ("--ridge-q", ridge_q),
+                ("--ridge-policy", ridge_policy),
+            ] {
+                if !(x.is_finite() && x > 0.0) {
+                    return Err(CliError::input(format!("{name} must be positive, got {x}")));
+                }
+            }
             let id = parse_task(&task)?;
             if per_cell == 0 || max_transitions == 0 || max_transitions > HOST_CAPACITY {
                 return Err(CliError::input(format!(
@@ -182,6 +248,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 cycles,
                 lawer: LawerConfig {
                     tau,
+                    ridge_v,
+                    ridge_q,
+                    ridge_policy,
                     ..LawerConfig::default()
                 },
                 forgetting: Forgetting {
@@ -190,8 +259,20 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     ..Forgetting::default()
                 },
                 iterations,
+                export: match export {
+                    ExportArg::Best => Export::Best,
+                    ExportArg::Last => Export::Last,
+                },
             };
-            dispatch(id, TrainJob { config, out, json })
+            dispatch(
+                id,
+                TrainJob {
+                    config,
+                    budget,
+                    out,
+                    json,
+                },
+            )
         }
         Command::Inspect { snapshot, json } => {
             let bytes = read_snapshot(&snapshot)?;
@@ -219,6 +300,38 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 },
             )
         }
+        Command::Compact {
+            snapshot,
+            budget,
+            out,
+            json,
+        } => {
+            if budget == 0 {
+                return Err(CliError::input("--budget must be at least 1"));
+            }
+            let bytes = read_snapshot(&snapshot)?;
+            let payload = snapshot::parse(&bytes)
+                .map_err(|e| CliError::input(format!("{}: {e}", snapshot.display())))?;
+            let id = TaskId::from_code(payload.task)
+                .ok_or_else(|| CliError::input("snapshot names an unknown task"))?;
+            let out = out.unwrap_or_else(|| {
+                let stem = snapshot
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("policy");
+                snapshot.with_file_name(format!("{stem}-m{budget}.lawer"))
+            });
+            dispatch(
+                id,
+                CompactJob {
+                    bytes,
+                    budget,
+                    out,
+                    json,
+                },
+            )
+        }
+        Command::Fixtures { dir, json } => crate::fixtures::regenerate(&dir, json),
         Command::Bench {
             transitions,
             iterations,
@@ -238,6 +351,7 @@ pub fn load_runtime<const S: usize, const A: usize>(
 
 struct TrainJob {
     config: TrainConfig,
+    budget: Option<usize>,
     out: PathBuf,
     json: bool,
 }
@@ -265,7 +379,12 @@ impl TaskJob for TrainJob {
             bar.inc(1);
         });
         bar.finish_and_clear();
-        let bytes = outcome.policy.to_snapshot();
+        let exported = match self.budget {
+            Some(m) => compact(&outcome.policy, m),
+            None => outcome.policy.clone(),
+        };
+        let final_return = evaluate(task, &exported);
+        let bytes = exported.to_snapshot();
         let policy_path = self.out.join("policy.lawer");
         write_atomic(&policy_path, &bytes)?;
         // The main job: the exported snapshot, loaded and flown by the f32 runtime.
@@ -279,7 +398,7 @@ impl TaskJob for TrainJob {
             DEFAULT_SUPPORT_THRESHOLD,
         )
         .map_err(|e| CliError::other(format!("runtime evaluation failed: {e}")))?;
-        let final_return = outcome.cycles.last().map(|c| c.return_).unwrap_or(f64::NAN);
+        let last_return = outcome.cycles.last().map(|c| c.return_).unwrap_or(f64::NAN);
         let report = json!({
             "task": task.id().name(),
             "algorithm": "lawer",
@@ -287,10 +406,15 @@ impl TaskJob for TrainJob {
             "tau": self.config.lawer.tau,
             "cycles": outcome.cycles,
             "final_return": final_return,
+            "exported_cycle": outcome.exported_cycle,
+            "export": match self.config.export { Export::Best => "best", Export::Last => "last" },
+            "exported_full_return": outcome.exported_return,
+            "last_cycle_return": last_return,
+            "budget": self.budget,
             "runtime_return": ep.total_return,
             "train_seconds": outcome.seconds,
             "snapshot_bytes": bytes.len(),
-            "support_points": outcome.policy.support.len(),
+            "support_points": exported.support.len(),
         });
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| CliError::other(e.to_string()))?;
@@ -308,11 +432,13 @@ impl TaskJob for TrainJob {
                 );
             }
             println!(
-                "{}: final return {:.2} (trainer, f64), {:.2} (runtime, f32); {} support points, {} bytes -> {}",
+                "{}: exported the policy of collection {} ({}): return {:.2} (trainer, f64), {:.2} (runtime, f32); {} support points, {} bytes -> {}",
                 task.id().name(),
+                outcome.exported_cycle,
+                match self.config.export { Export::Best => "best", Export::Last => "last" },
                 final_return,
                 ep.total_return,
-                outcome.policy.support.len(),
+                exported.support.len(),
                 bytes.len(),
                 policy_path.display()
             );
@@ -407,6 +533,53 @@ impl TaskJob for RunJob {
                 ep.low_support_steps,
                 DEFAULT_SUPPORT_THRESHOLD,
                 ep.final_state
+            );
+        }
+        Ok(())
+    }
+}
+
+struct CompactJob {
+    bytes: Vec<u8>,
+    budget: usize,
+    out: PathBuf,
+    json: bool,
+}
+
+impl TaskJob for CompactJob {
+    type Output = Result<(), CliError>;
+    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        self,
+        task: &T,
+    ) -> Self::Output {
+        let full = LawerPolicy::<S, A>::from_snapshot(&self.bytes)
+            .map_err(|e| CliError::input(e.to_string()))?;
+        let small = compact(&full, self.budget);
+        let bytes = small.to_snapshot();
+        write_atomic(&self.out, &bytes)?;
+        let report = json!({
+            "task": task.id().name(),
+            "budget": self.budget,
+            "support_points": small.support.len(),
+            "full_support_points": full.support.len(),
+            "bytes": bytes.len(),
+            "full_bytes": self.bytes.len(),
+            "full_return": evaluate(task, &full),
+            "return": evaluate(task, &small),
+            "out": self.out.display().to_string(),
+        });
+        if self.json {
+            println!("{report}");
+        } else {
+            println!(
+                "{} support points -> {} ({} -> {} bytes); return {:.2} -> {:.2}; wrote {}",
+                full.support.len(),
+                small.support.len(),
+                self.bytes.len(),
+                bytes.len(),
+                report["full_return"].as_f64().unwrap_or(f64::NAN),
+                report["return"].as_f64().unwrap_or(f64::NAN),
+                self.out.display()
             );
         }
         Ok(())

@@ -5,6 +5,7 @@
 //! - [`lawer`]: the LAWER regressors (eqs. 11-14), fast sparse path;
 //! - [`dense`]: the same equations, dense, as a reference;
 //! - [`policy`]: the eq. 15 policy in `f64` (the shared implementation) and its export;
+//! - [`compact`]: a policy with a support budget for microcontrollers;
 //! - [`data`]: the history, data collection and local forgetting (section 4.1);
 //! - [`train`]: the online loop of collections and FQI runs;
 //! - [`neighbours`]: fixed-radius neighbour search for the kernels;
@@ -16,8 +17,10 @@
 
 pub mod bench;
 pub mod cli;
+pub mod compact;
 pub mod data;
 pub mod dense;
+pub mod fixtures;
 pub mod fqi;
 pub mod lawer;
 pub mod neighbours;

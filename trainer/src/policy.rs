@@ -6,7 +6,7 @@
 
 use lawer_shared::kernel::Kernel;
 use lawer_shared::policy::{PolicyOutput, PolicyParams, SupportPoint};
-use lawer_shared::snapshot::{self, F32s, Payload};
+use lawer_shared::snapshot::{self, F32s, Payload, SnapshotError};
 use lawer_shared::{Task, TaskId};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -96,6 +96,61 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
             let e: f64 = StandardNormal.sample(rng);
             (out.mean[k] + out.std[k] * e)
                 .clamp(self.params.action_low[k], self.params.action_high[k])
+        })
+    }
+
+    /// Reads a snapshot back into an `f64` policy (the values are the snapshot's `f32`s).
+    pub fn from_snapshot(bytes: &[u8]) -> Result<Self, SnapshotError> {
+        let p = snapshot::parse(bytes)?;
+        let found = (p.state_dim as usize, p.action_dim as usize);
+        if found != (S, A) {
+            return Err(SnapshotError::DimensionMismatch {
+                expected: (S, A),
+                found,
+            });
+        }
+        let get = |a: &F32s<'_>, i: usize| a.get(i).map(f64::from).ok_or(SnapshotError::Decode);
+        let arr = |a: &F32s<'_>| -> Result<[f64; A], SnapshotError> {
+            let mut out = [0.0; A];
+            for (k, v) in out.iter_mut().enumerate() {
+                *v = get(a, k)?;
+            }
+            Ok(out)
+        };
+        let mut bandwidth = [0.0; S];
+        let mut angle = [false; S];
+        for k in 0..S {
+            bandwidth[k] = get(&p.bandwidth, k)?;
+            angle[k] = (p.angle_mask >> k) & 1 == 1;
+        }
+        let mut support = Vec::with_capacity(p.support_len());
+        for j in 0..p.support_len() {
+            let mut point = SupportPoint {
+                state: [0.0; S],
+                action: [0.0; A],
+                log_weight: get(&p.log_weights, j)?,
+                residual: [0.0; A],
+            };
+            for k in 0..S {
+                point.state[k] = get(&p.states, j * S + k)?;
+            }
+            for k in 0..A {
+                point.action[k] = get(&p.actions, j * A + k)?;
+                point.residual[k] = get(&p.residuals, j * A + k)?;
+            }
+            support.push(point);
+        }
+        Ok(LawerPolicy {
+            params: PolicyParams {
+                kernel: Kernel::from_bandwidth(&bandwidth, angle),
+                ridge: f64::from(p.ridge),
+                action_low: arr(&p.action_low)?,
+                action_high: arr(&p.action_high)?,
+                sigma_init: arr(&p.sigma_init)?,
+                alpha0: f64::from(p.alpha0),
+            },
+            support,
+            task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
         })
     }
 

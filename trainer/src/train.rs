@@ -24,6 +24,20 @@ pub struct TrainConfig {
     pub forgetting: Forgetting,
     /// FQI iterations per collection; `None` uses the task's `L`.
     pub iterations: Option<usize>,
+    /// Which collection's policy is kept for export.
+    pub export: Export,
+}
+
+/// Which policy a training run exports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Export {
+    /// The policy with the best exploration-free return over all collections (ties: the
+    /// later one). Online LAWER oscillates between collections (design.md); keeping the best
+    /// evaluated policy is the usual remedy, and the report says which collection it was.
+    #[default]
+    Best,
+    /// The policy after the last collection.
+    Last,
 }
 
 /// One line of the learning curve.
@@ -42,8 +56,12 @@ pub struct CycleReport {
 
 /// The result of [`train`].
 pub struct TrainOutcome<const S: usize, const A: usize> {
-    /// The policy after the last collection (the one exported).
+    /// The exported policy (see [`Export`]).
     pub policy: LawerPolicy<S, A>,
+    /// The collection (1-based) whose policy is exported.
+    pub exported_cycle: usize,
+    /// Its exploration-free return.
+    pub exported_return: f64,
     /// The learning curve.
     pub cycles: Vec<CycleReport>,
     /// The history at the end.
@@ -104,7 +122,8 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     let iterations = config.iterations.unwrap_or(task.fqi_iterations());
     let mut policy = LawerPolicy::initial(task, config.lawer.ridge_policy);
     let mut data = Dataset::new();
-    let mut cycles = Vec::with_capacity(config.cycles);
+    let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
+    let mut kept: Option<(LawerPolicy<S, A>, usize, f64)> = None;
     for cycle in 1..=config.cycles {
         let t0 = Instant::now();
         data.extend(collect(task, &policy, config.seed, cycle));
@@ -117,10 +136,20 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);
+        let better = match (&kept, config.export) {
+            (None, _) | (_, Export::Last) => true,
+            (Some((_, _, best)), Export::Best) => report.return_ >= *best,
+        };
+        if better {
+            kept = Some((policy.clone(), cycle, report.return_));
+        }
         cycles.push(report);
     }
+    let (policy, exported_cycle, exported_return) = kept.unwrap_or((policy, 0, f64::NEG_INFINITY));
     TrainOutcome {
         policy,
+        exported_cycle,
+        exported_return,
         cycles,
         data,
         seconds: start.elapsed().as_secs_f64(),

@@ -166,7 +166,7 @@ fn bad_arguments_exit_2() {
         &lawer(&["inspect", "/nonexistent/policy.lawer"]),
         "cannot read",
     );
-    assert_bad_input(&lawer(&["train", "pendulum", "--tau", "-1"]), "tau");
+    assert_bad_input(&lawer(&["train", "pendulum", "--tau=-1"]), "tau");
     assert_eq!(
         lawer(&["train"]).status.code(),
         Some(2),

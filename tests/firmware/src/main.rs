@@ -1,0 +1,191 @@
+//! lawer firmware: the pendulum fixture snapshot, loaded by `lawer-runtime` from flash, flies
+//! the simulated pendulum (`lawer-shared`'s dynamics) for one episode from the bottom.
+//!
+//! Reports over semihosting: the return, the low-support steps, the footprint figures
+//! (stack high-water mark by stack painting, instructions per policy evaluation counted with
+//! SysTick under `qemu -icount shift=0`, calibrated against a loop of known length), and
+//! exits with success only if the pendulum ends upright and the return matches the host's
+//! `lawer run` on the same snapshot within 1e-3 relative.
+#![no_std]
+#![no_main]
+
+use core::sync::atomic::{AtomicU32, Ordering};
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m_rt::{entry, exception};
+use cortex_m_semihosting::{debug, hprintln};
+use lawer_runtime::controller::DEFAULT_SUPPORT_THRESHOLD;
+use lawer_runtime::Policy;
+use lawer_shared::pendulum::Pendulum;
+use lawer_shared::Task;
+
+/// The snapshot, in flash.
+static SNAPSHOT: &[u8] = include_bytes!("../../../fixtures/pendulum.lawer");
+/// The return the host runtime gets on it (written by `lawer fixtures`).
+static HOST_RETURN: &str = include_str!("../../../fixtures/pendulum.return.txt");
+/// Support capacity of the firmware's policy.
+const CAPACITY: usize = 256;
+/// The paint pattern of the unused stack.
+const PAINT: u32 = 0xDEAD_BEEF;
+
+static SYSTICK_WRAPS: AtomicU32 = AtomicU32::new(0);
+
+#[exception]
+fn SysTick() {
+    SYSTICK_WRAPS.fetch_add(1, Ordering::Relaxed);
+}
+
+const RELOAD: u32 = 0x00FF_FFFF;
+
+/// SysTick ticks since start (the counter counts down from RELOAD and wraps).
+fn ticks() -> u64 {
+    loop {
+        let before = SYSTICK_WRAPS.load(Ordering::Relaxed);
+        let current = cortex_m::peripheral::SYST::get_current();
+        if SYSTICK_WRAPS.load(Ordering::Relaxed) == before {
+            return before as u64 * (RELOAD as u64 + 1) + (RELOAD - current) as u64;
+        }
+    }
+}
+
+extern "C" {
+    static mut __sheap: u32;
+    static _stack_start: u32;
+}
+
+/// Paints the free stack (from the end of .bss/.data up to a little below the current stack
+/// pointer) with `PAINT`.
+#[inline(never)]
+fn paint_stack() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut p = core::ptr::addr_of_mut!(__sheap) as usize;
+    while p < sp - 64 {
+        // SAFETY: the region between the end of static data and the live stack is unused RAM.
+        unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+}
+
+/// Bytes of stack ever used: from the stack top down to the lowest overwritten paint word.
+fn stack_high_water() -> usize {
+    let top = core::ptr::addr_of!(_stack_start) as usize;
+    let mut p = core::ptr::addr_of_mut!(__sheap) as usize;
+    // SAFETY: reads of the painted region, which lies inside RAM.
+    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
+        p += 4;
+    }
+    top - p
+}
+
+/// A loop of exactly `2 * n` instructions (`subs` + `bne` per turn) for calibrating ticks.
+#[inline(never)]
+fn known_loop(n: u32) {
+    // SAFETY: pure register arithmetic.
+    unsafe {
+        core::arch::asm!(
+            "1:",
+            "subs {0}, #1",
+            "bne 1b",
+            inout(reg) n => _,
+            options(nomem, nostack)
+        );
+    }
+}
+
+fn parse_return(s: &str) -> Option<f64> {
+    s.trim().parse::<f64>().ok()
+}
+
+#[entry]
+fn main() -> ! {
+    paint_stack();
+    let mut cp = cortex_m::Peripherals::take().unwrap();
+    cp.SYST.set_clock_source(SystClkSource::Core);
+    cp.SYST.set_reload(RELOAD);
+    cp.SYST.clear_current();
+    cp.SYST.enable_interrupt();
+    cp.SYST.enable_counter();
+
+    // Calibration: ticks of 2,000,000 known instructions.
+    let t0 = ticks();
+    known_loop(1_000_000);
+    let calib_ticks = (ticks() - t0).max(1);
+    let instr_per_tick = 2_000_000.0 / calib_ticks as f64;
+
+    let policy = match Policy::<2, 1, CAPACITY>::load(SNAPSHOT) {
+        Ok(p) => p,
+        Err(e) => {
+            hprintln!("lawer-firmware: snapshot rejected: {}", e);
+            debug::exit(debug::EXIT_FAILURE);
+            loop {}
+        }
+    };
+
+    let task = Pendulum::STANDARD;
+    let mut state = task.fixed_start();
+    let mut total = 0.0f64;
+    let mut low_support = 0u32;
+    let mut eval_ticks = 0u64;
+    let mut at_goal_run = 0u32;
+    let steps = task.episode_steps();
+    for _ in 0..steps {
+        let s32 = [state[0] as f32, state[1] as f32];
+        let t = ticks();
+        let out = match policy.evaluate(&s32) {
+            Ok(o) => o,
+            Err(e) => {
+                hprintln!("lawer-firmware: evaluation failed: {}", e);
+                debug::exit(debug::EXIT_FAILURE);
+                loop {}
+            }
+        };
+        eval_ticks += ticks() - t;
+        if out.kernel_weight < DEFAULT_SUPPORT_THRESHOLD {
+            low_support += 1;
+        }
+        let step = task.step(&state, &[out.mean[0] as f64]);
+        total += step.reward;
+        state = step.next;
+        at_goal_run = if task.at_goal(&state) { at_goal_run + 1 } else { 0 };
+    }
+
+    let expected = parse_return(HOST_RETURN).unwrap_or(f64::NAN);
+    let rel = libm_abs(total - expected) / libm_abs(expected);
+    let upright = at_goal_run >= 25;
+    let instructions = eval_ticks as f64 * instr_per_tick / steps as f64;
+    hprintln!("lawer-firmware: return {:.6} (host {:.6}, relative difference {:.2e})", total, expected, rel);
+    hprintln!("lawer-firmware: low-support steps {}, final state [{:.4}, {:.4}], upright for the last {} steps", low_support, state[0], state[1], at_goal_run);
+    hprintln!(
+        "lawer-firmware: support points {}, policy RAM {} bytes, stack high-water {} bytes",
+        policy.support_len(),
+        Policy::<2, 1, CAPACITY>::ram_bytes(),
+        stack_high_water()
+    );
+    hprintln!(
+        "lawer-firmware: instructions per policy evaluation {:.0} (SysTick under -icount shift=0, {:.2} instructions per tick; instructions, not cycles)",
+        instructions,
+        instr_per_tick
+    );
+    if upright && rel <= 1e-3 {
+        hprintln!("lawer-firmware: PASS");
+        debug::exit(debug::EXIT_SUCCESS);
+    } else {
+        hprintln!("lawer-firmware: FAIL (upright: {}, return within 1e-3: {})", upright, rel <= 1e-3);
+        debug::exit(debug::EXIT_FAILURE);
+    }
+    loop {}
+}
+
+fn libm_abs(x: f64) -> f64 {
+    if x < 0.0 {
+        -x
+    } else {
+        x
+    }
+}
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    hprintln!("lawer-firmware: panic: {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {}
+}

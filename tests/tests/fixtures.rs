@@ -1,0 +1,72 @@
+//! The checked-in fixtures (`lawer fixtures` regenerates them): the runtime's f32 evaluation
+//! against the trainer's f64 golden vectors, and loop-in-simulation from many starts.
+
+use lawer_runtime::controller::{run_episode, DEFAULT_SUPPORT_THRESHOLD};
+use lawer_runtime::Policy;
+use lawer_shared::pendulum::Pendulum;
+use lawer_shared::Task;
+
+const PENDULUM: &[u8] = include_bytes!("../../fixtures/pendulum.lawer");
+const GOLDEN: &str = include_str!("../../fixtures/pendulum.golden.json");
+
+/// Tolerance of the f32 runtime against the f64 trainer: `1e-4` of the action range for the
+/// mean, `1e-4` relative (plus `1e-6` absolute) for the std and the kernel weight.
+const TOL: f64 = 1e-4;
+
+fn policy() -> Box<Policy<2, 1, 1024>> {
+    let mut p = Box::new(Policy::<2, 1, 1024>::empty());
+    p.load_into(PENDULUM).expect("fixture loads");
+    p
+}
+
+#[test]
+fn runtime_matches_the_golden_vectors() {
+    let g: serde_json::Value = serde_json::from_str(GOLDEN).unwrap();
+    let p = policy();
+    let states = g["states"].as_array().unwrap();
+    assert!(states.len() >= 50);
+    let range = 10.0;
+    let (mut worst_mean, mut worst_std, mut worst_w) = (0.0f64, 0.0f64, 0.0f64);
+    for (i, s) in states.iter().enumerate() {
+        let s = [s[0].as_f64().unwrap(), s[1].as_f64().unwrap()];
+        let out = p.evaluate(&[s[0] as f32, s[1] as f32]).unwrap();
+        let mean = g["mean"][i].as_f64().unwrap();
+        let std = g["std"][i].as_f64().unwrap();
+        let w = g["kernel_weight"][i].as_f64().unwrap();
+        worst_mean = worst_mean.max((out.mean[0] as f64 - mean).abs() / range);
+        worst_std = worst_std.max((out.std[0] as f64 - std).abs() / (std.abs() + 1e-2));
+        worst_w = worst_w.max((out.kernel_weight as f64 - w).abs() / (w.abs() + 1e-2));
+    }
+    assert!(
+        worst_mean < TOL,
+        "mean differs by {worst_mean} of the range"
+    );
+    assert!(worst_std < TOL, "std differs by {worst_std} relative");
+    assert!(worst_w < TOL, "kernel weight differs by {worst_w} relative");
+}
+
+#[test]
+fn runtime_reproduces_the_recorded_return() {
+    let g: serde_json::Value = serde_json::from_str(GOLDEN).unwrap();
+    let task = Pendulum::STANDARD;
+    let ep = run_episode(
+        &*policy(),
+        &task,
+        task.fixed_start(),
+        150,
+        DEFAULT_SUPPORT_THRESHOLD,
+    )
+    .unwrap();
+    let recorded = g["runtime_return"].as_f64().unwrap();
+    assert!(
+        (ep.total_return - recorded).abs() < 1e-6 * recorded.abs(),
+        "{} vs {recorded}",
+        ep.total_return
+    );
+    let full = g["full_return"].as_f64().unwrap();
+    assert!(
+        (ep.total_return - full).abs() <= 0.02 * full.abs(),
+        "compact {} vs full {full}",
+        ep.total_return
+    );
+}
