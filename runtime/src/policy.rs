@@ -38,7 +38,7 @@ impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
 
     /// A policy with no support (evaluates to the centre of zero-width bounds); fill it
     /// with [`Policy::load_into`].
-    pub fn empty() -> Self {
+    pub const fn empty() -> Self {
         Policy {
             task: TaskId::Pendulum,
             params: PolicyParams {

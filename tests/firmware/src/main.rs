@@ -27,6 +27,9 @@ const CAPACITY: usize = 256;
 /// The paint pattern of the unused stack.
 const PAINT: u32 = 0xDEAD_BEEF;
 
+/// The policy lives in .bss, loaded in place from the snapshot in flash.
+static mut POLICY: Policy<2, 1, CAPACITY> = Policy::empty();
+
 static SYSTICK_WRAPS: AtomicU32 = AtomicU32::new(0);
 
 #[exception]
@@ -104,21 +107,27 @@ fn main() -> ! {
     cp.SYST.clear_current();
     cp.SYST.enable_interrupt();
     cp.SYST.enable_counter();
+    // The counter starts at 0 and reloads on its first tick; wait for that reload, which is
+    // not a wrap.
+    while cortex_m::peripheral::SYST::get_current() == 0 {}
 
     // Calibration: ticks of 2,000,000 known instructions.
     let t0 = ticks();
     known_loop(1_000_000);
     let calib_ticks = (ticks() - t0).max(1);
     let instr_per_tick = 2_000_000.0 / calib_ticks as f64;
+    hprintln!(
+        "lawer-firmware: calibration {} ticks for 2,000,000 instructions",
+        calib_ticks
+    );
 
-    let policy = match Policy::<2, 1, CAPACITY>::load(SNAPSHOT) {
-        Ok(p) => p,
-        Err(e) => {
-            hprintln!("lawer-firmware: snapshot rejected: {}", e);
-            debug::exit(debug::EXIT_FAILURE);
-            loop {}
-        }
-    };
+    // SAFETY: `main` runs once and is the only place that touches POLICY.
+    let policy: &mut Policy<2, 1, CAPACITY> = unsafe { &mut *core::ptr::addr_of_mut!(POLICY) };
+    if let Err(e) = policy.load_into(SNAPSHOT) {
+        hprintln!("lawer-firmware: snapshot rejected: {}", e);
+        debug::exit(debug::EXIT_FAILURE);
+        loop {}
+    }
 
     let task = Pendulum::STANDARD;
     let mut state = task.fixed_start();
@@ -145,14 +154,23 @@ fn main() -> ! {
         let step = task.step(&state, &[out.mean[0] as f64]);
         total += step.reward;
         state = step.next;
-        at_goal_run = if task.at_goal(&state) { at_goal_run + 1 } else { 0 };
+        at_goal_run = if task.at_goal(&state) {
+            at_goal_run + 1
+        } else {
+            0
+        };
     }
 
     let expected = parse_return(HOST_RETURN).unwrap_or(f64::NAN);
     let rel = libm_abs(total - expected) / libm_abs(expected);
     let upright = at_goal_run >= 25;
     let instructions = eval_ticks as f64 * instr_per_tick / steps as f64;
-    hprintln!("lawer-firmware: return {:.6} (host {:.6}, relative difference {:.2e})", total, expected, rel);
+    hprintln!(
+        "lawer-firmware: return {:.6} (host {:.6}, relative difference {:.2e})",
+        total,
+        expected,
+        rel
+    );
     hprintln!("lawer-firmware: low-support steps {}, final state [{:.4}, {:.4}], upright for the last {} steps", low_support, state[0], state[1], at_goal_run);
     hprintln!(
         "lawer-firmware: support points {}, policy RAM {} bytes, stack high-water {} bytes",
@@ -169,7 +187,11 @@ fn main() -> ! {
         hprintln!("lawer-firmware: PASS");
         debug::exit(debug::EXIT_SUCCESS);
     } else {
-        hprintln!("lawer-firmware: FAIL (upright: {}, return within 1e-3: {})", upright, rel <= 1e-3);
+        hprintln!(
+            "lawer-firmware: FAIL (upright: {}, return within 1e-3: {})",
+            upright,
+            rel <= 1e-3
+        );
         debug::exit(debug::EXIT_FAILURE);
     }
     loop {}
