@@ -36,21 +36,22 @@ impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
         M
     }
 
-    /// A policy with no support (evaluates to the centre of zero-width bounds); fill it
-    /// with [`Policy::load_into`].
+    /// A policy with no support and all-zero parameters (so a `static` of it lives in
+    /// `.bss`, costing no flash); fill it with [`Policy::load_into`]. Until then it
+    /// evaluates to the centre of zero-width bounds.
     pub const fn empty() -> Self {
         Policy {
             task: TaskId::Pendulum,
             params: PolicyParams {
                 kernel: Kernel {
-                    scale: [1.0; S],
+                    scale: [0.0; S],
                     angle: [false; S],
                 },
-                ridge: 1.0,
+                ridge: 0.0,
                 action_low: [0.0; A],
                 action_high: [0.0; A],
-                sigma_init: [1.0; A],
-                alpha0: 1.0,
+                sigma_init: [0.0; A],
+                alpha0: 0.0,
             },
             support: Vec::new(),
         }

@@ -94,8 +94,64 @@ fn known_loop(n: u32) {
     }
 }
 
+/// Parses `[-]digits[.digits]` (what `lawer fixtures` writes) without pulling in core's
+/// general float parser, which would cost kilobytes of flash.
 fn parse_return(s: &str) -> Option<f64> {
-    s.trim().parse::<f64>().ok()
+    let s = s.trim();
+    let (neg, digits) = match s.strip_prefix('-') {
+        Some(rest) => (true, rest),
+        None => (false, s),
+    };
+    let (int, frac) = digits.split_once('.').unwrap_or((digits, ""));
+    if int.is_empty() || int.len() > 15 || frac.len() > 15 {
+        return None;
+    }
+    let mut x = 0.0f64;
+    for c in int.bytes() {
+        x = x * 10.0 + f64::from(c.checked_sub(b'0').filter(|d| *d < 10)?);
+    }
+    let mut scale = 0.1;
+    for c in frac.bytes() {
+        x += scale * f64::from(c.checked_sub(b'0').filter(|d| *d < 10)?);
+        scale *= 0.1;
+    }
+    Some(if neg { -x } else { x })
+}
+
+/// `x` with `decimals` digits after the point, formatted with integer arithmetic only (core's
+/// float formatting would cost kilobytes of flash).
+struct Fixed(f64, u32);
+
+impl core::fmt::Display for Fixed {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let Fixed(x, decimals) = *self;
+        if !x.is_finite() || x.abs() >= 1e15 {
+            return f.write_str("nan-or-huge");
+        }
+        let scale = 10u64.pow(decimals);
+        let scaled = (x.abs() * scale as f64 + 0.5) as u64;
+        let sign = if x < 0.0 && scaled != 0 { "-" } else { "" };
+        if decimals == 0 {
+            write!(f, "{sign}{scaled}")
+        } else {
+            write!(
+                f,
+                "{sign}{}.{:0width$}",
+                scaled / scale,
+                scaled % scale,
+                width = decimals as usize
+            )
+        }
+    }
+}
+
+/// A relative difference in parts per billion, as an integer.
+fn ppb(x: f64) -> u64 {
+    if x < 1e9 {
+        (x * 1e9 + 0.5) as u64
+    } else {
+        u64::MAX
+    }
 }
 
 #[entry]
@@ -125,8 +181,7 @@ fn main() -> ! {
     let policy: &mut Policy<2, 1, CAPACITY> = unsafe { &mut *core::ptr::addr_of_mut!(POLICY) };
     if let Err(e) = policy.load_into(SNAPSHOT) {
         hprintln!("lawer-firmware: snapshot rejected: {}", e);
-        debug::exit(debug::EXIT_FAILURE);
-        loop {}
+        exit(debug::EXIT_FAILURE)
     }
 
     let task = Pendulum::STANDARD;
@@ -143,8 +198,7 @@ fn main() -> ! {
             Ok(o) => o,
             Err(e) => {
                 hprintln!("lawer-firmware: evaluation failed: {}", e);
-                debug::exit(debug::EXIT_FAILURE);
-                loop {}
+                exit(debug::EXIT_FAILURE)
             }
         };
         eval_ticks += ticks() - t;
@@ -166,12 +220,18 @@ fn main() -> ! {
     let upright = at_goal_run >= 25;
     let instructions = eval_ticks as f64 * instr_per_tick / steps as f64;
     hprintln!(
-        "lawer-firmware: return {:.6} (host {:.6}, relative difference {:.2e})",
-        total,
-        expected,
-        rel
+        "lawer-firmware: return {} (host {}, relative difference {} ppb)",
+        Fixed(total, 6),
+        Fixed(expected, 6),
+        ppb(rel)
     );
-    hprintln!("lawer-firmware: low-support steps {}, final state [{:.4}, {:.4}], upright for the last {} steps", low_support, state[0], state[1], at_goal_run);
+    hprintln!(
+        "lawer-firmware: low-support steps {}, final state [{}, {}], upright for the last {} steps",
+        low_support,
+        Fixed(state[0], 4),
+        Fixed(state[1], 4),
+        at_goal_run
+    );
     hprintln!(
         "lawer-firmware: support points {}, policy RAM {} bytes, stack high-water {} bytes",
         policy.support_len(),
@@ -179,22 +239,29 @@ fn main() -> ! {
         stack_high_water()
     );
     hprintln!(
-        "lawer-firmware: instructions per policy evaluation {:.0} (SysTick under -icount shift=0, {:.2} instructions per tick; instructions, not cycles)",
-        instructions,
-        instr_per_tick
+        "lawer-firmware: instructions per policy evaluation {} (SysTick under -icount shift=0, {} instructions per tick; instructions, not cycles)",
+        Fixed(instructions, 0),
+        Fixed(instr_per_tick, 2)
     );
     if upright && rel <= 1e-3 {
         hprintln!("lawer-firmware: PASS");
-        debug::exit(debug::EXIT_SUCCESS);
+        exit(debug::EXIT_SUCCESS)
     } else {
         hprintln!(
             "lawer-firmware: FAIL (upright: {}, return within 1e-3: {})",
             upright,
             rel <= 1e-3
         );
-        debug::exit(debug::EXIT_FAILURE);
+        exit(debug::EXIT_FAILURE)
     }
-    loop {}
+}
+
+/// Ends the emulation with `code` (semihosting); waits for interrupts should it return.
+fn exit(code: debug::ExitStatus) -> ! {
+    debug::exit(code);
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
 
 fn libm_abs(x: f64) -> f64 {
@@ -208,6 +275,5 @@ fn libm_abs(x: f64) -> f64 {
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo) -> ! {
     hprintln!("lawer-firmware: panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {}
+    exit(debug::EXIT_FAILURE)
 }
