@@ -70,3 +70,25 @@ fn runtime_reproduces_the_recorded_return() {
         ep.total_return
     );
 }
+
+#[test]
+fn the_fixture_swings_up_from_twenty_starts_around_the_circle() {
+    let task = Pendulum::STANDARD;
+    let p = policy();
+    let mut upright = 0;
+    let mut failures = Vec::new();
+    for k in 0..20 {
+        let theta = -std::f64::consts::PI + 2.0 * std::f64::consts::PI * k as f64 / 20.0;
+        let ep = run_episode(&*p, &task, [theta, 0.0], 150, DEFAULT_SUPPORT_THRESHOLD).unwrap();
+        // Upright over the last 25 steps: |theta| < 0.1 at each of them.
+        if ep.steps_at_goal_at_end >= 25 {
+            upright += 1;
+        } else {
+            failures.push((theta, ep.final_state));
+        }
+    }
+    assert!(
+        upright >= 18,
+        "only {upright}/20 upright; failed: {failures:?}"
+    );
+}

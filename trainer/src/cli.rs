@@ -48,9 +48,10 @@ pub enum Command {
         /// Local forgetting: transitions kept per half-kernel-width state cell.
         #[arg(long, default_value_t = Forgetting::default().per_cell)]
         per_cell: usize,
-        /// Local forgetting: transitions kept in all.
-        #[arg(long, default_value_t = Forgetting::default().max_total)]
-        max_transitions: usize,
+        /// Local forgetting: transitions kept in all (default: 12000; puddle-2d 5000,
+        /// puddle-3d 3000).
+        #[arg(long)]
+        max_transitions: Option<usize>,
         /// Ridge of the V regression (eq. 14), relative to the local weight mass.
         #[arg(long, default_value_t = LawerConfig::default().ridge_v)]
         ridge_v: f64,
@@ -227,6 +228,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 }
             }
             let id = parse_task(&task)?;
+            let max_transitions = max_transitions.unwrap_or(Forgetting::for_task(id).max_total);
             if per_cell == 0 || max_transitions == 0 || max_transitions > HOST_CAPACITY {
                 return Err(CliError::input(format!(
                     "--per-cell must be positive and --max-transitions in 1..={HOST_CAPACITY}"

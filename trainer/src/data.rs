@@ -58,6 +58,24 @@ impl Default for Forgetting {
     }
 }
 
+impl Forgetting {
+    /// The default for a built-in task: the 4-D and 6-D puddle-worlds are small boxes
+    /// compared with their kernels (nearly every pair of states is within the cut-off), so
+    /// their totals are capped lower to bound the cost.
+    pub fn for_task(id: lawer_shared::TaskId) -> Self {
+        use lawer_shared::TaskId;
+        let max_total = match id {
+            TaskId::Puddle2d => 5_000,
+            TaskId::Puddle3d => 3_000,
+            _ => Forgetting::default().max_total,
+        };
+        Forgetting {
+            max_total,
+            ..Forgetting::default()
+        }
+    }
+}
+
 /// The history with its arrival counter.
 #[derive(Clone, Debug, Default)]
 pub struct Dataset<const S: usize, const A: usize> {
