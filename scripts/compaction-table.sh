@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Regenerates docs/compaction.md: the pendulum policy (seed 1, 20 collections) compacted to
+# 64 ... 1024 support points, with snapshot bytes and exploration-free returns.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p lawer-trainer
+L=target/release/lawer
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+$L train pendulum --seed 1 --cycles 20 --out "$dir" --json >"$dir/train.json"
+rows=""
+for m in 64 128 256 512 1024; do
+  $L compact "$dir/policy.lawer" --budget $m --out "$dir/m$m.lawer" --json >"$dir/c$m.json"
+  $L run "$dir/m$m.lawer" --task pendulum --json >"$dir/r$m.json"
+done
+$L run "$dir/policy.lawer" --task pendulum --json >"$dir/rfull.json"
+python3 - "$dir" > docs/compaction.md <<'PY'
+import json, sys, os
+d = sys.argv[1]
+full = json.load(open(f"{d}/rfull.json"))["return"]
+train = json.load(open(f"{d}/train.json"))
+print("# Compaction: support budget -> snapshot bytes -> return (pendulum)\n")
+print("`bash scripts/compaction-table.sh` regenerates this table: `lawer train pendulum --seed 1")
+print("--cycles 20`, then `lawer compact --budget M` of its snapshot, each flown by the f32 runtime")
+print("(`lawer run`, exploration-free, from the bottom). Compaction: k-means centres of the support")
+print("states (kernel-scaled, angles wrapped), each carrying its cluster's summed advantage weight")
+print("and mean residual, actions corrected until the compact mean matches the full policy's mean")
+print("at every centre (`trainer/src/compact.rs`).\n")
+print("| budget M | support points | snapshot bytes | return | vs full |")
+print("| ---: | ---: | ---: | ---: | ---: |")
+for m in [64, 128, 256, 512, 1024]:
+    c = json.load(open(f"{d}/c{m}.json")); r = json.load(open(f"{d}/r{m}.json"))["return"]
+    print(f"| {m} | {c['support_points']} | {c['bytes']} | {r:.2f} | {100*(r-full)/abs(full):+.2f}% |")
+print(f"| full | {train['support_points']} | {os.path.getsize(f'{d}/policy.lawer')} | {full:.2f} | 0 |")
+print(f"\nFull policy: collection {train['exported_cycle']} of 20 (`--export best`).")
+PY
+cat docs/compaction.md
