@@ -52,13 +52,13 @@ pub fn run(n: usize, iterations: usize, json: bool) -> Result<(), CliError> {
     };
 
     let t0 = Instant::now();
-    let sparse = SparseLawer::new::<1, 3>(config, &transitions, &queries, &sk, &ak);
+    let sparse = SparseLawer::new::<1, 3>(config, task.gamma(), &transitions, &queries, &sk, &ak);
     let build = t0.elapsed().as_secs_f64();
     let fast: FqiOutcome = fitted_q_iteration(&bellman, &sparse, &sparse, iterations, |_| {});
     let sparse_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let dense = DenseLawer::<2, 1, 3>::new(config, &transitions, &queries, sk, ak);
+    let dense = DenseLawer::<2, 1, 3>::new(config, task.gamma(), &transitions, &queries, sk, ak);
     let slow: FqiOutcome = fitted_q_iteration(&bellman, &dense, &dense, iterations, |_| {});
     let dense_s = t1.elapsed().as_secs_f64();
 

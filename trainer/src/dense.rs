@@ -6,7 +6,8 @@
 use crate::data::Transition;
 use crate::fqi::{QRegressor, VEstimate, VEstimator};
 use crate::lawer::{
-    awr_value, join, log_advantage_weight, q_smoother_row, relative_weights, LawerConfig, Queries,
+    awr_value, join, log_advantage_weight, pessimistic_value, q_smoother_row, relative_weights,
+    LawerConfig, Queries,
 };
 use lawer_shared::kernel::Kernel;
 use rayon::prelude::*;
@@ -18,12 +19,14 @@ pub struct DenseLawer<'a, const S: usize, const A: usize, const SA: usize> {
     queries: &'a Queries<S>,
     state_kernel: Kernel<f64, S>,
     action_kernel: Kernel<f64, A>,
+    fallback: f64,
 }
 
 impl<'a, const S: usize, const A: usize, const SA: usize> DenseLawer<'a, S, A, SA> {
     /// The dense regressors of `data`.
     pub fn new(
         config: LawerConfig,
+        gamma: f64,
         data: &'a [Transition<S, A>],
         queries: &'a Queries<S>,
         state_kernel: Kernel<f64, S>,
@@ -35,6 +38,7 @@ impl<'a, const S: usize, const A: usize, const SA: usize> DenseLawer<'a, S, A, S
             queries,
             state_kernel,
             action_kernel,
+            fallback: pessimistic_value(data, gamma),
         }
     }
 
@@ -99,12 +103,66 @@ impl<const S: usize, const A: usize, const SA: usize> VEstimator for DenseLawer<
             .par_iter()
             .map(|s| {
                 let nb = self.all_state_pairs(s).map(|(j, w, z)| (w, u[j], z, q[j]));
-                awr_value::<S>(self.config.ridge_v, nb).unwrap_or(f64::NAN)
+                awr_value::<S>(self.config.ridge_v, nb).unwrap_or(self.fallback)
             })
             .collect();
         VEstimate {
             v: v_new,
             log_weights,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::pendulum_data;
+    use crate::fqi::{fitted_q_iteration, Bellman};
+    use crate::lawer::SparseLawer;
+    use lawer_shared::pendulum::Pendulum;
+    use lawer_shared::Task;
+
+    /// With a negligible cut-off the sparse path computes the same V as the dense reference.
+    #[test]
+    fn sparse_path_equals_the_dense_reference() {
+        let task = Pendulum::STANDARD;
+        let data: Vec<_> = pendulum_data(900, 5).transitions().copied().collect();
+        let queries = Queries::of(&data);
+        let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+        let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false]);
+        let rewards: Vec<f64> = data.iter().map(|t| t.r).collect();
+        let terminal = vec![false; data.len()];
+        let bellman = Bellman {
+            rewards: &rewards,
+            next: &queries.next,
+            terminal: &terminal,
+            gamma: 0.99,
+        };
+        let config = LawerConfig {
+            cutoff: 1e-14,
+            ..LawerConfig::default()
+        };
+        let sparse = SparseLawer::new::<1, 3>(config, 0.99, &data, &queries, &sk, &ak);
+        let dense = DenseLawer::<2, 1, 3>::new(config, 0.99, &data, &queries, sk, ak);
+        let a = fitted_q_iteration(&bellman, &sparse, &sparse, 8, |_| {});
+        let b = fitted_q_iteration(&bellman, &dense, &dense, 8, |_| {});
+        let range = b.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(range > 1.0, "V must have moved away from 0");
+        for (x, y) in a.v.iter().zip(&b.v) {
+            assert!((x - y).abs() < 1e-6 * range, "{x} vs {y}");
+        }
+        for (x, y) in a.log_weights.iter().zip(&b.log_weights) {
+            assert!((x - y).abs() < 1e-6, "{x} vs {y}");
+        }
+        // The default cut-off changes V only a little.
+        let cut = SparseLawer::new::<1, 3>(LawerConfig::default(), 0.99, &data, &queries, &sk, &ak);
+        let c = fitted_q_iteration(&bellman, &cut, &cut, 8, |_| {});
+        let mean: f64 =
+            c.v.iter()
+                .zip(&b.v)
+                .map(|(x, y)| (x - y).abs())
+                .sum::<f64>()
+                / b.v.len() as f64;
+        assert!(mean < 1e-2 * range, "mean |dV| {mean} of range {range}");
     }
 }

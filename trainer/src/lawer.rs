@@ -133,6 +133,16 @@ pub fn q_smoother_row<const SA: usize>(
     }
 }
 
+/// The value given to a query with no neighbour within the cut-off: the discounted sum of
+/// the worst reward forever, `min_i r_i / (1 - gamma)` (pessimistic, so it never attracts
+/// the policy).
+pub fn pessimistic_value<const S: usize, const A: usize>(
+    data: &[Transition<S, A>],
+    gamma: f64,
+) -> f64 {
+    data.iter().map(|t| t.r).fold(0.0f64, f64::min) / (1.0 - gamma)
+}
+
 /// The query states of an FQI run: the data states, then each next state that is not
 /// (bit for bit) a data state; `next[i]` is the query index of `s'_i`.
 #[derive(Clone, Debug, PartialEq)]
@@ -183,6 +193,7 @@ impl<const S: usize> SparseLawer<S> {
     /// Builds the neighbour lists of every query and the sparse hat matrix of eq. 13.
     pub fn new<const A: usize, const SA: usize>(
         config: LawerConfig,
+        gamma: f64,
         data: &[Transition<S, A>],
         queries: &Queries<S>,
         state_kernel: &Kernel<f64, S>,
@@ -210,7 +221,7 @@ impl<const S: usize> SparseLawer<S> {
             hat.extend_from_slice(&r);
             hat_offsets.push(hat.len());
         }
-        let fallback = data.iter().map(|t| t.r).fold(0.0f64, f64::min) / (1.0 - 0.99);
+        let fallback = pessimistic_value(data, gamma);
         SparseLawer {
             config,
             n: data.len(),

@@ -93,7 +93,7 @@ pub fn fit_policy<T: Task<S, A>, const S: usize, const A: usize, const SA: usize
     let queries = Queries::of(&transitions);
     let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
     let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
-    let lawer = SparseLawer::new::<A, SA>(*config, &transitions, &queries, &sk, &ak);
+    let lawer = SparseLawer::new::<A, SA>(*config, task.gamma(), &transitions, &queries, &sk, &ak);
     let rewards: Vec<f64> = transitions.iter().map(|t| t.r).collect();
     let terminal: Vec<bool> = transitions.iter().map(|t| t.terminal).collect();
     let bellman = Bellman {
