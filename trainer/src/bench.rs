@@ -100,6 +100,11 @@ pub fn run(n: usize, iterations: usize, json: bool) -> Result<(), CliError> {
         "v_p99_abs_diff": p99,
         "threads": rayon::current_num_threads(),
     });
+    // Agreement criterion: 99 % of the V estimates within 1 % of V's range (the cut-off drops
+    // weights below 1e-3, which moves a few estimates at the edge of the data a little more).
+    let agree = p99 <= 0.01 * range;
+    let mut report = report;
+    report["agree"] = json!(agree);
     if json {
         println!("{report}");
     } else {
@@ -122,6 +127,14 @@ pub fn run(n: usize, iterations: usize, json: bool) -> Result<(), CliError> {
             "V agreement: max |dV| {max_diff:.3e} ({:.3e} of the V range {range:.1}), 99th percentile {p99:.3e}, mean |dV| {mean_diff:.3e}",
             max_diff / range
         );
+        println!(
+            "agreement (99th percentile |dV| <= 1% of the V range): {}",
+            if agree { "yes" } else { "NO" }
+        );
     }
-    Ok(())
+    if agree {
+        Ok(())
+    } else {
+        Err(CliError::other("sparse and dense V estimates disagree"))
+    }
 }

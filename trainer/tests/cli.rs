@@ -187,3 +187,47 @@ fn a_failed_train_leaves_existing_files_alone() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bench_checks_agreement_and_reports_the_ratio() {
+    let b = json(&lawer(&[
+        "bench",
+        "--transitions",
+        "600",
+        "--iterations",
+        "2",
+        "--json",
+    ]));
+    assert_eq!(b["agree"], true, "{b}");
+    assert!(b["speed_ratio"].as_f64().unwrap() > 0.0);
+    assert_eq!(b["transitions"], 600);
+}
+
+#[test]
+fn compact_shrinks_a_snapshot_within_its_budget() {
+    let dir = tmpdir("compact");
+    train_small(&dir);
+    let snap = dir.join("policy.lawer");
+    let out = dir.join("small.lawer");
+    let c = json(&lawer(&[
+        "compact",
+        snap.to_str().unwrap(),
+        "--budget",
+        "64",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(c["support_points"], 64);
+    let info = json(&lawer(&["inspect", out.to_str().unwrap(), "--json"]));
+    assert_eq!(info["support_points"], 64);
+    assert_eq!(
+        info["bytes"].as_u64().unwrap(),
+        std::fs::metadata(&out).unwrap().len()
+    );
+    assert_bad_input(
+        &lawer(&["compact", snap.to_str().unwrap(), "--budget", "0"]),
+        "budget",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
