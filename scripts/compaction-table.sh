@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates docs/compaction.md: the pendulum policy (seed 1, 20 collections) compacted to
+# Regenerates docs/compaction.md: the pendulum policy (seed 5, 20 collections; the fixture's) compacted to
 # 64 ... 1024 support points, with snapshot bytes and exploration-free returns.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -7,7 +7,7 @@ cargo build --release -q -p lawer-trainer
 L=target/release/lawer
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
-$L train pendulum --seed 1 --cycles 20 --out "$dir" --json >"$dir/train.json"
+$L train pendulum --seed 5 --cycles 20 --out "$dir" --json >"$dir/train.json"
 rows=""
 for m in 64 128 256 512 1024; do
   $L compact "$dir/policy.lawer" --budget $m --out "$dir/m$m.lawer" --json >"$dir/c$m.json"
@@ -20,7 +20,7 @@ d = sys.argv[1]
 full = json.load(open(f"{d}/rfull.json"))["return"]
 train = json.load(open(f"{d}/train.json"))
 print("# Compaction: support budget -> snapshot bytes -> return (pendulum)\n")
-print("`bash scripts/compaction-table.sh` regenerates this table: `lawer train pendulum --seed 1")
+print("`bash scripts/compaction-table.sh` regenerates this table: `lawer train pendulum --seed 5")
 print("--cycles 20`, then `lawer compact --budget M` of its snapshot, each flown by the f32 runtime")
 print("(`lawer run`, exploration-free, from the bottom). Compaction: k-means centres of the support")
 print("states (kernel-scaled, angles wrapped), each carrying its cluster's summed advantage weight")

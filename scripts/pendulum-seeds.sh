@@ -8,6 +8,7 @@ cargo build --release -q -p lawer-trainer
 L=target/release/lawer
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
+keep=${KEEP_DIR:-}
 for s in 1 2 3 4 5; do
   $L train pendulum --seed $s --cycles 20 --out "$dir/s$s" --json >"$dir/t$s.json"
   $L run "$dir/s$s/policy.lawer" --task pendulum --json >"$dir/r$s.json"
@@ -22,10 +23,11 @@ for s in range(1, 6):
 print("# Pendulum swing-up: LAWER, 20 collections, seeds 1-5\n")
 print("`bash scripts/pendulum-seeds.sh` regenerates this page (`lawer train pendulum --seed S")
 print("--cycles 20`, defaults: tau = 4, L = 150, export best). Optimum (grid DP, design.md): about -169.5.\n")
-print("| seed | exported return (trainer f64) | runtime f32 (`lawer run`) | exported collection | last collection's return | train seconds | snapshot bytes |")
-print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+print("| seed | exported return (trainer f64) | runtime f32 (`lawer run`) | final (theta, omega) | exported collection | last collection's return | train seconds | snapshot bytes |")
+print("| ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |")
 for s, t, r in rows:
-    print(f"| {s} | {t['final_return']:.2f} | {r['return']:.2f} | {t['exported_cycle']} | {t['last_cycle_return']:.2f} | {t['train_seconds']:.1f} | {t['snapshot_bytes']} |")
+    fs = r['final_state']
+    print(f"| {s} | {t['final_return']:.2f} | {r['return']:.2f} | ({fs[0]:.3f}, {fs[1]:.3f}) | {t['exported_cycle']} | {t['last_cycle_return']:.2f} | {t['train_seconds']:.1f} | {t['snapshot_bytes']} |")
 ex = [t['final_return'] for _, t, _ in rows]; la = [t['last_cycle_return'] for _, t, _ in rows]
 print(f"\nExported: median {statistics.median(ex):.2f}, worst {min(ex):.2f}. Last collection: median {statistics.median(la):.2f}, worst {min(la):.2f}.\n")
 print("Return after every collection:\n")
@@ -35,4 +37,5 @@ for s, t, _ in rows:
     print(f"| {s} | " + " | ".join(f"{c['return']:.0f}" for c in t['cycles']) + " |")
 print("\nTransitions kept after forgetting, collection 20: " + ", ".join(str(t['cycles'][-1]['transitions']) for _, t, _ in rows) + ".")
 PY
+[ -n "$keep" ] && cp -r "$dir" "$keep"
 cat docs/pendulum.md

@@ -87,6 +87,7 @@ fn the_fixture_swings_up_from_twenty_starts_around_the_circle() {
             failures.push((theta, ep.final_state));
         }
     }
+    eprintln!("{upright}/20 starts end upright");
     assert!(
         upright >= 18,
         "only {upright}/20 upright; failed: {failures:?}"

@@ -7,19 +7,23 @@
 //! 2. Each centre gets the log of its cluster's summed advantage weight
 //!    (`ln sum_j u_j`, so its pull on eq. 15 and on the `alpha_0` blend of the variance is
 //!    the cluster's), and the cluster's `u`-weighted mean squared residual.
-//! 3. Its action starts at the full policy's mean `mu(c_k)` and is corrected a few times by
-//!    `a_k += mu_full(c_k) - mu_compact(c_k)`, so that the compact policy's mean matches the
-//!    full one at every centre (the local linear regression is a smoother, not an
-//!    interpolator; the correction undoes its shrinkage).
+//! 3. The centres' actions are chosen by least squares so that the compact policy's mean
+//!    matches the full policy's mean at every original support state: with the weights
+//!    fixed, eq. 15's mean is linear in the support actions, `mu_c(s_j) = sum_k h_k(s_j) a_k`
+//!    (the smoother row of [`lawer_shared::ridge::LocalRidge`]), so
+//!    `min_a sum_j |H a - mu_full(s_j)|^2` is a small `M x M` system. Matching at the
+//!    centres alone (an interpolation) left steady-state offsets near the goal, where the
+//!    closed loop spends its time.
 
 use crate::policy::LawerPolicy;
 use lawer_shared::policy::SupportPoint;
+use lawer_shared::ridge::LocalRidge;
 use rayon::prelude::*;
 
 /// Lloyd iterations of the k-means step.
 const LLOYD_ITERATIONS: usize = 12;
-/// Mean-matching corrections of the actions.
-const CORRECTIONS: usize = 8;
+/// Relative ridge of the least-squares fit of the centre actions.
+const FIT_RIDGE: f64 = 1e-8;
 
 fn log_sum_exp(xs: impl Iterator<Item = f64> + Clone) -> f64 {
     let max = xs.clone().fold(f64::NEG_INFINITY, f64::max);
@@ -139,24 +143,129 @@ pub fn compact<const S: usize, const A: usize>(
         })
         .collect();
 
-    let targets: Vec<[f64; A]> = support.iter().map(|p| p.action).collect();
     let mut small = LawerPolicy {
         params: policy.params,
         support,
         task: policy.task,
     };
-    for _ in 0..CORRECTIONS {
-        let now: Vec<[f64; A]> = small
-            .support
-            .par_iter()
-            .map(|p| small.mean(&p.state))
-            .collect();
-        let (lo, hi) = (policy.params.action_low, policy.params.action_high);
-        for ((p, t), m) in small.support.iter_mut().zip(&targets).zip(&now) {
+    fit_actions(policy, &mut small);
+    small
+}
+
+/// The smoother row of the compact policy's mean at `s`: `mu_c(s) = sum_k row[k] a_k`
+/// (before clipping), computed like eq. 15 relative to the largest log weight.
+fn smoother_row<const S: usize, const A: usize>(
+    small: &LawerPolicy<S, A>,
+    s: &[f64; S],
+) -> Vec<f64> {
+    let kernel = &small.params.kernel;
+    let zs: Vec<[f64; S]> = small
+        .support
+        .iter()
+        .map(|p| kernel.scaled_difference(&p.state, s))
+        .collect();
+    let es: Vec<f64> = small
+        .support
+        .iter()
+        .zip(&zs)
+        .map(|(p, z)| p.log_weight - kernel.distance2(z))
+        .collect();
+    let max = es.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut reg = LocalRidge::<f64, S, 0>::new();
+    for (e, z) in es.iter().zip(&zs) {
+        reg.push((e - max).exp(), z, &[]);
+    }
+    match reg.smoother(small.params.ridge) {
+        Some(sm) => es
+            .iter()
+            .zip(&zs)
+            .map(|(e, z)| sm.coefficient((e - max).exp(), z))
+            .collect(),
+        None => vec![0.0; small.support.len()],
+    }
+}
+
+/// Least-squares actions of the compact support (see the module docs), clipped to the bounds.
+fn fit_actions<const S: usize, const A: usize>(
+    full: &LawerPolicy<S, A>,
+    small: &mut LawerPolicy<S, A>,
+) {
+    let m = small.support.len();
+    let rows: Vec<(Vec<f64>, [f64; A])> = full
+        .support
+        .par_iter()
+        .map(|p| (smoother_row(small, &p.state), full.mean(&p.state)))
+        .collect();
+    let mut gram = vec![0.0; m * m];
+    let mut rhs = vec![[0.0; A]; m];
+    for (h, target) in &rows {
+        for a in 0..m {
+            if h[a] == 0.0 {
+                continue;
+            }
+            for b in 0..m {
+                gram[a * m + b] += h[a] * h[b];
+            }
             for k in 0..A {
-                p.action[k] = (p.action[k] + t[k] - m[k]).clamp(lo[k], hi[k]);
+                rhs[a][k] += h[a] * target[k];
             }
         }
     }
-    small
+    let scale = (0..m).map(|i| gram[i * m + i]).sum::<f64>() / m as f64;
+    for i in 0..m {
+        gram[i * m + i] += FIT_RIDGE * scale.max(f64::MIN_POSITIVE);
+    }
+    if let Some(sol) = cholesky_solve(gram, m, rhs) {
+        let (lo, hi) = (full.params.action_low, full.params.action_high);
+        for (p, a) in small.support.iter_mut().zip(sol) {
+            for k in 0..A {
+                p.action[k] = a[k].clamp(lo[k], hi[k]);
+            }
+        }
+    }
+}
+
+/// Solves `G x = b` for a symmetric positive definite `m x m` matrix `G` (row-major), one
+/// column of `b` per action component; `None` if `G` is not positive definite.
+fn cholesky_solve<const A: usize>(
+    mut g: Vec<f64>,
+    m: usize,
+    mut b: Vec<[f64; A]>,
+) -> Option<Vec<[f64; A]>> {
+    // In place: the lower triangle becomes L with G = L L^T.
+    for j in 0..m {
+        let mut d = g[j * m + j];
+        for k in 0..j {
+            d -= g[j * m + k] * g[j * m + k];
+        }
+        if d <= 0.0 || !d.is_finite() {
+            return None;
+        }
+        let d = d.sqrt();
+        g[j * m + j] = d;
+        for i in j + 1..m {
+            let mut v = g[i * m + j];
+            for k in 0..j {
+                v -= g[i * m + k] * g[j * m + k];
+            }
+            g[i * m + j] = v / d;
+        }
+    }
+    for c in 0..A {
+        for i in 0..m {
+            let mut v = b[i][c];
+            for k in 0..i {
+                v -= g[i * m + k] * b[k][c];
+            }
+            b[i][c] = v / g[i * m + i];
+        }
+        for i in (0..m).rev() {
+            let mut v = b[i][c];
+            for k in i + 1..m {
+                v -= g[k * m + i] * b[k][c];
+            }
+            b[i][c] = v / g[i * m + i];
+        }
+    }
+    Some(b)
 }

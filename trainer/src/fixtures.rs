@@ -16,7 +16,7 @@ use serde_json::json;
 use std::path::Path;
 
 /// Seed, collections and support budget of the pendulum fixture.
-pub const PENDULUM_FIXTURE: (u64, usize, usize) = (1, 20, 256);
+pub const PENDULUM_FIXTURE: (u64, usize, usize) = (5, 20, 512);
 
 /// Golden states: the exploration-free trajectory from the bottom plus random states.
 fn golden_states(policy: &LawerPolicy<2, 1>, task: &Pendulum) -> Vec<[f64; 2]> {

@@ -23,7 +23,7 @@ static SNAPSHOT: &[u8] = include_bytes!("../../../fixtures/pendulum.lawer");
 /// The return the host runtime gets on it (written by `lawer fixtures`).
 static HOST_RETURN: &str = include_str!("../../../fixtures/pendulum.return.txt");
 /// Support capacity of the firmware's policy.
-const CAPACITY: usize = 256;
+const CAPACITY: usize = 512;
 /// The paint pattern of the unused stack.
 const PAINT: u32 = 0xDEAD_BEEF;
 
