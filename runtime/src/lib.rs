@@ -1,4 +1,5 @@
-//! `lawer-runtime`: what runs on the controller. `no_std`, no allocation, no `unsafe`.
+//! `lawer-runtime`: what runs on the controller. `no_std`, no allocation, safe Rust only
+//! (`forbid(unsafe_code)`).
 //!
 //! - [`Policy`] loads a snapshot into fixed-capacity storage (`S` state dims, `A` action dims
 //!   and at most `M` support points, all const generics), validating every byte first, and
@@ -13,7 +14,7 @@
 //! assert!(matches!(err, lawer_runtime::SnapshotError::Truncated { .. }));
 //! ```
 #![no_std]
-#![deny(unsafe_code)]
+#![forbid(unsafe_code)]
 // Index loops read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]

@@ -10,7 +10,7 @@
 //!   implementation that both the trainer (f64) and the runtime (f32) run.
 //! - [`snapshot`]: the byte format of an exported policy (framing, schema, CRC).
 #![no_std]
-#![deny(unsafe_code)]
+#![forbid(unsafe_code)]
 // Index loops read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
