@@ -8,6 +8,7 @@
 //! - [`compact`]: a policy with a support budget for microcontrollers;
 //! - [`data`]: the history, data collection and local forgetting (section 4.1);
 //! - [`train`]: the online loop of collections and FQI runs;
+//! - [`transitions_file`]: batch data files (`lawer fit`, `lawer train --save-data`);
 //! - [`neighbours`]: fixed-radius neighbour search for the kernels;
 //! - [`cli`]: the `lawer` command line.
 #![deny(unsafe_code)]
@@ -27,3 +28,4 @@ pub mod neighbours;
 pub mod policy;
 pub mod tasks;
 pub mod train;
+pub mod transitions_file;

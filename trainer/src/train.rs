@@ -62,6 +62,8 @@ pub struct TrainOutcome<const S: usize, const A: usize> {
     pub exported_cycle: usize,
     /// Its exploration-free return.
     pub exported_return: f64,
+    /// The history that policy was fitted on (refitting it reproduces the policy).
+    pub exported_data: Dataset<S, A>,
     /// The learning curve.
     pub cycles: Vec<CycleReport>,
     /// The history at the end.
@@ -123,7 +125,7 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     let mut policy = LawerPolicy::initial(task, config.lawer.ridge_policy);
     let mut data = Dataset::new();
     let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
-    let mut kept: Option<(LawerPolicy<S, A>, usize, f64)> = None;
+    let mut kept: Option<(LawerPolicy<S, A>, usize, f64, Dataset<S, A>)> = None;
     for cycle in 1..=config.cycles {
         let t0 = Instant::now();
         data.extend(collect(task, &policy, config.seed, cycle));
@@ -138,18 +140,20 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         progress(&report);
         let better = match (&kept, config.export) {
             (None, _) | (_, Export::Last) => true,
-            (Some((_, _, best)), Export::Best) => report.return_ >= *best,
+            (Some((_, _, best, _)), Export::Best) => report.return_ >= *best,
         };
         if better {
-            kept = Some((policy.clone(), cycle, report.return_));
+            kept = Some((policy.clone(), cycle, report.return_, data.clone()));
         }
         cycles.push(report);
     }
-    let (policy, exported_cycle, exported_return) = kept.unwrap_or((policy, 0, f64::NEG_INFINITY));
+    let (policy, exported_cycle, exported_return, exported_data) =
+        kept.unwrap_or((policy, 0, f64::NEG_INFINITY, Dataset::new()));
     TrainOutcome {
         policy,
         exported_cycle,
         exported_return,
+        exported_data,
         cycles,
         data,
         seconds: start.elapsed().as_secs_f64(),

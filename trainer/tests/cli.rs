@@ -231,3 +231,77 @@ fn compact_shrinks_a_snapshot_within_its_budget() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
+    let dir = tmpdir("fit");
+    let d = dir.to_str().unwrap();
+    let csv = dir.join("data.csv");
+    let report = json(&lawer(&[
+        "train",
+        "pendulum",
+        "--seed",
+        "3",
+        "--cycles",
+        "3",
+        "--iterations",
+        "40",
+        "--out",
+        d,
+        "--save-data",
+        csv.to_str().unwrap(),
+        "--json",
+    ]));
+    let fitted = dir.join("fit");
+    let fit = json(&lawer(&[
+        "fit",
+        "--data",
+        csv.to_str().unwrap(),
+        "--task",
+        "pendulum",
+        "--iterations",
+        "40",
+        "--out",
+        fitted.to_str().unwrap(),
+        "--json",
+    ]));
+    let (a, b) = (
+        fit["return"].as_f64().unwrap(),
+        report["final_return"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 0.02 * b.abs(), "refit {a} vs trained {b}");
+    assert_eq!(
+        std::fs::read(fitted.join("policy.lawer")).unwrap(),
+        std::fs::read(dir.join("policy.lawer")).unwrap(),
+        "refitting the exported policy's data reproduces its snapshot"
+    );
+
+    let bad = dir.join("bad.csv");
+    let h = "s0,s1,a0,r,n0,n1,terminal\n";
+    for (text, needle) in [
+        (format!("{h}1,2,3\n"), "line 2: 3 columns"),
+        (format!("{h}1,2,x,4,5,6,0\n"), "line 2, column 3"),
+        (format!("{h}1,2,inf,4,5,6,0\n"), "not finite"),
+        (format!("{h}1,2,9,4,5,6,0\n"), "outside the bounds"),
+        (String::new(), "no transitions"),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        assert_bad_input(
+            &lawer(&[
+                "fit",
+                "--data",
+                bad.to_str().unwrap(),
+                "--task",
+                "pendulum",
+                "--out",
+                d,
+            ]),
+            needle,
+        );
+    }
+    assert_bad_input(
+        &lawer(&["fit", "--data", "/nonexistent.csv", "--task", "pendulum"]),
+        "cannot read",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,9 +1,11 @@
 //! The `lawer` command line (design.md, command-line contract): arguments, errors and
 //! dispatch here; the work of each subcommand in [`train_cmd`] and [`snapshot_cmd`].
 
+mod fit_cmd;
 mod snapshot_cmd;
 mod train_cmd;
 
+use fit_cmd::FitJob;
 use snapshot_cmd::{CompactJob, InspectJob, RunJob};
 use train_cmd::TrainJob;
 
@@ -70,6 +72,9 @@ pub enum Command {
         /// Export at most this many support points (see `lawer compact`).
         #[arg(long)]
         budget: Option<usize>,
+        /// Also write the transitions the exported policy was fitted on (CSV, for `lawer fit`).
+        #[arg(long)]
+        save_data: Option<PathBuf>,
         /// Output folder (default: out/TASK-seedN).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -109,6 +114,27 @@ pub enum Command {
         /// Steps (default: the task's episode length).
         #[arg(long)]
         steps: Option<usize>,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit LAWER to a file of logged transitions (no data collection) and export a snapshot.
+    Fit {
+        /// CSV or whitespace-separated transitions with a header: s.., a.., r, s'.., terminal.
+        #[arg(long)]
+        data: PathBuf,
+        /// The task whose dims, bounds, kernels and L apply (and whose plant evaluates the result).
+        #[arg(long)]
+        task: String,
+        /// FQI iterations (default: the task's L).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Greediness tau of the soft-max policy.
+        #[arg(long, default_value_t = LawerConfig::default().tau)]
+        tau: f64,
+        /// Output folder (default: out/fit-TASK).
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Print one JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -215,6 +241,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             ridge_policy,
             export,
             budget,
+            save_data,
             out,
             json,
         } => {
@@ -274,6 +301,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 TrainJob {
                     config,
                     budget,
+                    save_data,
                     out,
                     json,
                 },
@@ -331,6 +359,43 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 CompactJob {
                     bytes,
                     budget,
+                    out,
+                    json,
+                },
+            )
+        }
+        Command::Fit {
+            data,
+            task,
+            iterations,
+            tau,
+            out,
+            json,
+        } => {
+            let id = parse_task(&task)?;
+            if !(tau.is_finite() && tau > 0.0) {
+                return Err(CliError::input(format!(
+                    "--tau must be positive, got {tau}"
+                )));
+            }
+            if iterations == Some(0) {
+                return Err(CliError::input("--iterations must be at least 1"));
+            }
+            let file = std::fs::File::open(&data)
+                .map_err(|e| CliError::input(format!("cannot read {}: {e}", data.display())))?;
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/fit-{}", id.name())));
+            std::fs::create_dir_all(&out)
+                .map_err(|e| CliError::input(format!("cannot create {}: {e}", out.display())))?;
+            dispatch(
+                id,
+                FitJob {
+                    file,
+                    path: data,
+                    config: LawerConfig {
+                        tau,
+                        ..LawerConfig::default()
+                    },
+                    iterations,
                     out,
                     json,
                 },

@@ -13,6 +13,7 @@ use std::path::PathBuf;
 pub(super) struct TrainJob {
     pub(super) config: TrainConfig,
     pub(super) budget: Option<usize>,
+    pub(super) save_data: Option<PathBuf>,
     pub(super) out: PathBuf,
     pub(super) json: bool,
 }
@@ -46,6 +47,13 @@ impl TaskJob for TrainJob {
         };
         let final_return = evaluate(task, &exported);
         let bytes = exported.to_snapshot();
+        if let Some(path) = &self.save_data {
+            let data: Vec<_> = outcome.exported_data.transitions().copied().collect();
+            let mut buf = Vec::new();
+            crate::transitions_file::write(&mut buf, &data)
+                .map_err(|e| CliError::other(e.to_string()))?;
+            write_atomic(path, &buf)?;
+        }
         let policy_path = self.out.join("policy.lawer");
         write_atomic(&policy_path, &bytes)?;
         // The main job: the exported snapshot, loaded and flown by the f32 runtime.
