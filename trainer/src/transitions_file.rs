@@ -151,16 +151,17 @@ pub fn read<const S: usize, const A: usize>(
                 });
             }
         }
-        t.terminal = match v[width - 1] {
-            x if x == 0.0 => false,
-            x if x == 1.0 => true,
-            x => {
-                return Err(FileError {
-                    line: n,
-                    column: width,
-                    message: format!("terminal must be 0 or 1, got {x}"),
-                })
-            }
+        let term = v[width - 1];
+        t.terminal = if term == 0.0 {
+            false
+        } else if term == 1.0 {
+            true
+        } else {
+            return Err(FileError {
+                line: n,
+                column: width,
+                message: format!("terminal must be 0 or 1, got {term}"),
+            });
         };
         out.push(t);
     }
