@@ -276,6 +276,18 @@ fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
         "refitting the exported policy's data reproduces its snapshot"
     );
 
+    let check = json(&lawer(&[
+        "fit",
+        "--data",
+        csv.to_str().unwrap(),
+        "--task",
+        "pendulum",
+        "--check",
+        "--json",
+    ]));
+    assert_eq!(check["valid"], true);
+    assert!(check["transitions"].as_u64().unwrap() > 1000);
+
     let bad = dir.join("bad.csv");
     let h = "s0,s1,a0,r,n0,n1,terminal\n";
     for (text, needle) in [

@@ -17,6 +17,7 @@ pub(super) struct FitJob {
     pub(super) config: LawerConfig,
     pub(super) iterations: Option<usize>,
     pub(super) out: PathBuf,
+    pub(super) check: bool,
     pub(super) json: bool,
 }
 
@@ -32,6 +33,16 @@ impl TaskJob for FitJob {
             transitions_file::read::<S, A>(reader, &task.action_low(), &task.action_high())
                 .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())))?;
         let n = transitions.len();
+        if self.check {
+            let summary =
+                json!({"data": self.path.display().to_string(), "transitions": n, "valid": true});
+            if self.json {
+                println!("{summary}");
+            } else {
+                println!("{}: {n} valid transitions", self.path.display());
+            }
+            return Ok(());
+        }
         let data = Dataset::from_transitions(transitions);
         let iterations = self.iterations.unwrap_or(task.fqi_iterations());
         let policy = fit_policy::<T, S, A, SA>(task, &data, &self.config, iterations);

@@ -135,6 +135,9 @@ pub enum Command {
         /// Output folder (default: out/fit-TASK).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Only read and validate the file; fit nothing.
+        #[arg(long)]
+        check: bool,
         /// Print one JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -370,6 +373,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             iterations,
             tau,
             out,
+            check,
             json,
         } => {
             let id = parse_task(&task)?;
@@ -397,6 +401,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     },
                     iterations,
                     out,
+                    check,
                     json,
                 },
             )
