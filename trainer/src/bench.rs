@@ -4,7 +4,7 @@
 use crate::cli::CliError;
 use crate::data::{collect, Dataset};
 use crate::dense::DenseLawer;
-use crate::fqi::{fitted_q_iteration, Bellman, FqiOutcome};
+use crate::fqi::{fitted_q_iteration, FqiOutcome, Rewards};
 use crate::lawer::{LawerConfig, Queries, SparseLawer};
 use crate::policy::LawerPolicy;
 use lawer_shared::kernel::Kernel;
@@ -42,14 +42,8 @@ pub fn run(n: usize, iterations: usize, json: bool) -> Result<(), CliError> {
     let config = LawerConfig::default();
     let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
     let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false]);
-    let rewards: Vec<f64> = transitions.iter().map(|t| t.r).collect();
-    let terminal = vec![false; transitions.len()];
-    let bellman = Bellman {
-        rewards: &rewards,
-        next: &queries.next,
-        terminal: &terminal,
-        gamma: task.gamma(),
-    };
+    let rewards = Rewards::of(&transitions);
+    let bellman = rewards.bellman(&queries.next, task.gamma());
 
     let t0 = Instant::now();
     let sparse = SparseLawer::new::<1, 3>(config, task.gamma(), &transitions, &queries, &sk, &ak);

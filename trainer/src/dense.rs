@@ -117,7 +117,7 @@ impl<const S: usize, const A: usize, const SA: usize> VEstimator for DenseLawer<
 mod tests {
     use super::*;
     use crate::bench::pendulum_data;
-    use crate::fqi::{fitted_q_iteration, Bellman};
+    use crate::fqi::{fitted_q_iteration, Rewards};
     use crate::lawer::SparseLawer;
     use lawer_shared::pendulum::Pendulum;
     use lawer_shared::Task;
@@ -130,14 +130,8 @@ mod tests {
         let queries = Queries::of(&data);
         let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
         let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false]);
-        let rewards: Vec<f64> = data.iter().map(|t| t.r).collect();
-        let terminal = vec![false; data.len()];
-        let bellman = Bellman {
-            rewards: &rewards,
-            next: &queries.next,
-            terminal: &terminal,
-            gamma: 0.99,
-        };
+        let rewards = Rewards::of(&data);
+        let bellman = rewards.bellman(&queries.next, 0.99);
         let config = LawerConfig {
             cutoff: 1e-14,
             ..LawerConfig::default()

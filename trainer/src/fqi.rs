@@ -13,6 +13,8 @@
 //! V lives on a fixed list of query states: the `N` data states first, then the next states
 //! that are not data states; `next[i]` says which query is `s'_i`.
 
+use crate::data::Transition;
+
 /// Eq. 2: fits Q to the targets and returns it at the data's own `(s_i, a_i)`.
 pub trait QRegressor {
     /// `Q_{k+1}(s_i, a_i)` for every data point, from the targets `Q~_{k+1}(i)`.
@@ -35,6 +37,35 @@ pub trait VEstimator {
     fn estimate(&self, q: &[f64], v: &[f64]) -> VEstimate;
     /// Number of query states.
     fn queries(&self) -> usize;
+}
+
+/// The owned half of [`Bellman`]: rewards and terminal flags of a history.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rewards {
+    /// `r_i`.
+    pub rewards: Vec<f64>,
+    /// Whether `s'_i` is terminal.
+    pub terminal: Vec<bool>,
+}
+
+impl Rewards {
+    /// The rewards and terminal flags of `data`.
+    pub fn of<const S: usize, const A: usize>(data: &[Transition<S, A>]) -> Self {
+        Rewards {
+            rewards: data.iter().map(|t| t.r).collect(),
+            terminal: data.iter().map(|t| t.terminal).collect(),
+        }
+    }
+
+    /// The Bellman targets over these rewards, with next-state query indices `next`.
+    pub fn bellman<'a>(&'a self, next: &'a [usize], gamma: f64) -> Bellman<'a> {
+        Bellman {
+            rewards: &self.rewards,
+            next,
+            terminal: &self.terminal,
+            gamma,
+        }
+    }
 }
 
 /// The Bellman targets' ingredients.

@@ -3,7 +3,7 @@
 //! evaluate it exploration-free from the fixed start; repeat.
 
 use crate::data::{collect, episode, Dataset, Forgetting};
-use crate::fqi::{fitted_q_iteration, Bellman};
+use crate::fqi::{fitted_q_iteration, Rewards};
 use crate::lawer::{LawerConfig, Queries, SparseLawer};
 use crate::policy::LawerPolicy;
 use lawer_shared::kernel::Kernel;
@@ -96,14 +96,8 @@ pub fn fit_policy<T: Task<S, A>, const S: usize, const A: usize, const SA: usize
     let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
     let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
     let lawer = SparseLawer::new::<A, SA>(*config, task.gamma(), &transitions, &queries, &sk, &ak);
-    let rewards: Vec<f64> = transitions.iter().map(|t| t.r).collect();
-    let terminal: Vec<bool> = transitions.iter().map(|t| t.terminal).collect();
-    let bellman = Bellman {
-        rewards: &rewards,
-        next: &queries.next,
-        terminal: &terminal,
-        gamma: task.gamma(),
-    };
+    let rewards = Rewards::of(&transitions);
+    let bellman = rewards.bellman(&queries.next, task.gamma());
     let out = fitted_q_iteration(&bellman, &lawer, &lawer, iterations, |_| {});
     let support = transitions
         .iter()
