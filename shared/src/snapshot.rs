@@ -316,13 +316,19 @@ fn check_len(field: &'static str, a: &F32s<'_>, expected: usize) -> Result<(), S
 }
 
 fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
-    if crate::TaskId::from_code(p.task).is_none() {
-        return Err(SnapshotError::UnknownTask(p.task));
-    }
+    let task = crate::TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
     let (s, a) = (p.state_dim as usize, p.action_dim as usize);
     for (field, value) in [("state_dim", s), ("action_dim", a)] {
         if value == 0 || value > MAX_DIM {
             return Err(SnapshotError::BadDimension { field, value });
+        }
+    }
+    // A built-in task has fixed dims; only a custom task's dims come from the snapshot.
+    if let Some((ts, ta)) = task.dims() {
+        for (field, value, wanted) in [("state_dim", s, ts), ("action_dim", a, ta)] {
+            if value != wanted {
+                return Err(SnapshotError::BadDimension { field, value });
+            }
         }
     }
     if p.angle_mask >> s != 0 {

@@ -3,7 +3,9 @@
 //! Conventions (design.md): `r_t = r(s_t, a_t)` plus any event penalty of that step; actions
 //! are clipped to their bounds before use; angles are wrapped to `[-pi, pi)`; `gamma = 0.99`.
 
-/// The built-in tasks of the paper (section 5), as named on the command line.
+/// The tasks a snapshot can name: the built-in tasks of the paper (section 5), as named on
+/// the command line, and [`TaskId::Custom`] for a plant lawer does not know (a user's own
+/// [`Task`] or a policy fitted from logged data).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum TaskId {
@@ -17,10 +19,14 @@ pub enum TaskId {
     Puddle2d,
     /// Dynamic puddle-world in three dimensions (paper 5.3).
     Puddle3d,
+    /// A plant defined outside lawer: a user's own [`Task`] or a policy fitted from logged
+    /// transitions. Its snapshot carries the dims, bounds and kernel like any other; there is
+    /// no built-in plant to run it on.
+    Custom,
 }
 
 impl TaskId {
-    /// Every built-in task, in the order of the paper.
+    /// Every built-in task, in the order of the paper ([`TaskId::Custom`] is not one).
     pub const ALL: [TaskId; 5] = [
         TaskId::Pendulum,
         TaskId::PendulumC2,
@@ -37,12 +43,16 @@ impl TaskId {
             TaskId::Acrobot => "acrobot",
             TaskId::Puddle2d => "puddle-2d",
             TaskId::Puddle3d => "puddle-3d",
+            TaskId::Custom => "custom",
         }
     }
 
     /// Parses a command-line name.
     pub fn from_name(name: &str) -> Option<TaskId> {
-        TaskId::ALL.into_iter().find(|t| t.name() == name)
+        TaskId::ALL
+            .into_iter()
+            .chain([TaskId::Custom])
+            .find(|t| t.name() == name)
     }
 
     /// The byte that identifies the task in a snapshot.
@@ -53,21 +63,27 @@ impl TaskId {
             TaskId::Acrobot => 3,
             TaskId::Puddle2d => 4,
             TaskId::Puddle3d => 5,
+            TaskId::Custom => 0,
         }
     }
 
     /// The task a snapshot byte names, if any.
     pub fn from_code(code: u8) -> Option<TaskId> {
-        TaskId::ALL.into_iter().find(|t| t.code() == code)
+        TaskId::ALL
+            .into_iter()
+            .chain([TaskId::Custom])
+            .find(|t| t.code() == code)
     }
 
-    /// `(state dims, action dims)` of the task.
-    pub fn dims(self) -> (usize, usize) {
+    /// `(state dims, action dims)` of a built-in task; `None` for [`TaskId::Custom`], whose
+    /// dims are whatever its snapshot says.
+    pub fn dims(self) -> Option<(usize, usize)> {
         match self {
-            TaskId::Pendulum | TaskId::PendulumC2 => (2, 1),
-            TaskId::Acrobot => (4, 1),
-            TaskId::Puddle2d => (4, 2),
-            TaskId::Puddle3d => (6, 3),
+            TaskId::Pendulum | TaskId::PendulumC2 => Some((2, 1)),
+            TaskId::Acrobot => Some((4, 1)),
+            TaskId::Puddle2d => Some((4, 2)),
+            TaskId::Puddle3d => Some((6, 3)),
+            TaskId::Custom => None,
         }
     }
 }

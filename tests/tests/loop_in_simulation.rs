@@ -130,7 +130,8 @@ impl TaskJob for SmokeJob {
 #[test]
 fn every_task_trains_exports_and_runs() {
     for id in TaskId::ALL {
-        let (support, runtime_return, worst) = dispatch(id, SmokeJob);
+        let (support, runtime_return, worst) =
+            dispatch(id, SmokeJob).ok().expect("a built-in task");
         assert!(support > 0, "{id:?}");
         assert!(runtime_return.is_finite() && runtime_return < 0.0, "{id:?}");
         // Returns of an untrained policy on a chaotic plant (acrobot) amplify rounding, so

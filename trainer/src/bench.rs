@@ -17,7 +17,10 @@ use std::time::Instant;
 /// (collections of 5 episodes from the bottom and 5 from random starts), cut to `n`.
 pub fn pendulum_data(n: usize, seed: u64) -> Dataset<2, 1> {
     let task = Pendulum::STANDARD;
-    let policy = LawerPolicy::initial(&task, LawerConfig::default().ridge_policy);
+    let policy = LawerPolicy::initial(
+        &crate::problem::Problem::of(&task),
+        LawerConfig::default().ridge_policy,
+    );
     let mut all = Vec::new();
     let mut cycle = 1;
     while all.len() < n {

@@ -220,6 +220,33 @@ pub fn collect<T: Task<S, A>, const S: usize, const A: usize>(
     episodes.into_iter().flatten().collect()
 }
 
+/// Batch data from an untrained controller: `episodes` episodes from random starts with the
+/// initial policy of [`LawerPolicy::initial`] (actions drawn around the centre of the bounds,
+/// std half their range). Deterministic for a seed, whatever the thread count.
+pub fn explore<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    seed: u64,
+    episodes: usize,
+) -> Vec<Transition<S, A>> {
+    let problem = crate::problem::Problem::of(task);
+    let policy = LawerPolicy::initial(&problem, crate::lawer::LawerConfig::default().ridge_policy);
+    let runs: Vec<Vec<Transition<S, A>>> = (0..episodes)
+        .into_par_iter()
+        .map(|e| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ ((e as u64) << 20) ^ 0x5EED);
+            let u: [f64; S] = std::array::from_fn(|_| rng.gen::<f64>());
+            episode(
+                task,
+                &policy,
+                task.random_start(&u),
+                task.episode_steps(),
+                Some(&mut rng),
+            )
+        })
+        .collect();
+    runs.into_iter().flatten().collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,8 +15,8 @@
 //! [`crate::dense`] runs the same functions over all pairs as a reference.
 
 use crate::data::Transition;
-use crate::fqi::{QRegressor, VEstimate, VEstimator};
-use crate::neighbours::{GridIndex, NeighbourLists};
+use crate::fqi::{fitted_q_iteration, FqiOutcome, QRegressor, Rewards, VEstimate, VEstimator};
+use crate::neighbours::{GridIndex, Neighbour, NeighbourLists};
 use lawer_shared::kernel::Kernel;
 use lawer_shared::ridge::LocalRidge;
 use rayon::prelude::*;
@@ -133,6 +133,24 @@ pub fn q_smoother_row<const SA: usize>(
     }
 }
 
+/// [`q_smoother_row`] at data point `i`, given its state neighbours: the joint weight is
+/// `w_j(s_i) w_j^a(a_i)` over the scaled `[s, a]` differences.
+pub fn q_smoother_row_at<const S: usize, const A: usize, const SA: usize>(
+    config: &LawerConfig,
+    data: &[Transition<S, A>],
+    i: usize,
+    state_neighbours: &[Neighbour<S>],
+    action_kernel: &Kernel<f64, A>,
+) -> Vec<(u32, f64)> {
+    let a_i = &data[i].a;
+    let nb = state_neighbours.iter().map(|nb| {
+        let za = action_kernel.scaled_difference(&data[nb.index as usize].a, a_i);
+        let w = nb.weight * (-action_kernel.distance2(&za)).exp();
+        (nb.index, w, join::<S, A, SA>(&nb.z, &za))
+    });
+    q_smoother_row::<SA>(config.ridge_q, config.cutoff, nb)
+}
+
 /// The value given to a query with no neighbour within the cut-off: the discounted sum of
 /// the worst reward forever, `min_i r_i / (1 - gamma)` (pessimistic, so it never attracts
 /// the policy).
@@ -205,15 +223,7 @@ impl<const S: usize> SparseLawer<S> {
         let lists = index.lists(&queries.states);
         let rows: Vec<Vec<(u32, f64)>> = (0..data.len())
             .into_par_iter()
-            .map(|i| {
-                let a_i = &data[i].a;
-                let nb = lists.of(i).iter().map(|nb| {
-                    let za = action_kernel.scaled_difference(&data[nb.index as usize].a, a_i);
-                    let w = nb.weight * (-action_kernel.distance2(&za)).exp();
-                    (nb.index, w, join::<S, A, SA>(&nb.z, &za))
-                });
-                q_smoother_row::<SA>(config.ridge_q, config.cutoff, nb)
-            })
+            .map(|i| q_smoother_row_at::<S, A, SA>(&config, data, i, lists.of(i), action_kernel))
             .collect();
         let mut hat_offsets = vec![0];
         let mut hat = Vec::with_capacity(rows.iter().map(Vec::len).sum());
@@ -301,4 +311,25 @@ impl<const S: usize> VEstimator for SparseLawer<S> {
             log_weights,
         }
     }
+}
+
+/// One FQI-by-AWR run (Algorithm 1) on `data` with the sparse LAWER regressors; also returns
+/// the Bellman targets `r_i + gamma V_L(s'_i)` of the last value.
+#[allow(clippy::too_many_arguments)]
+pub fn run_fqi<const S: usize, const A: usize, const SA: usize>(
+    config: &LawerConfig,
+    gamma: f64,
+    data: &[Transition<S, A>],
+    state_kernel: &Kernel<f64, S>,
+    action_kernel: &Kernel<f64, A>,
+    iterations: usize,
+) -> (FqiOutcome, Vec<f64>) {
+    let queries = Queries::of(data);
+    let lawer =
+        SparseLawer::new::<A, SA>(*config, gamma, data, &queries, state_kernel, action_kernel);
+    let rewards = Rewards::of(data);
+    let bellman = rewards.bellman(&queries.next, gamma);
+    let out = fitted_q_iteration(&bellman, &lawer, &lawer, iterations, |_| {});
+    let targets = bellman.targets(&out.v);
+    (out, targets)
 }

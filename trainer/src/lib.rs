@@ -7,6 +7,8 @@
 //! - [`policy`]: the eq. 15 policy in `f64` (the shared implementation) and its export;
 //! - [`compact`]: a policy with a support budget for microcontrollers;
 //! - [`data`]: the history, data collection and local forgetting (section 4.1);
+//! - [`problem`]: dims, bounds, kernels and discount of a task or of logged data;
+//! - [`bandwidth`]: choosing the kernel `D` from data by leave-one-out error;
 //! - [`train`]: the online loop of collections and FQI runs;
 //! - [`transitions_file`]: batch data files (`lawer fit`, `lawer train --save-data`);
 //! - [`neighbours`]: fixed-radius neighbour search for the kernels;
@@ -16,6 +18,7 @@
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
+pub mod bandwidth;
 pub mod bench;
 pub mod cli;
 pub mod compact;
@@ -26,6 +29,7 @@ pub mod fqi;
 pub mod lawer;
 pub mod neighbours;
 pub mod policy;
+pub mod problem;
 pub mod tasks;
 pub mod train;
 pub mod transitions_file;

@@ -4,10 +4,11 @@
 //! The math is [`lawer_shared::policy::PolicyParams::evaluate`], the same function the
 //! runtime runs in `f32`.
 
+use crate::problem::Problem;
 use lawer_shared::kernel::Kernel;
 use lawer_shared::policy::{PolicyOutput, PolicyParams, SupportPoint};
 use lawer_shared::snapshot::{self, F32s, Payload, SnapshotError};
-use lawer_shared::{Task, TaskId};
+use lawer_shared::TaskId;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
@@ -29,11 +30,11 @@ pub struct LawerPolicy<const S: usize, const A: usize> {
 impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     /// The policy without data: mean at the centre of the bounds, `sigma = sigma_init`
     /// (half the action range, as the paper's "bandwidth of the action space").
-    pub fn initial<T: Task<S, A>>(task: &T, ridge: f64) -> Self {
-        let (lo, hi) = (task.action_low(), task.action_high());
+    pub fn initial(problem: &Problem<S, A>, ridge: f64) -> Self {
+        let (lo, hi) = (problem.action_low, problem.action_high);
         LawerPolicy {
             params: PolicyParams {
-                kernel: Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask()),
+                kernel: Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask),
                 ridge,
                 action_low: lo,
                 action_high: hi,
@@ -41,7 +42,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
                 alpha0: ALPHA0,
             },
             support: Vec::new(),
-            task: task.id(),
+            task: problem.id,
         }
     }
 

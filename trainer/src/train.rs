@@ -3,9 +3,9 @@
 //! evaluate it exploration-free from the fixed start; repeat.
 
 use crate::data::{collect, episode, Dataset, Forgetting};
-use crate::fqi::{fitted_q_iteration, Rewards};
-use crate::lawer::{LawerConfig, Queries, SparseLawer};
+use crate::lawer::{run_fqi, LawerConfig};
 use crate::policy::LawerPolicy;
+use crate::problem::Problem;
 use lawer_shared::kernel::Kernel;
 use lawer_shared::Task;
 use serde::Serialize;
@@ -85,26 +85,22 @@ pub fn evaluate<T: Task<S, A>, const S: usize, const A: usize>(
 
 /// One FQI-by-AWR run on `data` (Algorithm 1 with the LAWER regressors) and the policy of
 /// eq. 15 over the whole history.
-pub fn fit_policy<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
-    task: &T,
+pub fn fit_policy<const S: usize, const A: usize, const SA: usize>(
+    problem: &Problem<S, A>,
     data: &Dataset<S, A>,
     config: &LawerConfig,
     iterations: usize,
 ) -> LawerPolicy<S, A> {
     let transitions: Vec<_> = data.transitions().copied().collect();
-    let queries = Queries::of(&transitions);
-    let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
-    let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
-    let lawer = SparseLawer::new::<A, SA>(*config, task.gamma(), &transitions, &queries, &sk, &ak);
-    let rewards = Rewards::of(&transitions);
-    let bellman = rewards.bellman(&queries.next, task.gamma());
-    let out = fitted_q_iteration(&bellman, &lawer, &lawer, iterations, |_| {});
+    let sk = Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask);
+    let ak = Kernel::from_bandwidth(&problem.action_bandwidth, [false; A]);
+    let (out, _) = run_fqi::<S, A, SA>(config, problem.gamma, &transitions, &sk, &ak, iterations);
     let support = transitions
         .iter()
         .zip(out.log_weights)
         .map(|(t, lw)| (t.s, t.a, lw))
         .collect();
-    LawerPolicy::initial(task, config.ridge_policy).with_support(support)
+    LawerPolicy::initial(problem, config.ridge_policy).with_support(support)
 }
 
 /// Trains LAWER on `task`; `progress` sees every collection's report as it finishes.
@@ -116,7 +112,8 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     let start = Instant::now();
     let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
     let iterations = config.iterations.unwrap_or(task.fqi_iterations());
-    let mut policy = LawerPolicy::initial(task, config.lawer.ridge_policy);
+    let problem = Problem::of(task);
+    let mut policy = LawerPolicy::initial(&problem, config.lawer.ridge_policy);
     let mut data = Dataset::new();
     let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
     let mut kept: Option<(LawerPolicy<S, A>, usize, f64, Dataset<S, A>)> = None;
@@ -124,7 +121,7 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         let t0 = Instant::now();
         data.extend(collect(task, &policy, config.seed, cycle));
         data.forget(&sk, &config.forgetting);
-        policy = fit_policy::<T, S, A, SA>(task, &data, &config.lawer, iterations);
+        policy = fit_policy::<S, A, SA>(&problem, &data, &config.lawer, iterations);
         let report = CycleReport {
             cycle,
             transitions: data.len(),

@@ -317,3 +317,214 @@ fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A 1-D integrator `s' = s + 0.2 a`, `r = -s^2`, states and actions spread evenly.
+fn integrator_csv(path: &Path) {
+    let mut text = String::from("pos,force,reward,next_pos,done\n");
+    let mut x: u64 = 12345;
+    for _ in 0..3000 {
+        let mut uniform = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let s = -1.5 + 3.0 * uniform();
+        let a = -1.0 + 2.0 * uniform();
+        text.push_str(&format!("{s:?} {a:?} {:?} {:?} 0\n", -s * s, s + 0.2 * a));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn fit_learns_a_custom_system_from_its_dims_alone() {
+    let dir = tmpdir("custom");
+    let csv = dir.join("integrator.txt");
+    integrator_csv(&csv);
+    let out = dir.join("fit");
+    let fit = json(&lawer(&[
+        "fit",
+        "--data",
+        csv.to_str().unwrap(),
+        "--state-dims",
+        "1",
+        "--action-bounds",
+        "-1:1",
+        "--gamma",
+        "0.9",
+        "--iterations",
+        "30",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(fit["task"], "custom");
+    assert_eq!(fit["return"], serde_json::Value::Null, "no plant to run on");
+    let bw = &fit["bandwidth"];
+    assert_eq!(bw["source"], "selected");
+    assert!(bw["state"][0].as_f64().unwrap() > 0.0 && bw["action"][0].as_f64().unwrap() > 0.0);
+    assert!(bw["candidates"].as_array().unwrap().len() > 10);
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["bandwidth"]["state"], bw["state"]);
+
+    let snapshot = out.join("policy.lawer");
+    let info = json(&lawer(&["inspect", snapshot.to_str().unwrap(), "--json"]));
+    assert_eq!(info["task"], "custom");
+    assert_eq!(
+        (info["state_dim"].as_u64(), info["action_dim"].as_u64()),
+        (Some(1), Some(1))
+    );
+
+    // The runtime closes the loop on the integrator: the learned policy drives it to 0.
+    let bytes = std::fs::read(&snapshot).unwrap();
+    let mut policy = Box::new(lawer_runtime::Policy::<1, 1, 4096>::empty());
+    policy.load_into(&bytes).unwrap();
+    for start in [1.2f32, -1.2] {
+        let mut s = start;
+        for _ in 0..40 {
+            let a = policy.evaluate(&[s]).unwrap().mean[0];
+            assert!((-1.0..=1.0).contains(&a));
+            s += 0.2 * a;
+        }
+        assert!(s.abs() < 0.15, "from {start} the integrator ends at {s}");
+    }
+
+    let small = json(&lawer(&[
+        "compact",
+        snapshot.to_str().unwrap(),
+        "--budget",
+        "50",
+        "--json",
+    ]));
+    assert_eq!(small["support_points"], 50);
+    assert_eq!(small["return"], serde_json::Value::Null);
+
+    let c = csv.to_str().unwrap();
+    let fit_with = |extra: &[&str]| {
+        let mut args = vec!["fit", "--data", c, "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        lawer(&args)
+    };
+    for (extra, needle) in [
+        (
+            &["--state-dims", "7", "--action-bounds", "-1:1"][..],
+            "not supported",
+        ),
+        (
+            &["--state-dims", "1", "--action-bounds", "1:-1"],
+            "LOW < HIGH",
+        ),
+        (&["--state-dims", "1", "--action-bounds", "-1"], "LOW:HIGH"),
+        (
+            &[
+                "--state-dims",
+                "1",
+                "--action-bounds",
+                "-1:1",
+                "--angle-dims",
+                "1",
+            ],
+            "--angle-dims",
+        ),
+        (
+            &[
+                "--state-dims",
+                "1",
+                "--action-bounds",
+                "-1:1",
+                "--bandwidth",
+                "1,2,3",
+            ],
+            "needs 2 values",
+        ),
+        (
+            &[
+                "--state-dims",
+                "1",
+                "--action-bounds",
+                "-1:1",
+                "--bandwidth",
+                "1,-2",
+            ],
+            "positive",
+        ),
+        (
+            &[
+                "--state-dims",
+                "1",
+                "--action-bounds",
+                "-1:1",
+                "--gamma",
+                "1.5",
+            ],
+            "--gamma",
+        ),
+        (
+            &["--state-dims", "1", "--action-bounds", "-0.5:0.5"],
+            "outside the bounds",
+        ),
+        (
+            &["--state-dims", "2", "--action-bounds", "-1:1"],
+            "line 1: 5 columns",
+        ),
+        (&[], "give --task"),
+    ] {
+        assert_bad_input(&fit_with(extra), needle);
+    }
+    assert_eq!(
+        fit_with(&["--task", "pendulum", "--state-dims", "1"])
+            .status
+            .code(),
+        Some(2),
+        "--task fixes the dims"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sample_writes_exploring_data_that_fit_accepts() {
+    let dir = tmpdir("sample");
+    let csv = dir.join("x.csv");
+    let c = csv.to_str().unwrap();
+    let out = lawer(&[
+        "sample",
+        "pendulum",
+        "--episodes",
+        "3",
+        "--seed",
+        "2",
+        "--out",
+        c,
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let first = std::fs::read(&csv).unwrap();
+    let check = json(&lawer(&[
+        "fit", "--data", c, "--task", "pendulum", "--check", "--json",
+    ]));
+    assert_eq!(check["transitions"], 3 * 150);
+    // Deterministic for a seed; another seed gives other data.
+    lawer(&[
+        "sample",
+        "pendulum",
+        "--episodes",
+        "3",
+        "--seed",
+        "2",
+        "--out",
+        c,
+    ]);
+    assert_eq!(std::fs::read(&csv).unwrap(), first);
+    lawer(&[
+        "sample",
+        "pendulum",
+        "--episodes",
+        "3",
+        "--seed",
+        "3",
+        "--out",
+        c,
+    ]);
+    assert_ne!(std::fs::read(&csv).unwrap(), first);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,13 +5,13 @@ mod fit_cmd;
 mod snapshot_cmd;
 mod train_cmd;
 
-use fit_cmd::FitJob;
+use fit_cmd::{Bandwidth, CustomFit, FitJob, SampleJob};
 use snapshot_cmd::{CompactJob, InspectJob, RunJob};
 use train_cmd::TrainJob;
 
 use crate::data::Forgetting;
 use crate::lawer::LawerConfig;
-use crate::tasks::dispatch;
+use crate::tasks::{dispatch, dispatch_dims, MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
 use crate::train::{Export, TrainConfig};
 use clap::{Parser, Subcommand};
 use lawer_runtime::Policy;
@@ -118,21 +118,42 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Fit LAWER to a file of logged transitions (no data collection) and export a snapshot.
+    /// Fit LAWER to a file of logged transitions (no data collection) and export a snapshot:
+    /// for a built-in task (`--task`), or for your own system (`--state-dims` and
+    /// `--action-bounds`).
     Fit {
         /// CSV or whitespace-separated transitions with a header: s.., a.., r, s'.., terminal.
         #[arg(long)]
         data: PathBuf,
-        /// The task whose dims, bounds, kernels and L apply (and whose plant evaluates the result).
+        /// A built-in task whose dims, bounds, kernels, gamma and L apply, and whose plant
+        /// evaluates the result.
+        #[arg(long, conflicts_with_all = ["state_dims", "action_bounds", "angle_dims", "gamma"])]
+        task: Option<String>,
+        /// Your system's state dims (1-6).
+        #[arg(long, requires = "action_bounds")]
+        state_dims: Option<usize>,
+        /// Your system's action bounds, one LOW:HIGH per action dim (1-3), comma-separated,
+        /// e.g. -2:2,0:1.
+        #[arg(long, requires = "state_dims", allow_hyphen_values = true)]
+        action_bounds: Option<String>,
+        /// 0-based indices of the state dims that are angles (wrapped), e.g. 0,2.
         #[arg(long)]
-        task: String,
-        /// FQI iterations (default: the task's L).
+        angle_dims: Option<String>,
+        /// Kernel diagonals: S state values then A action values (comma-separated), or
+        /// `auto` to choose them from the data by leave-one-out error. Default: the task's
+        /// own with --task, `auto` otherwise.
+        #[arg(long)]
+        bandwidth: Option<String>,
+        /// Discount factor of a custom task (a built-in task fixes its own).
+        #[arg(long)]
+        gamma: Option<f64>,
+        /// FQI iterations (default: the task's L; 100 for a custom task).
         #[arg(long)]
         iterations: Option<usize>,
         /// Greediness tau of the soft-max policy.
         #[arg(long, default_value_t = LawerConfig::default().tau)]
         tau: f64,
-        /// Output folder (default: out/fit-TASK).
+        /// Output folder (default: out/fit-TASK, out/fit-custom).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Only read and validate the file; fit nothing.
@@ -141,6 +162,21 @@ pub enum Command {
         /// Print one JSON object on stdout.
         #[arg(long)]
         json: bool,
+    },
+    /// Write batch data of a built-in task from an untrained, exploring controller (episodes
+    /// from random starts with random actions), in the format `lawer fit` reads.
+    Sample {
+        /// pendulum, pendulum-c2-0.025, acrobot, puddle-2d or puddle-3d.
+        task: String,
+        /// Episodes (each of the task's length).
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+        /// Seed of the random starts and actions.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output file (CSV).
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Regenerate fixtures/: the compact pendulum snapshot, golden vectors, runtime return.
     Fixtures {
@@ -201,13 +237,98 @@ impl CliError {
 }
 
 fn parse_task(name: &str) -> Result<TaskId, CliError> {
-    TaskId::from_name(name).ok_or_else(|| {
-        let names: Vec<&str> = TaskId::ALL.iter().map(|t| t.name()).collect();
-        CliError::input(format!(
-            "unknown task '{name}' (known: {})",
-            names.join(", ")
-        ))
+    TaskId::ALL
+        .into_iter()
+        .find(|t| t.name() == name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = TaskId::ALL.iter().map(|t| t.name()).collect();
+            CliError::input(format!(
+                "unknown task '{name}' (known: {})",
+                names.join(", ")
+            ))
+        })
+}
+
+/// Runs `job` on a built-in task ([`parse_task`] never yields [`TaskId::Custom`]).
+fn builtin<J: crate::tasks::TaskJob<Output = Result<(), CliError>>>(
+    id: TaskId,
+    job: J,
+) -> Result<(), CliError> {
+    dispatch(id, job).unwrap_or_else(|_| {
+        Err(CliError::input(format!(
+            "'{}' has no built-in plant",
+            id.name()
+        )))
     })
+}
+
+fn parse_numbers(flag: &str, text: &str) -> Result<Vec<f64>, CliError> {
+    text.split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| CliError::input(format!("{flag}: '{v}' is not a finite number")))
+        })
+        .collect()
+}
+
+fn parse_bandwidth(text: Option<&str>, has_task: bool) -> Result<Bandwidth, CliError> {
+    match text {
+        None if has_task => Ok(Bandwidth::Task),
+        None | Some("auto") => Ok(Bandwidth::Select),
+        Some(t) => {
+            let d = parse_numbers("--bandwidth", t)?;
+            if let Some(x) = d.iter().find(|x| **x <= 0.0) {
+                return Err(CliError::input(format!(
+                    "--bandwidth values must be positive, got {x}"
+                )));
+            }
+            Ok(Bandwidth::Given(d))
+        }
+    }
+}
+
+fn parse_action_bounds(text: &str) -> Result<(Vec<f64>, Vec<f64>), CliError> {
+    let mut low = Vec::new();
+    let mut high = Vec::new();
+    for pair in text.split(',') {
+        let bad = || {
+            CliError::input(format!(
+                "--action-bounds: '{pair}' is not LOW:HIGH with finite LOW < HIGH"
+            ))
+        };
+        let (l, h) = pair.split_once(':').ok_or_else(bad)?;
+        let l: f64 = l.trim().parse().map_err(|_| bad())?;
+        let h: f64 = h.trim().parse().map_err(|_| bad())?;
+        if !(l.is_finite() && h.is_finite() && l < h) {
+            return Err(bad());
+        }
+        low.push(l);
+        high.push(h);
+    }
+    Ok((low, high))
+}
+
+fn parse_angle_dims(text: Option<&str>, state_dims: usize) -> Result<Vec<usize>, CliError> {
+    let Some(text) = text.filter(|t| !t.trim().is_empty()) else {
+        return Ok(Vec::new());
+    };
+    let mut dims = Vec::new();
+    for v in text.split(',') {
+        let k: usize = v
+            .trim()
+            .parse()
+            .map_err(|_| CliError::input(format!("--angle-dims: '{v}' is not a state index")))?;
+        if k >= state_dims || dims.contains(&k) {
+            return Err(CliError::input(format!(
+                "--angle-dims: {k} is repeated or not below --state-dims {state_dims}"
+            )));
+        }
+        dims.push(k);
+    }
+    Ok(dims)
 }
 
 fn read_snapshot(path: &Path) -> Result<Vec<u8>, CliError> {
@@ -299,7 +420,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     ExportArg::Last => Export::Last,
                 },
             };
-            dispatch(
+            builtin(
                 id,
                 TrainJob {
                     config,
@@ -314,9 +435,15 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             let bytes = read_snapshot(&snapshot)?;
             let payload = snapshot::parse(&bytes)
                 .map_err(|e| CliError::input(format!("{}: {e}", snapshot.display())))?;
-            let id = TaskId::from_code(payload.task)
+            let (s, a) = (payload.state_dim as usize, payload.action_dim as usize);
+            let task = TaskId::from_code(payload.task)
                 .ok_or_else(|| CliError::input("snapshot names an unknown task"))?;
-            dispatch(id, InspectJob { bytes, json })
+            dispatch_dims(s, a, InspectJob { bytes, task, json }).unwrap_or_else(|_| {
+                Err(CliError::input(format!(
+                    "{}: {s} state and {a} action dims are not supported by this build",
+                    snapshot.display()
+                )))
+            })
         }
         Command::Run {
             snapshot,
@@ -326,7 +453,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         } => {
             let id = parse_task(&task)?;
             let bytes = read_snapshot(&snapshot)?;
-            dispatch(
+            builtin(
                 id,
                 RunJob {
                     bytes,
@@ -357,26 +484,38 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     .unwrap_or("policy");
                 snapshot.with_file_name(format!("{stem}-m{budget}.lawer"))
             });
-            dispatch(
-                id,
-                CompactJob {
-                    bytes,
-                    budget,
-                    out,
-                    json,
-                },
-            )
+            let (s, a) = (payload.state_dim as usize, payload.action_dim as usize);
+            let job = CompactJob {
+                bytes,
+                budget,
+                out,
+                json,
+            };
+            // A built-in task's plant also reports the returns; a custom one has none.
+            let job = match dispatch(id, job) {
+                Ok(done) => return done,
+                Err(job) => job,
+            };
+            dispatch_dims(s, a, job).unwrap_or_else(|_| {
+                Err(CliError::input(format!(
+                    "{s} state and {a} action dims are not supported by this build"
+                )))
+            })
         }
         Command::Fit {
             data,
             task,
+            state_dims,
+            action_bounds,
+            angle_dims,
+            bandwidth,
+            gamma,
             iterations,
             tau,
             out,
             check,
             json,
         } => {
-            let id = parse_task(&task)?;
             if !(tau.is_finite() && tau > 0.0) {
                 return Err(CliError::input(format!(
                     "--tau must be positive, got {tau}"
@@ -385,24 +524,88 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             if iterations == Some(0) {
                 return Err(CliError::input("--iterations must be at least 1"));
             }
+            let bandwidth = parse_bandwidth(bandwidth.as_deref(), task.is_some())?;
+            let id = match &task {
+                Some(name) => Some(parse_task(name)?),
+                None => None,
+            };
             let file = std::fs::File::open(&data)
                 .map_err(|e| CliError::input(format!("cannot read {}: {e}", data.display())))?;
-            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/fit-{}", id.name())));
-            std::fs::create_dir_all(&out)
-                .map_err(|e| CliError::input(format!("cannot create {}: {e}", out.display())))?;
-            dispatch(
+            let name = id.map_or("custom", TaskId::name);
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/fit-{name}")));
+            let job = FitJob {
+                file,
+                path: data,
+                config: LawerConfig {
+                    tau,
+                    ..LawerConfig::default()
+                },
+                iterations,
+                bandwidth,
+                out: out.clone(),
+                check,
+                json,
+            };
+            let make_out = || {
+                std::fs::create_dir_all(&out)
+                    .map_err(|e| CliError::input(format!("cannot create {}: {e}", out.display())))
+            };
+            match id {
+                Some(id) => {
+                    make_out()?;
+                    builtin(id, job)
+                }
+                None => {
+                    let Some(s) = state_dims else {
+                        return Err(CliError::input(
+                            "give --task TASK, or --state-dims N and --action-bounds LOW:HIGH,.. for your own system",
+                        ));
+                    };
+                    let (low, high) = parse_action_bounds(action_bounds.as_deref().unwrap_or(""))?;
+                    let angle_dims = parse_angle_dims(angle_dims.as_deref(), s)?;
+                    let gamma = gamma.unwrap_or(0.99);
+                    if !(gamma > 0.0 && gamma < 1.0) {
+                        return Err(CliError::input(format!(
+                            "--gamma must be in (0, 1), got {gamma}"
+                        )));
+                    }
+                    let a = low.len();
+                    if !(1..=MAX_CUSTOM_STATE_DIMS).contains(&s)
+                        || !(1..=MAX_CUSTOM_ACTION_DIMS).contains(&a)
+                    {
+                        return Err(CliError::input(format!(
+                            "{s} state and {a} action dims are not supported: state dims 1-{MAX_CUSTOM_STATE_DIMS}, action dims 1-{MAX_CUSTOM_ACTION_DIMS}"
+                        )));
+                    }
+                    make_out()?;
+                    let custom = CustomFit {
+                        job,
+                        angle_dims,
+                        action_low: low,
+                        action_high: high,
+                        gamma,
+                    };
+                    dispatch_dims(s, a, custom)
+                        .unwrap_or_else(|_| Err(CliError::input("unsupported dims")))
+                }
+            }
+        }
+        Command::Sample {
+            task,
+            episodes,
+            seed,
+            out,
+        } => {
+            let id = parse_task(&task)?;
+            if episodes == 0 {
+                return Err(CliError::input("--episodes must be at least 1"));
+            }
+            builtin(
                 id,
-                FitJob {
-                    file,
-                    path: data,
-                    config: LawerConfig {
-                        tau,
-                        ..LawerConfig::default()
-                    },
-                    iterations,
+                SampleJob {
+                    episodes,
+                    seed,
                     out,
-                    check,
-                    json,
                 },
             )
         }
