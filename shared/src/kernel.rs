@@ -5,6 +5,7 @@
 //! their wrapped difference), so that `w = exp(-|z|^2)`. The regressions of [`crate::ridge`]
 //! work in these coordinates too, which makes their ridge dimensionless.
 
+use crate::real::Real;
 use nalgebra::RealField;
 
 /// A diagonal Gaussian kernel over `N`-dimensional points, some of whose components are angles.
@@ -23,7 +24,7 @@ pub fn wrap_difference<T: RealField + Copy>(d: T) -> T {
     d - two_pi * ((d + pi) / two_pi).floor()
 }
 
-impl<T: RealField + Copy, const N: usize> Kernel<T, N> {
+impl<T: Real, const N: usize> Kernel<T, N> {
     /// A kernel from the diagonal of `D` (every entry must be positive).
     pub fn from_bandwidth(diag: &[T; N], angle: [bool; N]) -> Self {
         let mut scale = [T::zero(); N];
@@ -60,7 +61,7 @@ impl<T: RealField + Copy, const N: usize> Kernel<T, N> {
     /// The kernel weight `exp(-(x - c)^T D (x - c))`.
     #[inline]
     pub fn weight(&self, x: &[T; N], centre: &[T; N]) -> T {
-        (-self.distance2(&self.scaled_difference(x, centre))).exp()
+        (-self.distance2(&self.scaled_difference(x, centre))).exp_libm()
     }
 }
 

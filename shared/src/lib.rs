@@ -8,6 +8,7 @@
 //! - [`ridge`]: the locally weighted ridge regression behind eqs. 13, 14 and 15.
 //! - [`policy`]: the Gaussian policy of eq. 15, generic over `f32`/`f64`, the one
 //!   implementation that both the trainer (f64) and the runtime (f32) run.
+//! - [`real`]: `f32`/`f64` with `exp`/`ln` from `libm` in every build;
 //! - [`snapshot`]: the byte format of an exported policy (framing, schema, CRC).
 #![no_std]
 #![forbid(unsafe_code)]
@@ -21,6 +22,7 @@ pub mod kernel;
 pub mod pendulum;
 pub mod policy;
 pub mod puddle;
+pub mod real;
 pub mod ridge;
 pub mod snapshot;
 pub mod task;

@@ -14,8 +14,8 @@
 //! from the data the state is.
 
 use crate::kernel::Kernel;
+use crate::real::Real;
 use crate::ridge::LocalRidge;
-use nalgebra::RealField;
 
 /// One support point of the policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,7 +74,7 @@ impl core::fmt::Display for EvalError {
     }
 }
 
-impl<T: RealField + Copy, const S: usize, const A: usize> PolicyParams<T, S, A> {
+impl<T: Real, const S: usize, const A: usize> PolicyParams<T, S, A> {
     /// Evaluates eq. 15 at `state` over `support`.
     pub fn evaluate(
         &self,
@@ -96,12 +96,12 @@ impl<T: RealField + Copy, const S: usize, const A: usize> PolicyParams<T, S, A> 
             if !e.is_finite() {
                 continue;
             }
-            kernel_weight += (-d2).exp();
+            kernel_weight += (-d2).exp_libm();
             let w = if reg.mass() <= T::zero() {
                 log_ref = e;
                 T::one()
             } else if e > log_ref {
-                let f = (log_ref - e).exp();
+                let f = (log_ref - e).exp_libm();
                 reg.rescale(f);
                 for r in residual.iter_mut() {
                     *r *= f;
@@ -109,7 +109,7 @@ impl<T: RealField + Copy, const S: usize, const A: usize> PolicyParams<T, S, A> 
                 log_ref = e;
                 T::one()
             } else {
-                (e - log_ref).exp()
+                (e - log_ref).exp_libm()
             };
             reg.push(w, &z, &p.action);
             for k in 0..A {
@@ -131,8 +131,8 @@ impl<T: RealField + Copy, const S: usize, const A: usize> PolicyParams<T, S, A> 
             Some(fit) => {
                 // lambda = alpha0 / (alpha0 + exp(log_ref) * mass), computed as a logistic
                 // function so that neither term overflows.
-                let z = log_ref + reg.mass().ln() - self.alpha0.ln();
-                let lambda = T::one() / (T::one() + z.exp());
+                let z = log_ref + reg.mass().ln_libm() - self.alpha0.ln_libm();
+                let lambda = T::one() / (T::one() + z.exp_libm());
                 let mean_y = reg.mean_y();
                 for k in 0..A {
                     // Guard against overflow inside the solve: fall back to the weighted mean,
