@@ -125,6 +125,9 @@ macro_rules! puddle_task {
                 let reward = step_k(&s[..$k], &s[$k..], &f, p_out, v_out);
                 Step { next, reward }
             }
+            fn forbidden(&self, s: &[f64; $s]) -> bool {
+                in_puddle([s[0], s[1]])
+            }
             fn at_goal(&self, s: &[f64; $s]) -> bool {
                 let d2: f64 = s[..$k].iter().map(|p| (p - GOAL) * (p - GOAL)).sum();
                 libm::sqrt(d2) < 0.1

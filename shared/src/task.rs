@@ -130,6 +130,11 @@ pub trait Task<const S: usize, const A: usize>: Sync {
     fn step(&self, s: &[f64; S], a: &[f64; A]) -> Step<S>;
     /// Whether a state counts as the task's goal region (used by tests and reports).
     fn at_goal(&self, s: &[f64; S]) -> bool;
+    /// Whether a state is one the task says to avoid (a puddle), for reports; none by default.
+    fn forbidden(&self, s: &[f64; S]) -> bool {
+        let _ = s;
+        false
+    }
 
     /// Clips an action to the task's bounds.
     fn clip_action(&self, a: &[f64; A]) -> [f64; A] {

@@ -528,3 +528,85 @@ fn sample_writes_exploring_data_that_fit_accepts() {
     assert_ne!(std::fs::read(&csv).unwrap(), first);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn experiment_resumes_shards_and_reports() {
+    let dir = tmpdir("experiment");
+    let d = dir.to_str().unwrap();
+    // `extra` may replace the algorithms or the cycles of the base run.
+    let run = |extra: &[&str]| {
+        let mut args = vec!["experiment", "pendulum", "--trials", "2", "--iterations", "5"];
+        args.extend_from_slice(&["--out", d, "--json"]);
+        if !extra.contains(&"--algo") {
+            args.extend_from_slice(&["--algo", "lawer,ce-lwr"]);
+        }
+        if !extra.contains(&"--cycles") {
+            args.extend_from_slice(&["--cycles", "2"]);
+        }
+        args.extend_from_slice(extra);
+        lawer(&args)
+    };
+    let a = json(&run(&["--shard", "0/2"]));
+    let b = json(&run(&["--shard", "1/2"]));
+    assert_eq!(
+        (a["planned"].as_u64(), a["ran"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(
+        (b["planned"].as_u64(), b["ran"].as_u64()),
+        (Some(2), Some(2))
+    );
+    // Everything is on disk now: a rerun (after a kill, say) skips every trial.
+    let all = json(&run(&[]));
+    assert_eq!(
+        (all["planned"].as_u64(), all["skipped"].as_u64()),
+        (Some(4), Some(4))
+    );
+    let trial: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("pendulum/ce-lwr/trial-2.json")).unwrap())
+            .unwrap();
+    assert_eq!(trial["curve"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        trial["trajectory"]["actions"].as_array().unwrap().len(),
+        150
+    );
+    assert!(trial["smoothness"].as_f64().unwrap() >= 0.0);
+    // A temporary file left by a killed run is not a result.
+    std::fs::write(dir.join("pendulum/lawer/.trial-9.json.1.tmp"), "{").unwrap();
+
+    assert_bad_input(&run(&["--cycles", "3"]), "other settings");
+    assert_bad_input(&run(&["--algo", "dqn"]), "unknown algorithm");
+    assert_bad_input(&run(&["--shard", "2/2"]), "--shard");
+
+    let report_dir = dir.join("report");
+    let rep = json(&lawer(&[
+        "report",
+        d,
+        "--out",
+        report_dir.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(rep["trials"], 4);
+    let summary = std::fs::read_to_string(report_dir.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 3, "{summary}");
+    assert!(summary
+        .lines()
+        .nth(1)
+        .unwrap()
+        .starts_with("pendulum,ce-lwr,2,2,"));
+    let svg = std::fs::read_to_string(report_dir.join("curves-pendulum.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("lawer"));
+    if rep["files"]["png"] == true {
+        let png = std::fs::read(report_dir.join("curves-pendulum.png")).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+    }
+    let md = std::fs::read_to_string(report_dir.join("results.md")).unwrap();
+    assert!(md.contains("| pendulum | lawer | 2 | 2 |"), "{md}");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    assert_bad_input(
+        &lawer(&["report", empty.to_str().unwrap()]),
+        "no trial results",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,6 +1,7 @@
 //! The `lawer` command line (design.md, command-line contract): arguments, errors and
 //! dispatch here; the work of each subcommand in [`train_cmd`] and [`snapshot_cmd`].
 
+mod experiment_cmd;
 mod fit_cmd;
 mod snapshot_cmd;
 mod train_cmd;
@@ -10,6 +11,7 @@ use snapshot_cmd::{CompactJob, InspectJob, RunJob};
 use train_cmd::TrainJob;
 
 use crate::data::Forgetting;
+use crate::experiment::{Algorithm, TrialSettings};
 use crate::lawer::LawerConfig;
 use crate::tasks::{dispatch, dispatch_dims, MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
 use crate::train::{Export, TrainConfig};
@@ -178,6 +180,57 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Run independent trials of LAWER and the CE baselines on a task, one result file per
+    /// (task, algorithm, trial) under DIR/TASK/ALGORITHM/trial-K.json; finished trials are
+    /// skipped, so a killed run resumes.
+    Experiment {
+        /// pendulum, pendulum-c2-0.025, acrobot, puddle-2d or puddle-3d.
+        task: String,
+        /// Algorithms: lawer, lawer-tauX (LAWER with tau = X), ce-tree, ce-net, ce-lwr.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "lawer,ce-tree,ce-net,ce-lwr"
+        )]
+        algo: Vec<String>,
+        /// Trials per algorithm (trial K uses seed K).
+        #[arg(long, default_value_t = 10)]
+        trials: usize,
+        /// Data collections per trial.
+        #[arg(long, default_value_t = 20)]
+        cycles: usize,
+        /// FQI iterations per collection (default: the task's L).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Rprop epochs of CE-Net (default: the paper's 600).
+        #[arg(long)]
+        net_epochs: Option<usize>,
+        /// Trials run at once (default: all pending; 1 gives each trial the whole machine,
+        /// for timings).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only shard I of N (0 <= I < N) of the trial list, e.g. --shard
+        /// $SLURM_ARRAY_TASK_ID/8 in a job array of 8.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Results folder.
+        #[arg(long, default_value = "out/experiments")]
+        out: PathBuf,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Aggregate experiment results into CSV, figures (PNG and SVG) and results.md.
+    Report {
+        /// The results folder of `lawer experiment`.
+        dir: PathBuf,
+        /// Output folder (default: DIR/report).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Regenerate fixtures/: the compact pendulum snapshot, golden vectors, runtime return.
     Fixtures {
         /// Folder to write into.
@@ -260,6 +313,22 @@ fn builtin<J: crate::tasks::TaskJob<Output = Result<(), CliError>>>(
             id.name()
         )))
     })
+}
+
+fn parse_shard(text: Option<&str>) -> Result<(usize, usize), CliError> {
+    let Some(text) = text else {
+        return Ok((0, 1));
+    };
+    let bad = || CliError::input(format!("--shard: '{text}' is not I/N with 0 <= I < N"));
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
 }
 
 fn parse_numbers(flag: &str, text: &str) -> Result<Vec<f64>, CliError> {
@@ -608,6 +677,82 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     out,
                 },
             )
+        }
+        Command::Experiment {
+            task,
+            algo,
+            trials,
+            cycles,
+            iterations,
+            net_epochs,
+            jobs,
+            shard,
+            out,
+            json,
+        } => {
+            let id = parse_task(&task)?;
+            if jobs == Some(0) {
+                return Err(CliError::input("--jobs must be at least 1"));
+            }
+            let algorithms = algo
+                .iter()
+                .map(|a| {
+                    Algorithm::parse(a).ok_or_else(|| {
+                        CliError::input(format!(
+                            "unknown algorithm '{a}' (known: lawer, lawer-tauX, ce-tree, ce-net, ce-lwr)"
+                        ))
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            if trials == 0 || cycles == 0 || iterations == Some(0) || net_epochs == Some(0) {
+                return Err(CliError::input(
+                    "--trials, --cycles, --iterations and --net-epochs must be at least 1",
+                ));
+            }
+            let shard = parse_shard(shard.as_deref())?;
+            let settings = TrialSettings {
+                cycles,
+                iterations,
+                net_epochs,
+            };
+            experiment_cmd::run(
+                experiment_cmd::ExperimentArgs {
+                    task: id,
+                    algorithms,
+                    trials,
+                    settings,
+                    shard,
+                    jobs,
+                },
+                &out,
+                json,
+            )
+        }
+        Command::Report { dir, out, json } => {
+            let results = crate::report::load(&dir).map_err(CliError::input)?;
+            let out = out.unwrap_or_else(|| dir.join("report"));
+            let files = crate::report::write(&results, &out).map_err(CliError::other)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"trials": results.len(), "files": files})
+                );
+            } else {
+                println!(
+                    "{} trials -> {}, {}, {} and {} figures{}",
+                    results.len(),
+                    files.summary_csv.display(),
+                    files.curves_csv.display(),
+                    files.markdown.display(),
+                    files.figures.len(),
+                    if files.png {
+                        ""
+                    } else {
+                        " (SVG only: no TrueType font found; set LAWER_FONT)"
+                    }
+                );
+            }
+            Ok(())
         }
         Command::Fixtures { dir, json } => crate::fixtures::regenerate(&dir, json),
         Command::Bench {

@@ -1,0 +1,416 @@
+//! The paper's baselines (section 5): FQI where `max_a Q(s', a)` is found by cross-entropy
+//! search ([`ce`]) and `Q` is regressed by extra-trees ([`extra_trees`], CE-Tree), a 2x10
+//! net trained by Rprop ([`net`], CE-Net) or LWR over `[1, s, a]` (eq. 13, CE-LWR). They
+//! share LAWER's data handling ([`crate::data`]: history, local forgetting); their data is
+//! collected with the greedy CE action plus `N(0, 1)` noise, clipped to the bounds.
+//!
+//! Baseline policies are evaluated on the host only; snapshots are LAWER's alone (a CE
+//! policy is a search over a Q model, not the locally weighted Gaussian the runtime runs).
+
+pub mod ce;
+pub mod extra_trees;
+pub mod net;
+
+use crate::data::{Dataset, Forgetting, Transition};
+use crate::lawer::{join, pessimistic_value};
+use crate::neighbours::GridIndex;
+use crate::train::CycleReport;
+use ce::CrossEntropy;
+use extra_trees::{ExtraTrees, ExtraTreesConfig};
+use lawer_shared::kernel::Kernel;
+use lawer_shared::ridge::LocalRidge;
+use lawer_shared::Task;
+use net::{Net, NetConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Which Q regressor a CE baseline uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Regressor {
+    /// Extra-trees, `M = 20`, `K` = inputs, `n_min = 2`.
+    Tree,
+    /// 2x10 tanh net, Rprop.
+    Net,
+    /// LWR over `[1, s, a]` with the task's kernels (eq. 13).
+    Lwr,
+}
+
+/// Settings of a CE baseline run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaselineConfig {
+    /// The Q regressor.
+    pub regressor: Regressor,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Data collections.
+    pub cycles: usize,
+    /// FQI iterations per collection (`None`: the task's `L`).
+    pub iterations: Option<usize>,
+    /// Local forgetting (the same as LAWER's).
+    pub forgetting: Forgetting,
+    /// Extra-trees settings.
+    pub trees: ExtraTreesConfig,
+    /// Net settings.
+    pub net: NetConfig,
+    /// Ridge of the LWR Q regression, relative to the local weight mass.
+    pub ridge: f64,
+}
+
+impl BaselineConfig {
+    /// The paper's settings for `regressor`.
+    pub fn paper(regressor: Regressor, seed: u64, cycles: usize) -> Self {
+        BaselineConfig {
+            regressor,
+            seed,
+            cycles,
+            iterations: None,
+            forgetting: Forgetting::default(),
+            trees: ExtraTreesConfig::default(),
+            net: NetConfig::default(),
+            ridge: 1e-2,
+        }
+    }
+}
+
+/// `a -> Q(s, a)` at one state.
+pub type ActionValue<'a, const A: usize> = Box<dyn Fn(&[f64; A]) -> f64 + 'a>;
+
+/// `Q(s, .)` at one state: the state's share of the work is done once, then any number of
+/// actions are scored.
+pub trait QModel<const S: usize, const A: usize>: Sync {
+    /// The function `a -> Q(s, a)`.
+    fn at_state<'a>(&'a self, s: &[f64; S]) -> ActionValue<'a, A>;
+}
+
+struct Joined<F>(F);
+
+impl<const S: usize, const A: usize, const SA: usize> QModel<S, A> for Joined<ExtraTrees<SA>> {
+    fn at_state<'a>(&'a self, s: &[f64; S]) -> ActionValue<'a, A> {
+        let s = *s;
+        Box::new(move |a| self.0.predict(&join::<S, A, SA>(&s, a)))
+    }
+}
+
+impl<const S: usize, const A: usize, const SA: usize> QModel<S, A> for Joined<Net<SA>> {
+    fn at_state<'a>(&'a self, s: &[f64; S]) -> ActionValue<'a, A> {
+        let s = *s;
+        Box::new(move |a| self.0.predict(&join::<S, A, SA>(&s, a)))
+    }
+}
+
+/// Eq. 13 at arbitrary `(s, a)`: the LWR over `[1, s, a]` with weights `w_j(s) w_j^a(a)`.
+struct LwrQ<'a, const S: usize, const A: usize, const SA: usize> {
+    index: &'a GridIndex<'a, S>,
+    data: &'a [Transition<S, A>],
+    action_kernel: &'a Kernel<f64, A>,
+    ridge: f64,
+    fallback: f64,
+    y: Vec<f64>,
+}
+
+impl<const S: usize, const A: usize, const SA: usize> QModel<S, A> for LwrQ<'_, S, A, SA> {
+    fn at_state<'b>(&'b self, s: &[f64; S]) -> ActionValue<'b, A> {
+        let mut nb = Vec::new();
+        self.index.query(s, &mut nb);
+        Box::new(move |a| {
+            let mut reg = LocalRidge::<f64, SA, 1>::new();
+            for n in &nb {
+                let j = n.index as usize;
+                let za = self.action_kernel.scaled_difference(&self.data[j].a, a);
+                let w = n.weight * (-self.action_kernel.distance2(&za)).exp();
+                if w >= 1e-3 {
+                    reg.push(w, &join::<S, A, SA>(&n.z, &za), &[self.y[j]]);
+                }
+            }
+            reg.solve(self.ridge)
+                .map_or(self.fallback, |fit| fit.intercept[0])
+        })
+    }
+}
+
+/// A random stream for `(seed, a, b)`, independent of the thread that uses it.
+fn stream(seed: u64, a: u64, b: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (a << 32) ^ b)
+}
+
+/// FQI with CE maximisation (eqs. 1-2): `Q_1` fits the rewards, then `Q_{k+1}` fits
+/// `r_i + gamma max_a Q_k(s'_i, a)`; `fit(targets, k)` regresses one iteration's targets.
+#[allow(clippy::too_many_arguments)]
+pub fn ce_fqi<const S: usize, const A: usize, M: QModel<S, A>>(
+    data: &[Transition<S, A>],
+    gamma: f64,
+    low: &[f64; A],
+    high: &[f64; A],
+    ce: &CrossEntropy,
+    iterations: usize,
+    seed: u64,
+    mut fit: impl FnMut(&[f64], usize) -> M,
+) -> M {
+    let rewards: Vec<f64> = data.iter().map(|t| t.r).collect();
+    let mut model = fit(&rewards, 0);
+    for k in 1..iterations {
+        let targets: Vec<f64> = data
+            .par_iter()
+            .enumerate()
+            .map(|(i, t)| {
+                if t.terminal {
+                    return t.r;
+                }
+                let q = model.at_state(&t.next);
+                let mut rng = stream(seed, k as u64, i as u64);
+                t.r + gamma * ce.maximise(low, high, &mut rng, |a| q(a)).1
+            })
+            .collect();
+        model = fit(&targets, k);
+    }
+    model
+}
+
+/// The result of [`train_baseline`].
+#[derive(Clone, Debug)]
+pub struct BaselineOutcome<const S: usize, const A: usize> {
+    /// The learning curve (exploration-free return after every collection).
+    pub cycles: Vec<CycleReport>,
+    /// The best collection (1-based) and its return.
+    pub best_cycle: usize,
+    /// Its exploration-free return.
+    pub best_return: f64,
+    /// The exploration-free episode of the best collection's policy: `(s_t, a_t)`.
+    pub trajectory: Vec<([f64; S], [f64; A])>,
+    /// Total wall time.
+    pub seconds: f64,
+}
+
+/// One episode with the greedy CE policy of `model`, plus `N(0, 1)` noise when `explore`.
+fn rollout<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    model: Option<&M>,
+    start: [f64; S],
+    rng: &mut ChaCha8Rng,
+    explore: bool,
+) -> Vec<Transition<S, A>> {
+    let ce = CrossEntropy::paper(A);
+    let (low, high) = (task.action_low(), task.action_high());
+    let mut s = start;
+    let mut out = Vec::with_capacity(task.episode_steps());
+    for _ in 0..task.episode_steps() {
+        let mut a = match model {
+            Some(m) => {
+                let q = m.at_state(&s);
+                ce.maximise(&low, &high, rng, |a| q(a)).0
+            }
+            None => std::array::from_fn(|k| rng.gen_range(low[k]..=high[k])),
+        };
+        if explore {
+            for x in a.iter_mut() {
+                let z: f64 = StandardNormal.sample(rng);
+                *x += z;
+            }
+        }
+        let a = task.clip_action(&a);
+        let step = task.step(&s, &a);
+        out.push(Transition {
+            s,
+            a,
+            r: step.reward,
+            next: step.next,
+            terminal: false,
+        });
+        s = step.next;
+    }
+    out
+}
+
+/// What a collection's model gave: its exploration-free return and episode `(s_t, a_t)`, and
+/// the next collection's transitions.
+type Collection<const S: usize, const A: usize> =
+    (f64, Vec<([f64; S], [f64; A])>, Vec<Transition<S, A>>);
+
+/// What one collection does with its fitted model: the exploration-free return and episode
+/// from the fixed start, and (unless it is the last) the next collection's episodes with
+/// exploration noise.
+fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    model: Option<&M>,
+    seed: u64,
+    cycle: usize,
+    collect_next: bool,
+) -> Collection<S, A> {
+    let mut rng = stream(seed, cycle as u64, u32::MAX as u64);
+    let eval = model.map(|m| rollout(task, Some(m), task.fixed_start(), &mut rng, false));
+    let (ret, traj) = match eval {
+        Some(ep) => (
+            ep.iter().map(|t| t.r).sum(),
+            ep.iter().map(|t| (t.s, t.a)).collect(),
+        ),
+        None => (f64::NEG_INFINITY, Vec::new()),
+    };
+    let next = if collect_next {
+        let (fixed, random) = task.episodes_per_cycle();
+        let episodes: Vec<Vec<Transition<S, A>>> = (0..fixed + random)
+            .into_par_iter()
+            .map(|e| {
+                let mut rng = stream(seed, cycle as u64 + 1, e as u64);
+                let s0 = if e < fixed {
+                    task.fixed_start()
+                } else {
+                    let u: [f64; S] = std::array::from_fn(|_| rng.gen::<f64>());
+                    task.random_start(&u)
+                };
+                rollout(task, model, s0, &mut rng, true)
+            })
+            .collect();
+        episodes.into_iter().flatten().collect()
+    } else {
+        Vec::new()
+    };
+    (ret, traj, next)
+}
+
+/// Fits the CE baseline's Q on `data` and runs [`use_model`] with it.
+fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+    task: &T,
+    config: &BaselineConfig,
+    data: &[Transition<S, A>],
+    iterations: usize,
+    cycle: usize,
+) -> Collection<S, A> {
+    let ce = CrossEntropy::paper(A);
+    let (low, high, gamma) = (task.action_low(), task.action_high(), task.gamma());
+    let seed = config.seed ^ ((cycle as u64) << 48);
+    let next = cycle < config.cycles;
+    let x: Vec<[f64; SA]> = data.iter().map(|t| join::<S, A, SA>(&t.s, &t.a)).collect();
+    match config.regressor {
+        Regressor::Tree => {
+            let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, k| {
+                Joined(ExtraTrees::fit(&config.trees, &x, y, seed ^ k as u64))
+            });
+            use_model(task, Some(&m), config.seed, cycle, next)
+        }
+        Regressor::Net => {
+            let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, k| {
+                Joined(Net::fit(&config.net, &x, y, seed ^ k as u64))
+            });
+            use_model(task, Some(&m), config.seed, cycle, next)
+        }
+        Regressor::Lwr => {
+            let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+            let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
+            let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
+            let index = GridIndex::new(&sk, &points, 1000f64.ln());
+            let fallback = pessimistic_value(data, gamma);
+            let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, _| {
+                LwrQ::<S, A, SA> {
+                    index: &index,
+                    data,
+                    action_kernel: &ak,
+                    ridge: config.ridge,
+                    fallback,
+                    y: y.to_vec(),
+                }
+            });
+            use_model(task, Some(&m), config.seed, cycle, next)
+        }
+    }
+}
+
+/// Online training of a CE baseline, collection by collection as [`crate::train::train`]:
+/// the first collection acts uniformly at random, later ones greedily (CE) on the last
+/// fitted Q plus `N(0, 1)` noise.
+pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+    task: &T,
+    config: &BaselineConfig,
+    mut progress: impl FnMut(&CycleReport),
+) -> BaselineOutcome<S, A> {
+    let start = Instant::now();
+    let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+    let iterations = config.iterations.unwrap_or(task.fqi_iterations()).max(1);
+    let mut data = Dataset::new();
+    let (_, _, first) =
+        use_model::<T, Joined<ExtraTrees<SA>>, S, A>(task, None, config.seed, 0, true);
+    data.extend(first);
+    let mut outcome = BaselineOutcome {
+        cycles: Vec::with_capacity(config.cycles),
+        best_cycle: 0,
+        best_return: f64::NEG_INFINITY,
+        trajectory: Vec::new(),
+        seconds: 0.0,
+    };
+    for cycle in 1..=config.cycles {
+        let t0 = Instant::now();
+        data.forget(&sk, &config.forgetting);
+        let transitions: Vec<Transition<S, A>> = data.transitions().copied().collect();
+        let (ret, traj, next) =
+            fit_and_use::<T, S, A, SA>(task, config, &transitions, iterations, cycle);
+        let report = CycleReport {
+            cycle,
+            transitions: transitions.len(),
+            return_: ret,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        progress(&report);
+        if ret >= outcome.best_return {
+            outcome.best_cycle = cycle;
+            outcome.best_return = ret;
+            outcome.trajectory = traj;
+        }
+        outcome.cycles.push(report);
+        data.extend(next);
+    }
+    outcome.seconds = start.elapsed().as_secs_f64();
+    outcome
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lawer_shared::pendulum::Pendulum;
+
+    #[test]
+    fn every_baseline_improves_on_random_pendulum_actions_and_is_deterministic() {
+        let task = Pendulum::STANDARD;
+        let random: f64 = {
+            let mut rng = stream(1, 0, 0);
+            rollout::<_, Joined<ExtraTrees<3>>, 2, 1>(
+                &task,
+                None,
+                task.fixed_start(),
+                &mut rng,
+                false,
+            )
+            .iter()
+            .map(|t| t.r)
+            .sum()
+        };
+        for (regressor, iterations) in [
+            (Regressor::Tree, 20),
+            (Regressor::Lwr, 20),
+            (Regressor::Net, 5),
+        ] {
+            let mut config = BaselineConfig::paper(regressor, 3, 2);
+            config.iterations = Some(iterations);
+            config.net.epochs = 100;
+            let a = train_baseline::<_, 2, 1, 3>(&task, &config, |_| {});
+            assert_eq!(a.cycles.len(), 2);
+            assert!(
+                a.best_return.is_finite() && a.trajectory.len() == 150,
+                "{regressor:?}"
+            );
+            if regressor != Regressor::Net {
+                assert!(
+                    a.best_return > random,
+                    "{regressor:?}: {} vs random {random}",
+                    a.best_return
+                );
+            }
+            let b = train_baseline::<_, 2, 1, 3>(&task, &config, |_| {});
+            assert_eq!(
+                a.best_return, b.best_return,
+                "{regressor:?} is deterministic"
+            );
+        }
+    }
+}

@@ -1,0 +1,305 @@
+//! Independent trials of LAWER and the CE baselines (paper section 5): one result file per
+//! (task, algorithm, trial), resumable and shardable over machines.
+//!
+//! Trial `k` uses seed `k`. A result file is written through a temporary file and a rename
+//! once the trial ends, so a killed run leaves only whole files, and a rerun skips them.
+//! `--shard I/N` keeps the trials whose position in the plan is `I` modulo `N`, so a job
+//! array of `N` tasks (Slurm `--array=0-(N-1)`, Kubernetes indexed jobs) covers the grid
+//! once.
+
+use crate::baselines::{train_baseline, BaselineConfig, Regressor};
+use crate::data::{episode, Forgetting};
+use crate::lawer::LawerConfig;
+use crate::tasks::TaskJob;
+use crate::train::{train, Export, TrainConfig};
+use lawer_shared::{Task, TaskId};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// An algorithm of the comparison.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Algorithm {
+    /// LAWER with greediness `tau`.
+    Lawer {
+        /// Greediness of eq. 11.
+        tau: f64,
+    },
+    /// A CE baseline.
+    Ce(Regressor),
+}
+
+impl Algorithm {
+    /// Parses `lawer`, `lawer-tauX`, `ce-tree`, `ce-net`, `ce-lwr`.
+    pub fn parse(name: &str) -> Option<Algorithm> {
+        match name {
+            "lawer" => Some(Algorithm::Lawer {
+                tau: LawerConfig::default().tau,
+            }),
+            "ce-tree" => Some(Algorithm::Ce(Regressor::Tree)),
+            "ce-net" => Some(Algorithm::Ce(Regressor::Net)),
+            "ce-lwr" => Some(Algorithm::Ce(Regressor::Lwr)),
+            _ => {
+                let tau: f64 = name.strip_prefix("lawer-tau")?.parse().ok()?;
+                (tau.is_finite() && tau > 0.0).then_some(Algorithm::Lawer { tau })
+            }
+        }
+    }
+}
+
+impl fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Algorithm::Lawer { tau } if *tau == LawerConfig::default().tau => f.write_str("lawer"),
+            Algorithm::Lawer { tau } => write!(f, "lawer-tau{tau}"),
+            Algorithm::Ce(Regressor::Tree) => f.write_str("ce-tree"),
+            Algorithm::Ce(Regressor::Net) => f.write_str("ce-net"),
+            Algorithm::Ce(Regressor::Lwr) => f.write_str("ce-lwr"),
+        }
+    }
+}
+
+/// Settings shared by every trial of an experiment (`None`: the task's or paper's default).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrialSettings {
+    /// Data collections.
+    pub cycles: usize,
+    /// FQI iterations per collection.
+    pub iterations: Option<usize>,
+    /// Rprop epochs of CE-Net.
+    pub net_epochs: Option<usize>,
+}
+
+/// The exploration-free episode of a trial's final policy.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// `s_t`.
+    pub states: Vec<Vec<f64>>,
+    /// `a_t` (clipped).
+    pub actions: Vec<Vec<f64>>,
+}
+
+/// One trial's result file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// Task name.
+    pub task: String,
+    /// Algorithm name.
+    pub algorithm: String,
+    /// Trial number (its seed).
+    pub trial: usize,
+    /// The settings it ran with.
+    pub settings: TrialSettings,
+    /// FQI iterations per collection actually used.
+    pub iterations: usize,
+    /// Exploration-free return after every collection.
+    pub curve: Vec<f64>,
+    /// Wall seconds of every collection.
+    pub cycle_seconds: Vec<f64>,
+    /// The return of the kept (best evaluated) policy.
+    pub final_return: f64,
+    /// Which collection that was.
+    pub best_cycle: usize,
+    /// Total wall seconds.
+    pub seconds: f64,
+    /// Mean `|a_t - a_{t-1}|` along the trajectory (averaged over action dims).
+    pub smoothness: f64,
+    /// Whether the trajectory ends in the goal region, held for the last tenth of the
+    /// episode, without entering a forbidden state.
+    pub success: bool,
+    /// The kept policy's exploration-free episode.
+    pub trajectory: Trajectory,
+}
+
+/// Mean `|a_t - a_{t-1}|` over steps and action dims.
+pub fn smoothness(actions: &[Vec<f64>]) -> f64 {
+    let mut total = 0.0;
+    let mut count = 0usize;
+    for w in actions.windows(2) {
+        for (a, b) in w[1].iter().zip(&w[0]) {
+            total += (a - b).abs();
+            count += 1;
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        total / count as f64
+    }
+}
+
+/// Success per [`TrialResult::success`].
+pub fn succeeded<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    states: &[[f64; S]],
+) -> bool {
+    let hold = (states.len() / 10).max(1);
+    states.len() >= hold
+        && states[states.len() - hold..]
+            .iter()
+            .all(|s| task.at_goal(s))
+        && !states.iter().any(|s| task.forbidden(s))
+}
+
+/// Runs one trial of `algorithm` on a task (see [`TaskJob`]).
+pub struct TrialJob {
+    /// The algorithm.
+    pub algorithm: Algorithm,
+    /// Trial number and seed.
+    pub trial: usize,
+    /// Shared settings.
+    pub settings: TrialSettings,
+}
+
+impl TaskJob for TrialJob {
+    type Output = TrialResult;
+    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        self,
+        task: &T,
+    ) -> TrialResult {
+        let seed = self.trial as u64;
+        let iterations = self.settings.iterations.unwrap_or(task.fqi_iterations());
+        let (curve, cycle_seconds, final_return, best_cycle, seconds, states, actions) =
+            match self.algorithm {
+                Algorithm::Lawer { tau } => {
+                    let config = TrainConfig {
+                        seed,
+                        cycles: self.settings.cycles,
+                        lawer: LawerConfig {
+                            tau,
+                            ..LawerConfig::default()
+                        },
+                        forgetting: Forgetting::for_task(task.id()),
+                        iterations: Some(iterations),
+                        export: Export::Best,
+                    };
+                    let out = train::<T, S, A, SA>(task, &config, |_| {});
+                    let ep = episode(
+                        task,
+                        &out.policy,
+                        task.fixed_start(),
+                        task.episode_steps(),
+                        None,
+                    );
+                    (
+                        out.cycles.iter().map(|c| c.return_).collect::<Vec<_>>(),
+                        out.cycles.iter().map(|c| c.seconds).collect::<Vec<_>>(),
+                        out.exported_return,
+                        out.exported_cycle,
+                        out.seconds,
+                        ep.iter().map(|t| t.s).collect::<Vec<_>>(),
+                        ep.iter().map(|t| t.a.to_vec()).collect::<Vec<_>>(),
+                    )
+                }
+                Algorithm::Ce(regressor) => {
+                    let mut config = BaselineConfig::paper(regressor, seed, self.settings.cycles);
+                    config.iterations = Some(iterations);
+                    config.forgetting = Forgetting::for_task(task.id());
+                    if let Some(e) = self.settings.net_epochs {
+                        config.net.epochs = e;
+                    }
+                    let out = train_baseline::<T, S, A, SA>(task, &config, |_| {});
+                    (
+                        out.cycles.iter().map(|c| c.return_).collect(),
+                        out.cycles.iter().map(|c| c.seconds).collect(),
+                        out.best_return,
+                        out.best_cycle,
+                        out.seconds,
+                        out.trajectory.iter().map(|(s, _)| *s).collect(),
+                        out.trajectory.iter().map(|(_, a)| a.to_vec()).collect(),
+                    )
+                }
+            };
+        // The trajectory's states after each step, for the success test.
+        let mut after: Vec<[f64; S]> = states.iter().skip(1).copied().collect();
+        if let (Some(s), Some(a)) = (states.last(), actions.last()) {
+            let a: [f64; A] = std::array::from_fn(|k| a[k]);
+            after.push(task.step(s, &a).next);
+        }
+        TrialResult {
+            task: task.id().name().to_string(),
+            algorithm: self.algorithm.to_string(),
+            trial: self.trial,
+            settings: self.settings,
+            iterations,
+            curve,
+            cycle_seconds,
+            final_return,
+            best_cycle,
+            seconds,
+            smoothness: smoothness(&actions),
+            success: !after.is_empty() && succeeded(task, &after),
+            trajectory: Trajectory {
+                states: states.iter().map(|s| s.to_vec()).collect(),
+                actions,
+            },
+        }
+    }
+}
+
+/// Where the result of `(task, algorithm, trial)` lives under `dir`.
+pub fn result_path(dir: &Path, task: TaskId, algorithm: &Algorithm, trial: usize) -> PathBuf {
+    dir.join(task.name())
+        .join(algorithm.to_string())
+        .join(format!("trial-{trial}.json"))
+}
+
+/// The trials of an experiment in a fixed order, restricted to shard `index` of `count`.
+pub fn plan(
+    algorithms: &[Algorithm],
+    trials: usize,
+    shard: (usize, usize),
+) -> Vec<(Algorithm, usize)> {
+    let (index, count) = shard;
+    algorithms
+        .iter()
+        .flat_map(|a| (1..=trials).map(move |t| (*a, t)))
+        .enumerate()
+        .filter(|(i, _)| i % count.max(1) == index)
+        .map(|(_, x)| x)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn algorithm_names_round_trip() {
+        for name in [
+            "lawer",
+            "lawer-tau8",
+            "lawer-tau2.5",
+            "ce-tree",
+            "ce-net",
+            "ce-lwr",
+        ] {
+            assert_eq!(Algorithm::parse(name).unwrap().to_string(), name);
+        }
+        assert_eq!(Algorithm::parse("lawer-tau4").unwrap().to_string(), "lawer");
+        assert!(Algorithm::parse("lawer-tau-1").is_none() && Algorithm::parse("dqn").is_none());
+    }
+
+    #[test]
+    fn shards_cover_the_plan_exactly_once() {
+        let algos = [
+            Algorithm::Lawer { tau: 4.0 },
+            Algorithm::Ce(Regressor::Tree),
+        ];
+        let all = plan(&algos, 5, (0, 1));
+        assert_eq!(all.len(), 10);
+        let mut joined: Vec<_> = (0..3).flat_map(|i| plan(&algos, 5, (i, 3))).collect();
+        assert_eq!(joined.len(), 10);
+        joined.sort_by_key(|(a, t)| (a.to_string(), *t));
+        let mut sorted = all.clone();
+        sorted.sort_by_key(|(a, t)| (a.to_string(), *t));
+        assert_eq!(joined, sorted);
+    }
+
+    #[test]
+    fn smoothness_is_the_mean_absolute_step() {
+        let a = vec![vec![0.0, 1.0], vec![1.0, 1.0], vec![3.0, 0.0]];
+        assert_eq!(smoothness(&a), (1.0 + 0.0 + 2.0 + 1.0) / 4.0);
+        assert_eq!(smoothness(&a[..1]), 0.0);
+    }
+}
