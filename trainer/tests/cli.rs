@@ -535,7 +535,14 @@ fn experiment_resumes_shards_and_reports() {
     let d = dir.to_str().unwrap();
     // `extra` may replace the algorithms or the cycles of the base run.
     let run = |extra: &[&str]| {
-        let mut args = vec!["experiment", "pendulum", "--trials", "2", "--iterations", "5"];
+        let mut args = vec![
+            "experiment",
+            "pendulum",
+            "--trials",
+            "2",
+            "--iterations",
+            "5",
+        ];
         args.extend_from_slice(&["--out", d, "--json"]);
         if !extra.contains(&"--algo") {
             args.extend_from_slice(&["--algo", "lawer,ce-lwr"]);
