@@ -354,7 +354,7 @@ fn rel(path: &Path, base: &Path) -> String {
         .to_string()
 }
 
-/// Writes the CSVs, figures and `results.md` for `results` into `out`.
+/// Writes the CSVs, figures and `report.md` for `results` into `out`.
 pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let rows = summarise(results);
@@ -527,7 +527,7 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
     let curves_csv = out.join("curves.csv");
     std::fs::write(&summary_csv, summary).map_err(|e| e.to_string())?;
     std::fs::write(&curves_csv, curves).map_err(|e| e.to_string())?;
-    let markdown = out.join("results.md");
+    let markdown = out.join("report.md");
     std::fs::write(&markdown, markdown_page(&rows, &figures, out)).map_err(|e| e.to_string())?;
     Ok(ReportFiles {
         summary_csv,

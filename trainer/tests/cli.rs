@@ -607,7 +607,7 @@ fn experiment_resumes_shards_and_reports() {
         let png = std::fs::read(report_dir.join("curves-pendulum.png")).unwrap();
         assert_eq!(&png[1..4], b"PNG");
     }
-    let md = std::fs::read_to_string(report_dir.join("results.md")).unwrap();
+    let md = std::fs::read_to_string(report_dir.join("report.md")).unwrap();
     assert!(md.contains("| pendulum | lawer | 2 | 2 |"), "{md}");
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();

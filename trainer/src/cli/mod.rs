@@ -220,7 +220,7 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Aggregate experiment results into CSV, figures (PNG and SVG) and results.md.
+    /// Aggregate experiment results into CSV, figures (PNG and SVG) and report.md.
     Report {
         /// The results folder of `lawer experiment`.
         dir: PathBuf,
