@@ -297,6 +297,24 @@ mod tests {
     }
 
     #[test]
+    fn success_needs_the_goal_held_at_the_end_and_no_forbidden_state() {
+        use lawer_shared::pendulum::Pendulum;
+        use lawer_shared::puddle::Puddle;
+        let p = Pendulum::STANDARD;
+        let mut states = vec![[3.0, 0.0]; 50];
+        states.extend(vec![[0.05, 0.0]; 100]);
+        assert!(succeeded(&p, &states));
+        states[140] = [0.5, 0.0]; // leaves the goal in the last tenth
+        assert!(!succeeded(&p, &states));
+        let world = Puddle::<2>;
+        let goal = [0.9, 0.9, 0.0, 0.0];
+        let mut path = vec![[0.2, 0.2, 0.0, 0.0], goal, goal, goal, goal, goal];
+        assert!(succeeded(&world, &path));
+        path[0] = [0.45, 0.6, 0.0, 0.0]; // inside the vertical puddle
+        assert!(!succeeded(&world, &path));
+    }
+
+    #[test]
     fn smoothness_is_the_mean_absolute_step() {
         let a = vec![vec![0.0, 1.0], vec![1.0, 1.0], vec![3.0, 0.0]];
         assert_eq!(smoothness(&a), (1.0 + 0.0 + 2.0 + 1.0) / 4.0);
