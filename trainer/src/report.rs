@@ -278,9 +278,9 @@ impl Figure for Lines {
                     .draw_series(p.iter().map(|q| Circle::new((q.0, q.1), 5, color.filled())))
                     .map_err(err)?
             };
-            drawn
-                .label(label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            drawn.label(label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(4))
+            });
         }
         chart
             .configure_series_labels()
