@@ -171,14 +171,24 @@ pub fn episode<T: Task<S, A>, const S: usize, const A: usize>(
     rng: Option<&mut ChaCha8Rng>,
 ) -> Vec<Transition<S, A>> {
     let mut rng = rng;
+    rollout(task, start, steps, |s| match rng.as_deref_mut() {
+        Some(r) => policy.sample(s, r),
+        None => policy.mean(s),
+    })
+}
+
+/// Runs one episode of `steps` steps from `start` with the controller `act`; actions are
+/// clipped to the bounds before they are applied and recorded.
+pub fn rollout<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    start: [f64; S],
+    steps: usize,
+    mut act: impl FnMut(&[f64; S]) -> [f64; A],
+) -> Vec<Transition<S, A>> {
     let mut s = start;
     let mut out = Vec::with_capacity(steps);
     for _ in 0..steps {
-        let a = match rng.as_deref_mut() {
-            Some(r) => policy.sample(&s, r),
-            None => policy.mean(&s),
-        };
-        let a = task.clip_action(&a);
+        let a = task.clip_action(&act(&s));
         let step = task.step(&s, &a);
         out.push(Transition {
             s,

@@ -184,7 +184,8 @@ pub struct BaselineOutcome<const S: usize, const A: usize> {
     pub seconds: f64,
 }
 
-/// One episode with the greedy CE policy of `model`, plus `N(0, 1)` noise when `explore`.
+/// One episode with the greedy CE policy of `model` (uniform random actions without one),
+/// plus `N(0, 1)` noise when `explore`.
 fn rollout<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
     task: &T,
     model: Option<&M>,
@@ -194,12 +195,10 @@ fn rollout<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
 ) -> Vec<Transition<S, A>> {
     let ce = CrossEntropy::paper(A);
     let (low, high) = (task.action_low(), task.action_high());
-    let mut s = start;
-    let mut out = Vec::with_capacity(task.episode_steps());
-    for _ in 0..task.episode_steps() {
+    crate::data::rollout(task, start, task.episode_steps(), |s| {
         let mut a = match model {
             Some(m) => {
-                let q = m.at_state(&s);
+                let q = m.at_state(s);
                 ce.maximise(&low, &high, rng, |a| q(a)).0
             }
             None => std::array::from_fn(|k| rng.gen_range(low[k]..=high[k])),
@@ -210,18 +209,8 @@ fn rollout<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
                 *x += z;
             }
         }
-        let a = task.clip_action(&a);
-        let step = task.step(&s, &a);
-        out.push(Transition {
-            s,
-            a,
-            r: step.reward,
-            next: step.next,
-            terminal: false,
-        });
-        s = step.next;
-    }
-    out
+        a
+    })
 }
 
 /// What a collection's model gave: its exploration-free return and episode `(s_t, a_t)`, and
