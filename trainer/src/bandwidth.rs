@@ -23,11 +23,12 @@
 //! leave-one-out error on the Bellman targets `r + gamma V(s')` of that run, which are fixed
 //! while the candidates are scored.
 
-use crate::data::Transition;
+use crate::data::{explore, Transition};
 use crate::lawer::{q_smoother_row_at, run_fqi, LawerConfig};
 use crate::neighbours::GridIndex;
 use lawer_shared::angle::wrap;
 use lawer_shared::kernel::Kernel;
+use lawer_shared::Task;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -258,6 +259,29 @@ pub fn select<const S: usize, const A: usize, const SA: usize>(
         sel = next;
     }
     sel
+}
+
+/// Chooses `(D, D_A)` for online LAWER on a built-in task, before any training: [`select`]
+/// on `transitions` (rounded up to whole episodes) of exploring data from random starts
+/// ([`crate::data::explore`] with `seed`), with the task's `L` for the pilot FQI runs. This
+/// is what `lawer train --bandwidth auto` and the `lawer-auto` algorithm of `lawer
+/// experiment` use instead of the paper's hand-set kernels.
+pub fn select_for_task<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+    task: &T,
+    config: &LawerConfig,
+    seed: u64,
+    transitions: usize,
+) -> Selection<S, A> {
+    let episodes = transitions.div_ceil(task.episode_steps().max(1)).max(1);
+    let data = explore(task, seed, episodes);
+    select::<S, A, SA>(
+        config,
+        &data,
+        task.angle_mask(),
+        task.gamma(),
+        task.fqi_iterations(),
+        ROUNDS,
+    )
 }
 
 #[cfg(test)]

@@ -7,15 +7,18 @@
 //! array of `N` tasks (Slurm `--array=0-(N-1)`, Kubernetes indexed jobs) covers the grid
 //! once.
 
+use crate::bandwidth::select_for_task;
 use crate::baselines::{train_baseline, BaselineConfig, Regressor};
 use crate::data::{episode, Forgetting};
 use crate::lawer::LawerConfig;
+use crate::problem::Problem;
 use crate::tasks::TaskJob;
-use crate::train::{train, Export, TrainConfig};
+use crate::train::{train_on, Export, TrainConfig};
 use lawer_shared::{Task, TaskId};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// An algorithm of the comparison.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,34 +27,47 @@ pub enum Algorithm {
     Lawer {
         /// Greediness of eq. 11.
         tau: f64,
+        /// Kernels chosen from exploring data ([`crate::bandwidth::select_for_task`]) instead
+        /// of the paper's `D`, `D_A`.
+        auto: bool,
     },
     /// A CE baseline.
     Ce(Regressor),
 }
 
 impl Algorithm {
-    /// Parses `lawer`, `lawer-tauX`, `ce-tree`, `ce-net`, `ce-lwr`.
+    /// Parses `lawer`, `lawer-tauX`, `lawer-auto`, `lawer-auto-tauX`, `ce-tree`, `ce-net`,
+    /// `ce-lwr`.
     pub fn parse(name: &str) -> Option<Algorithm> {
         match name {
-            "lawer" => Some(Algorithm::Lawer {
-                tau: LawerConfig::default().tau,
-            }),
-            "ce-tree" => Some(Algorithm::Ce(Regressor::Tree)),
-            "ce-net" => Some(Algorithm::Ce(Regressor::Net)),
-            "ce-lwr" => Some(Algorithm::Ce(Regressor::Lwr)),
-            _ => {
-                let tau: f64 = name.strip_prefix("lawer-tau")?.parse().ok()?;
-                (tau.is_finite() && tau > 0.0).then_some(Algorithm::Lawer { tau })
-            }
+            "ce-tree" => return Some(Algorithm::Ce(Regressor::Tree)),
+            "ce-net" => return Some(Algorithm::Ce(Regressor::Net)),
+            "ce-lwr" => return Some(Algorithm::Ce(Regressor::Lwr)),
+            _ => {}
         }
+        let rest = name.strip_prefix("lawer")?;
+        let (auto, rest) = match rest.strip_prefix("-auto") {
+            Some(r) => (true, r),
+            None => (false, rest),
+        };
+        let tau = match rest {
+            "" => LawerConfig::default().tau,
+            t => t.strip_prefix("-tau")?.parse().ok()?,
+        };
+        (tau.is_finite() && tau > 0.0).then_some(Algorithm::Lawer { tau, auto })
     }
 }
 
 impl fmt::Display for Algorithm {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Algorithm::Lawer { tau } if *tau == LawerConfig::default().tau => f.write_str("lawer"),
-            Algorithm::Lawer { tau } => write!(f, "lawer-tau{tau}"),
+            Algorithm::Lawer { tau, auto } => {
+                f.write_str(if *auto { "lawer-auto" } else { "lawer" })?;
+                if *tau != LawerConfig::default().tau {
+                    write!(f, "-tau{tau}")?;
+                }
+                Ok(())
+            }
             Algorithm::Ce(Regressor::Tree) => f.write_str("ce-tree"),
             Algorithm::Ce(Regressor::Net) => f.write_str("ce-net"),
             Algorithm::Ce(Regressor::Lwr) => f.write_str("ce-lwr"),
@@ -109,6 +125,10 @@ pub struct TrialResult {
     pub success: bool,
     /// The kept policy's exploration-free episode.
     pub trajectory: Trajectory,
+    /// LAWER's kernel diagonals, `D` then `D_A` (absent for the CE baselines and in files
+    /// written before it was recorded).
+    #[serde(default)]
+    pub bandwidth: Option<Vec<f64>>,
 }
 
 /// Mean `|a_t - a_{t-1}|` over steps and action dims.
@@ -159,9 +179,10 @@ impl TaskJob for TrialJob {
     ) -> TrialResult {
         let seed = self.trial as u64;
         let iterations = self.settings.iterations.unwrap_or(task.fqi_iterations());
+        let mut bandwidth = None;
         let (curve, cycle_seconds, final_return, best_cycle, seconds, states, actions) =
             match self.algorithm {
-                Algorithm::Lawer { tau } => {
+                Algorithm::Lawer { tau, auto } => {
                     let config = TrainConfig {
                         seed,
                         cycles: self.settings.cycles,
@@ -173,7 +194,30 @@ impl TaskJob for TrialJob {
                         iterations: Some(iterations),
                         export: Export::Best,
                     };
-                    let out = train::<T, S, A, SA>(task, &config, |_| {});
+                    let t0 = Instant::now();
+                    let mut problem = Problem::of(task);
+                    if auto {
+                        // As much exploring data as the history may hold.
+                        let sel = select_for_task::<T, S, A, SA>(
+                            task,
+                            &config.lawer,
+                            seed,
+                            config.forgetting.max_total,
+                        );
+                        problem.state_bandwidth = sel.state;
+                        problem.action_bandwidth = sel.action;
+                    }
+                    bandwidth = Some(
+                        problem
+                            .state_bandwidth
+                            .iter()
+                            .chain(&problem.action_bandwidth)
+                            .copied()
+                            .collect(),
+                    );
+                    let mut out = train_on::<T, S, A, SA>(task, &problem, &config, |_| {});
+                    // The trial's cost includes choosing the kernels.
+                    out.seconds = t0.elapsed().as_secs_f64();
                     let ep = episode(
                         task,
                         &out.policy,
@@ -233,6 +277,7 @@ impl TaskJob for TrialJob {
                 states: states.iter().map(|s| s.to_vec()).collect(),
                 actions,
             },
+            bandwidth,
         }
     }
 }
@@ -270,6 +315,8 @@ mod tests {
             "lawer",
             "lawer-tau8",
             "lawer-tau2.5",
+            "lawer-auto",
+            "lawer-auto-tau8",
             "ce-tree",
             "ce-net",
             "ce-lwr",
@@ -277,13 +324,28 @@ mod tests {
             assert_eq!(Algorithm::parse(name).unwrap().to_string(), name);
         }
         assert_eq!(Algorithm::parse("lawer-tau4").unwrap().to_string(), "lawer");
-        assert!(Algorithm::parse("lawer-tau-1").is_none() && Algorithm::parse("dqn").is_none());
+        assert_eq!(
+            Algorithm::parse("lawer-auto-tau4").unwrap().to_string(),
+            "lawer-auto"
+        );
+        for bad in [
+            "lawer-tau-1",
+            "dqn",
+            "lawer-",
+            "lawer-autotau2",
+            "lawer-tau2-auto",
+        ] {
+            assert!(Algorithm::parse(bad).is_none(), "{bad}");
+        }
     }
 
     #[test]
     fn shards_cover_the_plan_exactly_once() {
         let algos = [
-            Algorithm::Lawer { tau: 4.0 },
+            Algorithm::Lawer {
+                tau: 4.0,
+                auto: false,
+            },
             Algorithm::Ce(Regressor::Tree),
         ];
         let all = plan(&algos, 5, (0, 1));

@@ -528,7 +528,8 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
     std::fs::write(&summary_csv, summary).map_err(|e| e.to_string())?;
     std::fs::write(&curves_csv, curves).map_err(|e| e.to_string())?;
     let markdown = out.join("report.md");
-    std::fs::write(&markdown, markdown_page(&rows, &figures, out)).map_err(|e| e.to_string())?;
+    std::fs::write(&markdown, markdown_page(&rows, results, &figures, out))
+        .map_err(|e| e.to_string())?;
     Ok(ReportFiles {
         summary_csv,
         curves_csv,
@@ -538,7 +539,12 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
     })
 }
 
-fn markdown_page(rows: &[Summary], figures: &[PathBuf], base: &Path) -> String {
+fn markdown_page(
+    rows: &[Summary],
+    results: &[TrialResult],
+    figures: &[PathBuf],
+    base: &Path,
+) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -592,6 +598,7 @@ fn markdown_page(rows: &[Summary], figures: &[PathBuf], base: &Path) -> String {
             pt / pl
         );
     }
+    kernel_table(&mut md, results);
     let _ = writeln!(md, "\n## Figures\n");
     for f in figures
         .iter()
@@ -601,6 +608,52 @@ fn markdown_page(rows: &[Summary], figures: &[PathBuf], base: &Path) -> String {
         let _ = writeln!(md, "![{name}]({name})\n");
     }
     md
+}
+
+/// The LAWER kernels the trials recorded: per task and algorithm, the median and range over
+/// trials of each diagonal entry (`D` then `D_A`); the paper's for `lawer`, the chosen ones
+/// for `lawer-auto`.
+fn kernel_table(md: &mut String, results: &[TrialResult]) {
+    let mut rows = Vec::new();
+    for (task, algos) in group(results) {
+        for (algo, trials) in algos {
+            let kernels: Vec<&Vec<f64>> =
+                trials.iter().filter_map(|r| r.bandwidth.as_ref()).collect();
+            let Some(dims) = kernels.first().map(|k| k.len()) else {
+                continue;
+            };
+            let cells: Vec<String> = (0..dims)
+                .map(|d| {
+                    let mut xs: Vec<f64> =
+                        kernels.iter().filter_map(|k| k.get(d).copied()).collect();
+                    xs.sort_by(f64::total_cmp);
+                    let (lo, hi, mid) = (xs[0], xs[xs.len() - 1], xs[xs.len() / 2]);
+                    if hi > lo {
+                        format!("{mid:.3} ({lo:.3}..{hi:.3})")
+                    } else {
+                        format!("{mid:.3}")
+                    }
+                })
+                .collect();
+            rows.push(format!(
+                "| {task} | {algo} | {} | {} |",
+                kernels.len(),
+                cells.join(", ")
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## Kernels (diagonals of D, then D_A: median over trials, range)\n"
+    );
+    let _ = writeln!(md, "| task | algorithm | trials | D, D_A |");
+    let _ = writeln!(md, "| --- | --- | ---: | --- |");
+    for r in rows {
+        let _ = writeln!(md, "{r}");
+    }
 }
 
 #[cfg(test)]

@@ -103,17 +103,28 @@ pub fn fit_policy<const S: usize, const A: usize, const SA: usize>(
     LawerPolicy::initial(problem, config.ridge_policy).with_support(support)
 }
 
-/// Trains LAWER on `task`; `progress` sees every collection's report as it finishes.
+/// Trains LAWER on `task` with the task's own kernels (the paper's `D`, `D_A`); `progress`
+/// sees every collection's report as it finishes.
 pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     task: &T,
+    config: &TrainConfig,
+    progress: impl FnMut(&CycleReport),
+) -> TrainOutcome<S, A> {
+    train_on::<T, S, A, SA>(task, &Problem::of(task), config, progress)
+}
+
+/// Trains LAWER on `task` with the kernels of `problem` (e.g. chosen by
+/// [`crate::bandwidth::select_for_task`]); local forgetting uses the same state kernel.
+pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+    task: &T,
+    problem: &Problem<S, A>,
     config: &TrainConfig,
     mut progress: impl FnMut(&CycleReport),
 ) -> TrainOutcome<S, A> {
     let start = Instant::now();
-    let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+    let sk = Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask);
     let iterations = config.iterations.unwrap_or(task.fqi_iterations());
-    let problem = Problem::of(task);
-    let mut policy = LawerPolicy::initial(&problem, config.lawer.ridge_policy);
+    let mut policy = LawerPolicy::initial(problem, config.lawer.ridge_policy);
     let mut data = Dataset::new();
     let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
     let mut kept: Option<(LawerPolicy<S, A>, usize, f64, Dataset<S, A>)> = None;
@@ -121,7 +132,7 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         let t0 = Instant::now();
         data.extend(collect(task, &policy, config.seed, cycle));
         data.forget(&sk, &config.forgetting);
-        policy = fit_policy::<S, A, SA>(&problem, &data, &config.lawer, iterations);
+        policy = fit_policy::<S, A, SA>(problem, &data, &config.lawer, iterations);
         let report = CycleReport {
             cycle,
             transitions: data.len(),

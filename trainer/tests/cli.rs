@@ -156,6 +156,57 @@ fn train_inspect_run_follow_the_contract() {
 }
 
 #[test]
+fn train_takes_given_or_selected_kernels() {
+    let dir = tmpdir("kernels");
+    let base = ["train", "pendulum", "--cycles", "1", "--iterations", "5"];
+    let given = dir.join("given");
+    let mut args = base.to_vec();
+    args.extend([
+        "--bandwidth",
+        "20,2,1",
+        "--json",
+        "--out",
+        given.to_str().unwrap(),
+    ]);
+    let report = json(&lawer(&args));
+    assert_eq!(report["bandwidth"]["source"], "given");
+    assert_eq!(report["bandwidth"]["state"], serde_json::json!([20.0, 2.0]));
+    assert_eq!(report["bandwidth"]["action"], serde_json::json!([1.0]));
+    let snap = given.join("policy.lawer");
+    // The snapshot keeps sqrt(D) in f32.
+    let stored_kernel = |snap: &Path| -> Vec<f64> {
+        let inspect = json(&lawer(&["inspect", snap.to_str().unwrap(), "--json"]));
+        serde_json::from_value(inspect["bandwidth"].clone()).unwrap()
+    };
+    let close = |a: &[f64], b: &[f64]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-6 * y)
+    };
+    assert!(close(&stored_kernel(&snap), &[20.0, 2.0]));
+
+    // Chosen on 400 exploring transitions (the history cap) before training.
+    let auto = dir.join("auto");
+    let mut args = base.to_vec();
+    args.extend(["--max-transitions", "400", "--bandwidth", "auto", "--json"]);
+    args.extend(["--out", auto.to_str().unwrap()]);
+    let report = json(&lawer(&args));
+    let bw = &report["bandwidth"];
+    assert_eq!(bw["source"], "selected");
+    assert!(bw["loo_error"].as_f64().unwrap() > 0.0);
+    let state: Vec<f64> = serde_json::from_value(bw["state"].clone()).unwrap();
+    assert!(state.len() == 2 && state.iter().all(|d| *d > 0.0) && state != [30.0, 3.0]);
+    let snap = auto.join("policy.lawer");
+    assert!(close(&stored_kernel(&snap), &state), "{state:?}");
+
+    let bad = dir.join("bad");
+    for (value, needle) in [("1,2", "needs 3 values"), ("x", "not a finite number")] {
+        let mut args = base.to_vec();
+        args.extend(["--bandwidth", value, "--out", bad.to_str().unwrap()]);
+        assert_bad_input(&lawer(&args), needle);
+    }
+    assert!(!bad.join("policy.lawer").exists());
+}
+
+#[test]
 fn bad_arguments_exit_2() {
     assert_bad_input(&lawer(&["train", "cartpole"]), "unknown task");
     assert_bad_input(
@@ -609,6 +660,12 @@ fn experiment_resumes_shards_and_reports() {
     }
     let md = std::fs::read_to_string(report_dir.join("report.md")).unwrap();
     assert!(md.contains("| pendulum | lawer | 2 | 2 |"), "{md}");
+    // LAWER trials record their kernels (the paper's here); the CE baselines have none.
+    assert!(
+        md.contains("| pendulum | lawer | 2 | 30.000, 3.000, 2.000 |"),
+        "{md}"
+    );
+    assert!(!md.contains("| pendulum | ce-lwr | 2 | 30"), "{md}");
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
     assert_bad_input(

@@ -71,6 +71,11 @@ pub enum Command {
         /// Which collection's policy to export: the best evaluated one, or the last.
         #[arg(long, value_enum, default_value_t = ExportArg::Best)]
         export: ExportArg,
+        /// Kernels: `paper` (the task's D and D_A, default), `auto` (chosen by leave-one-out
+        /// error on exploring data of the task before training, see `lawer fit`) or the
+        /// diagonals `D1,..,DA1,..` (state then action).
+        #[arg(long)]
+        bandwidth: Option<String>,
         /// Export at most this many support points (see `lawer compact`).
         #[arg(long)]
         budget: Option<usize>,
@@ -186,7 +191,8 @@ pub enum Command {
     Experiment {
         /// pendulum, pendulum-c2-0.025, acrobot, puddle-2d or puddle-3d.
         task: String,
-        /// Algorithms: lawer, lawer-tauX (LAWER with tau = X), ce-tree, ce-net, ce-lwr.
+        /// Algorithms: lawer, lawer-tauX (LAWER with tau = X), lawer-auto[-tauX] (kernels
+        /// chosen from exploring data), ce-tree, ce-net, ce-lwr.
         #[arg(
             long,
             value_delimiter = ',',
@@ -433,11 +439,16 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             ridge_q,
             ridge_policy,
             export,
+            bandwidth,
             budget,
             save_data,
             out,
             json,
         } => {
+            let bandwidth = match bandwidth.as_deref() {
+                None | Some("paper") => Bandwidth::Task,
+                other => parse_bandwidth(other, false)?,
+            };
             if budget == Some(0) {
                 return Err(CliError::input("--budget must be at least 1"));
             }
@@ -493,6 +504,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 id,
                 TrainJob {
                     config,
+                    bandwidth,
                     budget,
                     save_data,
                     out,
@@ -699,7 +711,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 .map(|a| {
                     Algorithm::parse(a).ok_or_else(|| {
                         CliError::input(format!(
-                            "unknown algorithm '{a}' (known: lawer, lawer-tauX, ce-tree, ce-net, ce-lwr)"
+                            "unknown algorithm '{a}' (known: lawer, lawer-tauX, lawer-auto, lawer-auto-tauX, ce-tree, ce-net, ce-lwr)"
                         ))
                     })
                 })

@@ -1,10 +1,13 @@
 //! `lawer train`: train, export (optionally compacted), fly the snapshot with the runtime,
 //! write the report.
 
+use super::fit_cmd::Bandwidth;
 use super::{load_runtime, write_atomic, CliError};
+use crate::bandwidth::select_for_task;
 use crate::compact::compact;
+use crate::problem::Problem;
 use crate::tasks::TaskJob;
-use crate::train::{evaluate, train, Export, TrainConfig};
+use crate::train::{evaluate, train_on, Export, TrainConfig};
 use lawer_runtime::controller::{run_episode, DEFAULT_SUPPORT_THRESHOLD};
 use lawer_shared::Task;
 use serde_json::json;
@@ -12,6 +15,7 @@ use std::path::PathBuf;
 
 pub(super) struct TrainJob {
     pub(super) config: TrainConfig,
+    pub(super) bandwidth: Bandwidth,
     pub(super) budget: Option<usize>,
     pub(super) save_data: Option<PathBuf>,
     pub(super) out: PathBuf,
@@ -24,6 +28,49 @@ impl TaskJob for TrainJob {
         self,
         task: &T,
     ) -> Self::Output {
+        let mut problem = Problem::of(task);
+        let mut bandwidth_report = json!({"source": "task"});
+        match &self.bandwidth {
+            Bandwidth::Task => {}
+            Bandwidth::Given(d) => {
+                if d.len() != S + A {
+                    return Err(CliError::input(format!(
+                        "--bandwidth needs {} values ({S} state, {A} action), got {}",
+                        S + A,
+                        d.len()
+                    )));
+                }
+                problem.state_bandwidth = std::array::from_fn(|k| d[k]);
+                problem.action_bandwidth = std::array::from_fn(|k| d[S + k]);
+                bandwidth_report = json!({"source": "given"});
+            }
+            Bandwidth::Select => {
+                let t0 = std::time::Instant::now();
+                let spinner = indicatif::ProgressBar::new_spinner();
+                spinner.set_message(format!(
+                    "{}: choosing the kernels on exploring data",
+                    task.id().name()
+                ));
+                spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+                // As much exploring data as the history may hold.
+                let sel = select_for_task::<T, S, A, SA>(
+                    task,
+                    &self.config.lawer,
+                    self.config.seed,
+                    self.config.forgetting.max_total,
+                );
+                spinner.finish_and_clear();
+                problem.state_bandwidth = sel.state;
+                problem.action_bandwidth = sel.action;
+                bandwidth_report = json!({
+                    "source": "selected",
+                    "loo_error": sel.loo_error,
+                    "seconds": t0.elapsed().as_secs_f64(),
+                });
+            }
+        }
+        bandwidth_report["state"] = json!(problem.state_bandwidth.to_vec());
+        bandwidth_report["action"] = json!(problem.action_bandwidth.to_vec());
         let bar = indicatif::ProgressBar::new(self.config.cycles as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -33,7 +80,7 @@ impl TaskJob for TrainJob {
             .progress_chars("=> "),
         );
         bar.set_prefix(task.id().name());
-        let outcome = train::<T, S, A, SA>(task, &self.config, |c| {
+        let outcome = train_on::<T, S, A, SA>(task, &problem, &self.config, |c| {
             bar.set_message(format!(
                 "return {:.1}, {} transitions",
                 c.return_, c.transitions
@@ -73,6 +120,7 @@ impl TaskJob for TrainJob {
             "algorithm": "lawer",
             "seed": self.config.seed,
             "tau": self.config.lawer.tau,
+            "bandwidth": bandwidth_report,
             "cycles": outcome.cycles,
             "final_return": final_return,
             "exported_cycle": outcome.exported_cycle,
