@@ -1,31 +1,56 @@
 #!/usr/bin/env bash
 # Regenerates docs/results/ (summary.csv, curves.csv, report.md, PNG + SVG figures): trials of
-# LAWER (tau 2 / 4 / 8) and the CE baselines on each task, then `lawer report`.
+# LAWER (the paper's kernels, tau 2 / 4 / 8, and kernels chosen from data) and the CE
+# baselines on each task, then `lawer report`.
 #
-# Defaults are the paper's protocol (20 collections, the task's L, 600 Rprop epochs, 10 trials).
-# On a small machine shrink it, e.g. (what docs/results.md reports, 2 cores):
-#   CYCLES=10 ITERATIONS=50 NET_EPOCHS=100 TASKS=pendulum bash scripts/results.sh
+#   bash scripts/results.sh                     # the paper's protocol: 20 collections, the
+#                                               # task's L, 600 Rprop epochs, 10 trials of all
+#   PROTOCOL=reduced bash scripts/results.sh    # what docs/results.md reports (2 cores, hours)
+#
 # Results go to $OUT (default out/experiments); finished trials are skipped, so the script
 # resumes after a kill, and SHARD=I/N spreads the trials of each task over N machines (then
-# copy the folders together and run only the report: REPORT_ONLY=1).
+# copy the folders together and run only the report: REPORT_ONLY=1). TASKS restricts the
+# tasks; JOBS runs that many trials at once (timings are comparable with JOBS=1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p lawer-trainer
 L=target/release/lawer
 OUT=${OUT:-out/experiments}
 TASKS=${TASKS:-"pendulum pendulum-c2-0.025 acrobot puddle-2d puddle-3d"}
-TRIALS=${TRIALS:-10}
-BASELINE_TRIALS=${BASELINE_TRIALS:-$TRIALS}
-args=(--cycles "${CYCLES:-20}" --jobs "${JOBS:-1}" --out "$OUT")
-[ -n "${ITERATIONS:-}" ] && args+=(--iterations "$ITERATIONS")
-[ -n "${NET_EPOCHS:-}" ] && args+=(--net-epochs "$NET_EPOCHS")
-[ -n "${SHARD:-}" ] && args+=(--shard "$SHARD")
-if [ -z "${REPORT_ONLY:-}" ]; then
-  for task in $TASKS; do
-    algos=lawer,ce-tree
-    [ "$task" = acrobot ] && algos=lawer,lawer-tau2,lawer-tau8,ce-tree   # the tau sweep (Fig. 2a)
-    $L experiment "$task" --algo "$algos" --trials "$TRIALS" "${args[@]}"
-    $L experiment "$task" --algo ce-lwr,ce-net --trials "$BASELINE_TRIALS" "${args[@]}"
+PROTOCOL=${PROTOCOL:-paper}
+common=(--jobs "${JOBS:-1}" --out "$OUT")
+[ -n "${SHARD:-}" ] && common+=(--shard "$SHARD")
+
+# run TASK CYCLES ITERATIONS NET_EPOCHS ALGOS:TRIALS...
+run() {
+  local task=$1 cycles=$2 iterations=$3 epochs=$4
+  shift 4
+  local args=("${common[@]}" --cycles "$cycles" --net-epochs "$epochs")
+  [ "$iterations" != task ] && args+=(--iterations "$iterations")
+  for spec in "$@"; do
+    $L experiment "$task" --algo "${spec%%:*}" --trials "${spec##*:}" "${args[@]}"
   done
+}
+
+plan() {
+  local task=$1
+  if [ "$PROTOCOL" = paper ]; then
+    local algos=lawer,lawer-auto,ce-tree,ce-lwr,ce-net
+    [ "$task" = pendulum ] && algos=$algos,lawer-tau2,lawer-tau8   # the tau sweep (Fig. 2a)
+    run "$task" 20 task 600 "$algos:10"
+    return
+  fi
+  case $task in
+    pendulum) run pendulum 10 50 100 lawer,lawer-tau2,lawer-tau8,lawer-auto,ce-tree:10 ce-lwr,ce-net:5 ;;
+    pendulum-c2-0.025) run "$task" 10 50 100 lawer:10 ce-tree:5 ;;
+    acrobot) run acrobot 8 100 100 lawer-auto:5 lawer:3 ;;   # CE-Tree: hours per trial here
+    puddle-2d) run puddle-2d 5 50 100 lawer,lawer-auto:10 ce-tree:5 ;;
+    puddle-3d) run puddle-3d 5 50 100 lawer,lawer-auto,ce-tree:10 ;;
+    *) echo "unknown task $task" >&2; exit 2 ;;
+  esac
+}
+
+if [ -z "${REPORT_ONLY:-}" ]; then
+  for task in $TASKS; do plan "$task"; done
 fi
 $L report "$OUT" --out docs/results

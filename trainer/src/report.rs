@@ -429,6 +429,32 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
                 .filter_map(|(t, a)| a.first().map(|&u| (t as f64, u, u, u)))
                 .collect();
             actions.push((format!("{algo} (trial {})", first.trial), a));
+            // Every action dim of that trial (paper Fig. 3c/3d), where there are several.
+            let dims = first.trajectory.actions.first().map_or(0, Vec::len);
+            if dims > 1 {
+                let per_dim = (0..dims)
+                    .map(|k| {
+                        let band = first
+                            .trajectory
+                            .actions
+                            .iter()
+                            .enumerate()
+                            .filter_map(|(t, a)| a.get(k).map(|&u| (t as f64, u, u, u)))
+                            .collect();
+                        (format!("u{}", k + 1), band)
+                    })
+                    .collect();
+                let fig = Lines {
+                    title: format!("{task}: {algo} trial {}, every action dim", first.trial),
+                    x_label: "time step".into(),
+                    y_label: "u".into(),
+                    series: per_dim,
+                    error_bars: false,
+                    joined: true,
+                    integer_x: true,
+                };
+                figures.extend(save(&fig, &out.join(format!("forces-{task}-{algo}")), png)?);
+            }
         }
         let lines = Lines {
             title: format!("{task}: exploration-free return (mean, 95% CI)"),
@@ -667,5 +693,57 @@ mod tests {
         // sd 1, n 3, t(2) = 4.303
         assert!((h - 4.303 / 3f64.sqrt()).abs() < 1e-12);
         assert_eq!(mean_ci(&[5.0]), (5.0, 0.0));
+    }
+
+    fn trial(algorithm: &str, trial: usize, bandwidth: Option<Vec<f64>>) -> TrialResult {
+        let actions: Vec<Vec<f64>> = (0..10).map(|t| vec![t as f64 * 0.1, -0.2]).collect();
+        TrialResult {
+            task: "puddle-2d".into(),
+            algorithm: algorithm.into(),
+            trial,
+            settings: Default::default(),
+            iterations: 5,
+            curve: vec![-50.0 - trial as f64, -20.0],
+            cycle_seconds: vec![1.0, 1.0],
+            final_return: -20.0 - trial as f64,
+            best_cycle: 2,
+            seconds: 2.0,
+            smoothness: crate::experiment::smoothness(&actions),
+            success: trial == 1,
+            trajectory: crate::experiment::Trajectory {
+                states: vec![vec![0.2, 0.2, 0.0, 0.0]; 10],
+                actions,
+            },
+            bandwidth,
+        }
+    }
+
+    #[test]
+    fn report_draws_every_action_dim_and_lists_recorded_kernels() {
+        let out = std::env::temp_dir().join(format!("lawer-report-{}", std::process::id()));
+        let results = vec![
+            trial("lawer-auto", 1, Some(vec![20.0, 10.0, 1.0, 3.0, 2.0, 2.0])),
+            trial("lawer-auto", 2, Some(vec![40.0, 10.0, 1.0, 3.0, 2.0, 2.0])),
+            trial("lawer-auto", 3, Some(vec![80.0, 10.0, 1.0, 3.0, 2.0, 2.0])),
+            trial("ce-tree", 1, None),
+        ];
+        let files = write(&results, &out).unwrap();
+        for algo in ["lawer-auto", "ce-tree"] {
+            let svg = out.join(format!("forces-puddle-2d-{algo}.svg"));
+            assert!(files.figures.contains(&svg), "{:?}", files.figures);
+            let text = std::fs::read_to_string(&svg).unwrap();
+            assert!(text.contains("u1") && text.contains("u2"));
+        }
+        let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(
+            md.contains("| puddle-2d | lawer-auto | 3 | 40.000 (20.000..80.000), 10.000,"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| puddle-2d | lawer-auto | 3 | 2 | -22.00 +- "),
+            "{md}"
+        );
+        assert!(!md.contains("| puddle-2d | ce-tree | 1 | 20"), "{md}");
+        let _ = std::fs::remove_dir_all(&out);
     }
 }
