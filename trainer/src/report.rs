@@ -175,9 +175,18 @@ trait Figure {
 }
 
 /// Draws `fig` into `stem.svg` and, when a font is available, `stem.png`.
+/// `stem` plus `.ext`; not `with_extension`, which would cut a task name such as
+/// `pendulum-c2-0.025` at its dot.
+fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
+    let mut name = stem.as_os_str().to_owned();
+    name.push(".");
+    name.push(ext);
+    PathBuf::from(name)
+}
+
 fn save(fig: &impl Figure, stem: &Path, png: bool) -> Result<Vec<PathBuf>, String> {
     let size = (900, 560);
-    let svg = stem.with_extension("svg");
+    let svg = with_suffix(stem, "svg");
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
         fig.draw(&root)?;
@@ -185,7 +194,7 @@ fn save(fig: &impl Figure, stem: &Path, png: bool) -> Result<Vec<PathBuf>, Strin
     }
     let mut out = vec![svg];
     if png {
-        let path = stem.with_extension("png");
+        let path = with_suffix(stem, "png");
         {
             let root = BitMapBackend::new(&path, size).into_drawing_area();
             fig.draw(&root)?;
@@ -716,6 +725,15 @@ mod tests {
             },
             bandwidth,
         }
+    }
+
+    #[test]
+    fn figure_names_keep_dots_in_task_names() {
+        let stem = Path::new("out/curves-pendulum-c2-0.025");
+        assert_eq!(
+            with_suffix(stem, "svg"),
+            Path::new("out/curves-pendulum-c2-0.025.svg")
+        );
     }
 
     #[test]
