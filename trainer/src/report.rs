@@ -251,7 +251,14 @@ impl Figure for Lines {
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
-        let whole = |x: &f64| format!("{x:.0}");
+        // Only whole ticks get a label (plotters may place ticks at halves).
+        let whole = |x: &f64| {
+            if (x - x.round()).abs() < 1e-9 {
+                format!("{x:.0}")
+            } else {
+                String::new()
+            }
+        };
         let plain = |x: &f64| format!("{x}");
         chart
             .configure_mesh()
