@@ -618,25 +618,31 @@ fn markdown_page(
         md,
         "\n## Time per trial beside the paper's (3.2 GHz Pentium 4)\n"
     );
-    let _ = writeln!(md, "| task | LAWER s (here) | CE-Tree s (here) | CE-Tree / LAWER (here) | LAWER s (paper) | CE-Tree s (paper) | ratio (paper) |");
-    let _ = writeln!(md, "| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
+    let _ = writeln!(md, "| task | LAWER s (here) | LAWER-auto s (here) | CE-Tree s (here) | CE-Tree / LAWER (here) | CE-Tree / LAWER-auto (here) | LAWER s (paper) | CE-Tree s (paper) | ratio (paper) |");
+    let _ = writeln!(
+        md,
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+    );
     for (task, pl, pt) in PAPER_SECONDS {
         let find = |a: &str| {
             rows.iter()
                 .find(|r| r.task == task && r.algorithm == a)
                 .map(|r| r.seconds)
         };
-        let (l, t) = (find("lawer"), find("ce-tree"));
+        let (l, la, t) = (find("lawer"), find("lawer-auto"), find("ce-tree"));
         let show = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.1}"));
-        let ratio = match (l, t) {
+        let ratio = |l: Option<f64>| match (l, t) {
             (Some(l), Some(t)) if l > 0.0 => format!("{:.1}x", t / l),
             _ => "-".into(),
         };
         let _ = writeln!(
             md,
-            "| {task} | {} | {} | {ratio} | {pl:.0} | {pt:.0} | {:.1}x |",
+            "| {task} | {} | {} | {} | {} | {} | {pl:.0} | {pt:.0} | {:.1}x |",
             show(l),
+            show(la),
             show(t),
+            ratio(l),
+            ratio(la),
             pt / pl
         );
     }
