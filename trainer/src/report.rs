@@ -220,6 +220,8 @@ struct Lines {
     joined: bool,
     /// Label the x axis with whole numbers.
     integer_x: bool,
+    /// Names for the whole x values `0, 1, ..` (categories on the x axis); empty: numbers.
+    categories: Vec<String>,
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -253,8 +255,15 @@ impl Figure for Lines {
             .map_err(err)?;
         // Only whole ticks get a label (plotters may place ticks at halves).
         let whole = |x: &f64| {
-            if (x - x.round()).abs() < 1e-9 {
-                format!("{x:.0}")
+            if (x - x.round()).abs() > 1e-9 {
+                return String::new();
+            }
+            if self.categories.is_empty() {
+                return format!("{x:.0}");
+            }
+            let k = x.round();
+            if k >= 0.0 {
+                self.categories.get(k as usize).cloned().unwrap_or_default()
             } else {
                 String::new()
             }
@@ -302,7 +311,11 @@ impl Figure for Lines {
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
+            .position(if self.joined {
+                SeriesLabelPosition::LowerRight
+            } else {
+                SeriesLabelPosition::UpperRight
+            })
             .draw()
             .map_err(err)?;
         Ok(())
@@ -468,6 +481,7 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
                     error_bars: false,
                     joined: true,
                     integer_x: true,
+                    categories: Vec::new(),
                 };
                 figures.extend(save(&fig, &out.join(format!("forces-{task}-{algo}")), png)?);
             }
@@ -480,6 +494,7 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
             error_bars: false,
             joined: true,
             integer_x: true,
+            categories: Vec::new(),
         };
         figures.extend(save(&lines, &out.join(format!("curves-{task}")), png)?);
         let traj = Lines {
@@ -490,6 +505,7 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
             error_bars: false,
             joined: true,
             integer_x: true,
+            categories: Vec::new(),
         };
         figures.extend(save(&traj, &out.join(format!("actions-{task}")), png)?);
         // The tau sweep, when several LAWER greedinesses ran.
@@ -514,6 +530,7 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
                 error_bars: true,
                 joined: true,
                 integer_x: false,
+                categories: Vec::new(),
             };
             figures.extend(save(&fig, &out.join(format!("tau-{task}")), png)?);
         }
@@ -526,15 +543,7 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
         v
     };
     let smooth = Lines {
-        title: format!(
-            "mean |u_t - u_(t-1)| by algorithm: {}",
-            algo_names
-                .iter()
-                .enumerate()
-                .map(|(i, a)| format!("{i}={a}"))
-                .collect::<Vec<_>>()
-                .join(" ")
-        ),
+        title: "mean |u_t - u_(t-1)| of the final episode (mean, 95% CI)".into(),
         x_label: "algorithm".into(),
         y_label: "mean |u_t - u_(t-1)|".into(),
         series: groups
@@ -562,6 +571,7 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
         error_bars: true,
         joined: false,
         integer_x: true,
+        categories: algo_names.clone(),
     };
     figures.extend(save(&smooth, &out.join("smoothness"), png)?);
 
