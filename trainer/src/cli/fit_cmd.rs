@@ -27,6 +27,48 @@ pub(super) enum Bandwidth {
     Select,
 }
 
+impl Bandwidth {
+    /// Puts the kernels into `problem` (`select` chooses them, called only for
+    /// [`Bandwidth::Select`]) and returns the report's `bandwidth` object: where they came
+    /// from, the diagonals, and for a selection its error, time and candidates.
+    pub(super) fn apply<const S: usize, const A: usize>(
+        &self,
+        problem: &mut Problem<S, A>,
+        select: impl FnOnce() -> bandwidth::Selection<S, A>,
+    ) -> Result<Value, CliError> {
+        let mut report = match self {
+            Bandwidth::Task => json!({"source": "task"}),
+            Bandwidth::Given(d) => {
+                if d.len() != S + A {
+                    return Err(CliError::input(format!(
+                        "--bandwidth needs {} values ({S} state, {A} action), got {}",
+                        S + A,
+                        d.len()
+                    )));
+                }
+                problem.state_bandwidth = std::array::from_fn(|k| d[k]);
+                problem.action_bandwidth = std::array::from_fn(|k| d[S + k]);
+                json!({"source": "given"})
+            }
+            Bandwidth::Select => {
+                let t0 = Instant::now();
+                let sel = select();
+                problem.state_bandwidth = sel.state;
+                problem.action_bandwidth = sel.action;
+                json!({
+                    "source": "selected",
+                    "loo_error": sel.loo_error,
+                    "seconds": t0.elapsed().as_secs_f64(),
+                    "candidates": sel.tried,
+                })
+            }
+        };
+        report["state"] = json!(problem.state_bandwidth.to_vec());
+        report["action"] = json!(problem.action_bandwidth.to_vec());
+        Ok(report)
+    }
+}
+
 /// Everything `fit` needs besides the problem.
 pub(super) struct FitJob {
     pub(super) file: std::fs::File,
@@ -112,43 +154,17 @@ impl FitJob {
             }
             return Ok(());
         }
-        let mut bandwidth_report = json!({"source": "task"});
-        match &self.bandwidth {
-            Bandwidth::Task => {}
-            Bandwidth::Given(d) => {
-                if d.len() != S + A {
-                    return Err(CliError::input(format!(
-                        "--bandwidth needs {} values ({S} state, {A} action), got {}",
-                        S + A,
-                        d.len()
-                    )));
-                }
-                problem.state_bandwidth = std::array::from_fn(|k| d[k]);
-                problem.action_bandwidth = std::array::from_fn(|k| d[S + k]);
-                bandwidth_report = json!({"source": "given"});
-            }
-            Bandwidth::Select => {
-                let t0 = Instant::now();
-                let sel = bandwidth::select::<S, A, SA>(
-                    &self.config,
-                    &transitions,
-                    problem.angle_mask,
-                    problem.gamma,
-                    iterations,
-                    bandwidth::ROUNDS,
-                );
-                problem.state_bandwidth = sel.state;
-                problem.action_bandwidth = sel.action;
-                bandwidth_report = json!({
-                    "source": "selected",
-                    "loo_error": sel.loo_error,
-                    "seconds": t0.elapsed().as_secs_f64(),
-                    "candidates": sel.tried,
-                });
-            }
-        }
-        bandwidth_report["state"] = json!(problem.state_bandwidth.to_vec());
-        bandwidth_report["action"] = json!(problem.action_bandwidth.to_vec());
+        let (angle_mask, gamma) = (problem.angle_mask, problem.gamma);
+        let bandwidth_report = self.bandwidth.apply(&mut problem, || {
+            bandwidth::select::<S, A, SA>(
+                &self.config,
+                &transitions,
+                angle_mask,
+                gamma,
+                iterations,
+                bandwidth::ROUNDS,
+            )
+        })?;
         let data = Dataset::from_transitions(transitions);
         let policy = fit_policy::<S, A, SA>(&problem, &data, &self.config, iterations);
         let seconds = start.elapsed().as_secs_f64();

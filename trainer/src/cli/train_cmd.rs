@@ -29,48 +29,23 @@ impl TaskJob for TrainJob {
         task: &T,
     ) -> Self::Output {
         let mut problem = Problem::of(task);
-        let mut bandwidth_report = json!({"source": "task"});
-        match &self.bandwidth {
-            Bandwidth::Task => {}
-            Bandwidth::Given(d) => {
-                if d.len() != S + A {
-                    return Err(CliError::input(format!(
-                        "--bandwidth needs {} values ({S} state, {A} action), got {}",
-                        S + A,
-                        d.len()
-                    )));
-                }
-                problem.state_bandwidth = std::array::from_fn(|k| d[k]);
-                problem.action_bandwidth = std::array::from_fn(|k| d[S + k]);
-                bandwidth_report = json!({"source": "given"});
-            }
-            Bandwidth::Select => {
-                let t0 = std::time::Instant::now();
-                let spinner = indicatif::ProgressBar::new_spinner();
-                spinner.set_message(format!(
-                    "{}: choosing the kernels on exploring data",
-                    task.id().name()
-                ));
-                spinner.enable_steady_tick(std::time::Duration::from_millis(200));
-                // As much exploring data as the history may hold.
-                let sel = select_for_task::<T, S, A, SA>(
-                    task,
-                    &self.config.lawer,
-                    self.config.seed,
-                    self.config.forgetting.max_total,
-                );
-                spinner.finish_and_clear();
-                problem.state_bandwidth = sel.state;
-                problem.action_bandwidth = sel.action;
-                bandwidth_report = json!({
-                    "source": "selected",
-                    "loo_error": sel.loo_error,
-                    "seconds": t0.elapsed().as_secs_f64(),
-                });
-            }
-        }
-        bandwidth_report["state"] = json!(problem.state_bandwidth.to_vec());
-        bandwidth_report["action"] = json!(problem.action_bandwidth.to_vec());
+        let bandwidth_report = self.bandwidth.apply(&mut problem, || {
+            let spinner = indicatif::ProgressBar::new_spinner();
+            spinner.set_message(format!(
+                "{}: choosing the kernels on exploring data",
+                task.id().name()
+            ));
+            spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+            // As much exploring data as the history may hold.
+            let sel = select_for_task::<T, S, A, SA>(
+                task,
+                &self.config.lawer,
+                self.config.seed,
+                self.config.forgetting.max_total,
+            );
+            spinner.finish_and_clear();
+            sel
+        })?;
         let bar = indicatif::ProgressBar::new(self.config.cycles as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
