@@ -23,7 +23,7 @@
 //! leave-one-out error on the Bellman targets `r + gamma V(s')` of that run, which are fixed
 //! while the candidates are scored.
 
-use crate::data::{explore, Transition};
+use crate::data::{explore, Forgetting, Transition};
 use crate::lawer::{q_smoother_row_at, run_fqi, LawerConfig};
 use crate::neighbours::GridIndex;
 use lawer_shared::angle::wrap;
@@ -262,17 +262,20 @@ pub fn select<const S: usize, const A: usize, const SA: usize>(
 }
 
 /// Chooses `(D, D_A)` for online LAWER on a built-in task, before any training: [`select`]
-/// on `transitions` (rounded up to whole episodes) of exploring data from random starts
-/// ([`crate::data::explore`] with `seed`), with the task's `L` for the pilot FQI runs. This
-/// is what `lawer train --bandwidth auto` and the `lawer-auto` algorithm of `lawer
-/// experiment` use instead of the paper's hand-set kernels.
+/// on as many exploring transitions as the history may hold (`forgetting.max_total`, rounded
+/// up to whole episodes) from random starts ([`crate::data::explore`] with `seed`), with the
+/// task's `L` for the pilot FQI runs. This is what `lawer train --bandwidth auto` and the
+/// `lawer-auto` algorithm of `lawer experiment` use instead of the paper's hand-set kernels.
 pub fn select_for_task<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     task: &T,
     config: &LawerConfig,
     seed: u64,
-    transitions: usize,
+    forgetting: &Forgetting,
 ) -> Selection<S, A> {
-    let episodes = transitions.div_ceil(task.episode_steps().max(1)).max(1);
+    let episodes = forgetting
+        .max_total
+        .div_ceil(task.episode_steps().max(1))
+        .max(1);
     let data = explore(task, seed, episodes);
     select::<S, A, SA>(
         config,

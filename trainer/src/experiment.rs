@@ -197,12 +197,11 @@ impl TaskJob for TrialJob {
                     let t0 = Instant::now();
                     let mut problem = Problem::of(task);
                     if auto {
-                        // As much exploring data as the history may hold.
                         let sel = select_for_task::<T, S, A, SA>(
                             task,
                             &config.lawer,
                             seed,
-                            config.forgetting.max_total,
+                            &config.forgetting,
                         );
                         problem.state_bandwidth = sel.state;
                         problem.action_bandwidth = sel.action;

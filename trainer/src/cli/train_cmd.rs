@@ -36,12 +36,11 @@ impl TaskJob for TrainJob {
                 task.id().name()
             ));
             spinner.enable_steady_tick(std::time::Duration::from_millis(200));
-            // As much exploring data as the history may hold.
             let sel = select_for_task::<T, S, A, SA>(
                 task,
                 &self.config.lawer,
                 self.config.seed,
-                self.config.forgetting.max_total,
+                &self.config.forgetting,
             );
             spinner.finish_and_clear();
             sel
