@@ -82,7 +82,11 @@ impl<T: RealField + Copy, const N: usize, const O: usize> LocalRidge<T, N, O> {
     }
 
     /// Adds one data point with weight `w >= 0`.
-    #[inline]
+    ///
+    /// Always inlined: called through a closure with the point passed in memory, the reload
+    /// of `d` stalls on store forwarding (a third of the trainer's V step on the puddle
+    /// worlds).
+    #[inline(always)]
     pub fn push(&mut self, w: T, d: &[T; N], y: &[T; O]) {
         if w <= T::zero() {
             return;

@@ -145,7 +145,8 @@ pub fn loo_error<const S: usize, const A: usize, const SA: usize>(
         .par_iter()
         .map_init(Vec::new, |buf, &i| {
             index.query(&data[i].s, buf);
-            let row = q_smoother_row_at::<S, A, SA>(config, data, i, buf, &ak);
+            let (idx, w): (Vec<u32>, Vec<f64>) = buf.iter().map(|n| (n.index, n.weight)).unzip();
+            let row = q_smoother_row_at::<S, A, SA>(config, data, i, (&idx, &w), &sk, &ak);
             let h_ii: f64 = row
                 .iter()
                 .filter(|(j, _)| *j as usize == i)

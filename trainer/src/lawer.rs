@@ -16,7 +16,7 @@
 
 use crate::data::Transition;
 use crate::fqi::{fitted_q_iteration, FqiOutcome, QRegressor, Rewards, VEstimate, VEstimator};
-use crate::neighbours::{GridIndex, Neighbour, NeighbourLists};
+use crate::neighbours::{GridIndex, NeighbourLists};
 use lawer_shared::kernel::Kernel;
 use lawer_shared::ridge::LocalRidge;
 use rayon::prelude::*;
@@ -133,20 +133,23 @@ pub fn q_smoother_row<const SA: usize>(
     }
 }
 
-/// [`q_smoother_row`] at data point `i`, given its state neighbours: the joint weight is
-/// `w_j(s_i) w_j^a(a_i)` over the scaled `[s, a]` differences.
+/// [`q_smoother_row`] at data point `i`, given its state neighbours (indices and weights
+/// `w_j(s_i)`): the joint weight is `w_j(s_i) w_j^a(a_i)` over the scaled `[s, a]` differences.
 pub fn q_smoother_row_at<const S: usize, const A: usize, const SA: usize>(
     config: &LawerConfig,
     data: &[Transition<S, A>],
     i: usize,
-    state_neighbours: &[Neighbour<S>],
+    (index, weight): (&[u32], &[f64]),
+    state_kernel: &Kernel<f64, S>,
     action_kernel: &Kernel<f64, A>,
 ) -> Vec<(u32, f64)> {
-    let a_i = &data[i].a;
-    let nb = state_neighbours.iter().map(|nb| {
-        let za = action_kernel.scaled_difference(&data[nb.index as usize].a, a_i);
-        let w = nb.weight * (-action_kernel.distance2(&za)).exp();
-        (nb.index, w, join::<S, A, SA>(&nb.z, &za))
+    let (s_i, a_i) = (&data[i].s, &data[i].a);
+    let nb = index.iter().zip(weight).map(|(&j, &ws)| {
+        let t = &data[j as usize];
+        let z = state_kernel.scaled_difference(&t.s, s_i);
+        let za = action_kernel.scaled_difference(&t.a, a_i);
+        let w = ws * (-action_kernel.distance2(&za)).exp();
+        (j, w, join::<S, A, SA>(&z, &za))
     });
     q_smoother_row::<SA>(config.ridge_q, config.cutoff, nb)
 }
@@ -201,6 +204,9 @@ impl<const S: usize> Queries<S> {
 pub struct SparseLawer<const S: usize> {
     config: LawerConfig,
     n: usize,
+    state_kernel: Kernel<f64, S>,
+    points: Vec<[f64; S]>,
+    queries: Vec<[f64; S]>,
     lists: NeighbourLists<S>,
     hat_offsets: Vec<usize>,
     hat: Vec<(u32, f64)>,
@@ -223,7 +229,16 @@ impl<const S: usize> SparseLawer<S> {
         let lists = index.lists(&queries.states);
         let rows: Vec<Vec<(u32, f64)>> = (0..data.len())
             .into_par_iter()
-            .map(|i| q_smoother_row_at::<S, A, SA>(&config, data, i, lists.of(i), action_kernel))
+            .map(|i| {
+                q_smoother_row_at::<S, A, SA>(
+                    &config,
+                    data,
+                    i,
+                    lists.of(i),
+                    state_kernel,
+                    action_kernel,
+                )
+            })
             .collect();
         let mut hat_offsets = vec![0];
         let mut hat = Vec::with_capacity(rows.iter().map(Vec::len).sum());
@@ -235,6 +250,9 @@ impl<const S: usize> SparseLawer<S> {
         SparseLawer {
             config,
             n: data.len(),
+            state_kernel: *state_kernel,
+            points,
+            queries: queries.states.clone(),
             lists,
             hat_offsets,
             hat,
@@ -287,11 +305,11 @@ impl<const S: usize> VEstimator for SparseLawer<S> {
         let log_weights: Vec<f64> = (0..self.n)
             .into_par_iter()
             .map(|i| {
-                let nb = self
-                    .lists
-                    .of(i)
+                let (index, weight) = self.lists.of(i);
+                let nb = index
                     .iter()
-                    .map(|nb| (nb.weight, adv[nb.index as usize]));
+                    .zip(weight)
+                    .map(|(&j, &w)| (w, adv[j as usize]));
                 log_advantage_weight(&self.config, adv[i], nb)
             })
             .collect();
@@ -299,9 +317,12 @@ impl<const S: usize> VEstimator for SparseLawer<S> {
         let v_new = (0..self.lists.len())
             .into_par_iter()
             .map(|z| {
-                let nb = self.lists.of(z).iter().map(|nb| {
-                    let j = nb.index as usize;
-                    (nb.weight, u[j], nb.z, q[j])
+                let query = &self.queries[z];
+                let (index, weight) = self.lists.of(z);
+                let nb = index.iter().zip(weight).map(|(&j, &w)| {
+                    let j = j as usize;
+                    let dz = self.state_kernel.scaled_difference(&self.points[j], query);
+                    (w, u[j], dz, q[j])
                 });
                 awr_value::<S>(self.config.ridge_v, nb).unwrap_or(self.fallback)
             })

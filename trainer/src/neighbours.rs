@@ -25,17 +25,24 @@ pub struct Neighbour<const S: usize> {
     pub z: [f64; S],
 }
 
-/// Neighbour lists of many queries in compressed rows.
+/// Neighbour lists of many queries in compressed rows: index and kernel weight only.
+///
+/// The scaled differences are not kept: at 12 bytes a pair instead of `12 + 8 S` the lists of
+/// the puddle worlds (millions of pairs) stream from memory several times faster in the
+/// per-iteration V step, and recomputing `z` with [`Kernel::scaled_difference`] gives the
+/// same bits the search computed.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourLists<const S: usize> {
     offsets: Vec<usize>,
-    items: Vec<Neighbour<S>>,
+    index: Vec<u32>,
+    weight: Vec<f64>,
 }
 
 impl<const S: usize> NeighbourLists<S> {
-    /// The neighbours of query `q`.
-    pub fn of(&self, q: usize) -> &[Neighbour<S>] {
-        &self.items[self.offsets[q]..self.offsets[q + 1]]
+    /// The neighbours of query `q`: their indices and kernel weights, sorted by index.
+    pub fn of(&self, q: usize) -> (&[u32], &[f64]) {
+        let range = self.offsets[q]..self.offsets[q + 1];
+        (&self.index[range.clone()], &self.weight[range])
     }
     /// Number of queries.
     pub fn len(&self) -> usize {
@@ -47,7 +54,7 @@ impl<const S: usize> NeighbourLists<S> {
     }
     /// Total number of (query, neighbour) pairs.
     pub fn pairs(&self) -> usize {
-        self.items.len()
+        self.index.len()
     }
 }
 
@@ -196,21 +203,28 @@ impl<'a, const S: usize> GridIndex<'a, S> {
 
     /// Neighbour lists of every query, computed in parallel.
     pub fn lists(&self, queries: &[[f64; S]]) -> NeighbourLists<S> {
-        let rows: Vec<Vec<Neighbour<S>>> = queries
+        let rows: Vec<Vec<(u32, f64)>> = queries
             .par_iter()
             .map_init(Vec::new, |buf, q| {
                 self.query(q, buf);
-                buf.clone()
+                buf.iter().map(|n| (n.index, n.weight)).collect()
             })
             .collect();
+        let pairs = rows.iter().map(Vec::len).sum();
         let mut offsets = Vec::with_capacity(rows.len() + 1);
         offsets.push(0);
-        let mut items = Vec::with_capacity(rows.iter().map(Vec::len).sum());
+        let mut index = Vec::with_capacity(pairs);
+        let mut weight = Vec::with_capacity(pairs);
         for r in rows {
-            items.extend_from_slice(&r);
-            offsets.push(items.len());
+            index.extend(r.iter().map(|n| n.0));
+            weight.extend(r.iter().map(|n| n.1));
+            offsets.push(index.len());
         }
-        NeighbourLists { offsets, items }
+        NeighbourLists {
+            offsets,
+            index,
+            weight,
+        }
     }
 }
 
@@ -242,5 +256,41 @@ mod tests {
             assert_eq!(got, brute, "query {q:?}");
             assert!(!got.is_empty());
         }
+    }
+
+    #[test]
+    fn lists_hold_each_querys_indices_and_weights_in_order() {
+        let kernel = Kernel::from_bandwidth(&[4.0, 1.0], [true, false]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let pi = std::f64::consts::PI;
+        let points: Vec<[f64; 2]> = (0..300)
+            .map(|_| [rng.gen_range(-pi..pi), rng.gen_range(-3.0..3.0)])
+            .collect();
+        let index = GridIndex::new(&kernel, &points, 1000f64.ln());
+        let queries = [[0.0, 0.0], [pi - 0.1, 2.9], [-1.0, -3.5]];
+        let lists = index.lists(&queries);
+        assert_eq!(lists.len(), 3);
+        let mut out = Vec::new();
+        let mut pairs = 0;
+        for (q, query) in queries.iter().enumerate() {
+            index.query(query, &mut out);
+            let (idx, w) = lists.of(q);
+            assert_eq!(
+                idx,
+                out.iter().map(|n| n.index).collect::<Vec<_>>().as_slice()
+            );
+            assert_eq!(
+                w,
+                out.iter().map(|n| n.weight).collect::<Vec<_>>().as_slice()
+            );
+            // Recomputing z gives the bits the search used for the weight.
+            for n in &out {
+                let z = kernel.scaled_difference(&points[n.index as usize], query);
+                assert_eq!(z, n.z);
+            }
+            pairs += out.len();
+        }
+        assert_eq!(lists.pairs(), pairs);
+        assert!(pairs > 0);
     }
 }
