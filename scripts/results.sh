@@ -18,14 +18,14 @@ L=target/release/lawer
 OUT=${OUT:-out/experiments}
 TASKS=${TASKS:-"pendulum pendulum-c2-0.025 acrobot puddle-2d puddle-3d"}
 PROTOCOL=${PROTOCOL:-paper}
-common=(--jobs "${JOBS:-1}" --out "$OUT")
+common=(--jobs "${JOBS:-1}")
 [ -n "${SHARD:-}" ] && common+=(--shard "$SHARD")
 
 # run TASK CYCLES ITERATIONS NET_EPOCHS ALGOS:TRIALS...
 run() {
   local task=$1 cycles=$2 iterations=$3 epochs=$4
   shift 4
-  local args=("${common[@]}" --cycles "$cycles" --net-epochs "$epochs")
+  local args=("${common[@]}" --out "${RUN_OUT:-$OUT}" --cycles "$cycles" --net-epochs "$epochs")
   [ "$iterations" != task ] && args+=(--iterations "$iterations")
   for spec in "$@"; do
     $L experiment "$task" --algo "${spec%%:*}" --trials "${spec##*:}" "${args[@]}"
@@ -44,7 +44,10 @@ plan() {
     pendulum) run pendulum 10 50 100 lawer,lawer-tau2,lawer-tau8,lawer-auto,ce-tree,ce-lwr,ce-net:10 ;;
     pendulum-c2-0.025) run "$task" 10 50 100 lawer,ce-tree:10 ;;
     acrobot) run acrobot 8 100 100 lawer-auto,lawer:10 ;;   # CE-Tree: hours per trial here
-    puddle-2d | puddle-3d) run "$task" 5 50 100 lawer,lawer-auto,ce-tree:10 ;;
+    puddle-2d | puddle-3d)
+      run "$task" 5 50 100 lawer,lawer-auto,ce-tree:10
+      # Does LAWER with chosen kernels keep improving? 10 collections, in a folder of its own.
+      RUN_OUT="$OUT-long" run "$task" 10 50 100 lawer-auto:10 ;;
     *) echo "unknown task $task" >&2; exit 2 ;;
   esac
 }
@@ -53,3 +56,4 @@ if [ -z "${REPORT_ONLY:-}" ]; then
   for task in $TASKS; do plan "$task"; done
 fi
 $L report "$OUT" --out docs/results
+if [ -d "$OUT-long" ]; then $L report "$OUT-long" --out docs/results/long; fi

@@ -27,7 +27,7 @@ pub struct Neighbour<const S: usize> {
 
 /// Neighbour lists of many queries in compressed rows: index and kernel weight only.
 ///
-/// The scaled differences are not kept: at 12 bytes a pair instead of `12 + 8 S` the lists of
+/// The scaled differences are not kept: at 12 bytes a pair instead of `16 + 8 S` the lists of
 /// the puddle worlds (millions of pairs) stream from memory several times faster in the
 /// per-iteration V step, and recomputing `z` with [`Kernel::scaled_difference`] gives the
 /// same bits the search computed.
