@@ -43,7 +43,7 @@ plan() {
   case $task in
     pendulum) run pendulum 10 50 100 lawer,lawer-tau2,lawer-tau8,lawer-auto,ce-tree,ce-lwr,ce-net:10 ;;
     pendulum-c2-0.025) run "$task" 10 50 100 lawer,ce-tree:10 ;;
-    acrobot) run acrobot 8 100 100 lawer-auto,lawer:10 ce-tree:5 ;;   # CE-Tree: 16 min a trial here
+    acrobot) run acrobot 8 100 100 lawer-auto,lawer:10 ce-tree:6 ;;   # CE-Tree: 16 min a trial here
     puddle-2d | puddle-3d)
       run "$task" 5 50 100 lawer,lawer-auto,ce-tree:10
       # Does LAWER with chosen kernels keep improving? 10 collections, in a folder of its own.
