@@ -207,7 +207,7 @@ pub struct SparseLawer<const S: usize> {
     state_kernel: Kernel<f64, S>,
     points: Vec<[f64; S]>,
     queries: Vec<[f64; S]>,
-    lists: NeighbourLists<S>,
+    lists: NeighbourLists,
     hat_offsets: Vec<usize>,
     hat: Vec<(u32, f64)>,
     fallback: f64,

@@ -32,13 +32,13 @@ pub struct Neighbour<const S: usize> {
 /// per-iteration V step, and recomputing `z` with [`Kernel::scaled_difference`] gives the
 /// same bits the search computed.
 #[derive(Clone, Debug, Default)]
-pub struct NeighbourLists<const S: usize> {
+pub struct NeighbourLists {
     offsets: Vec<usize>,
     index: Vec<u32>,
     weight: Vec<f64>,
 }
 
-impl<const S: usize> NeighbourLists<S> {
+impl NeighbourLists {
     /// The neighbours of query `q`: their indices and kernel weights, sorted by index.
     pub fn of(&self, q: usize) -> (&[u32], &[f64]) {
         let range = self.offsets[q]..self.offsets[q + 1];
@@ -202,7 +202,7 @@ impl<'a, const S: usize> GridIndex<'a, S> {
     }
 
     /// Neighbour lists of every query, computed in parallel.
-    pub fn lists(&self, queries: &[[f64; S]]) -> NeighbourLists<S> {
+    pub fn lists(&self, queries: &[[f64; S]]) -> NeighbourLists {
         let rows: Vec<Vec<(u32, f64)>> = queries
             .par_iter()
             .map_init(Vec::new, |buf, q| {
