@@ -14,6 +14,7 @@
 //! - [`transitions_file`]: batch data files (`lawer fit`, `lawer train --save-data`);
 //! - [`experiment`] and [`report`]: trials of every algorithm, their aggregation and figures;
 //! - [`neighbours`]: fixed-radius neighbour search for the kernels;
+//! - [`upright`]: which upright states a bounded action can hold at all (task analysis);
 //! - [`cli`]: the `lawer` command line.
 #![deny(unsafe_code)]
 // Index loops read like the equations they implement.
@@ -38,3 +39,4 @@ pub mod report;
 pub mod tasks;
 pub mod train;
 pub mod transitions_file;
+pub mod upright;
