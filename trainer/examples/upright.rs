@@ -3,14 +3,26 @@
 //! recoverable, and how often saturated LQR holds rest starts near upright
 //! ([`lawer_trainer::upright`], docs/acrobot.md).
 //!
+//! Given experiment trial files of the acrobot (`lawer experiment acrobot`), it also counts
+//! the steps of each trial's final episode that lie in the goal box and in the slab that can
+//! be held, and whether saturated LQR, switched on at any of those states, would hold it.
+//!
 //! ```text
-//! cargo run --release -p lawer-trainer --example upright
+//! cargo run --release -p lawer-trainer --example upright [-- TRIAL.json ...]
 //! ```
 
 use lawer_shared::acrobot::Acrobot;
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::Task;
-use lawer_trainer::upright::{hold_fraction, linearise};
+use lawer_trainer::upright::{hold_fraction, holds, linearise};
+
+/// LQR weightings `(q, r)` tried on the acrobot.
+const ACROBOT_WEIGHTINGS: [([f64; 4], f64); 4] = [
+    ([1.0, 1.0, 0.0, 0.0], 0.005),
+    ([1.0, 1.0, 0.1, 0.1], 0.005),
+    ([1.0, 1.0, 1.0, 1.0], 0.5),
+    ([1.0, 1.0, 1.0, 1.0], 50.0),
+];
 
 /// Rest starts per radius.
 const TRIALS: usize = 400;
@@ -79,11 +91,58 @@ fn main() {
         "acrobot",
         &Acrobot,
         ["phi1", "theta2", "theta1'", "theta2'"],
-        &[
-            ([1.0, 1.0, 0.0, 0.0], 0.005),
-            ([1.0, 1.0, 0.1, 0.1], 0.005),
-            ([1.0, 1.0, 1.0, 1.0], 0.5),
-            ([1.0, 1.0, 1.0, 1.0], 50.0),
-        ],
+        &ACROBOT_WEIGHTINGS,
     );
+    let trials: Vec<String> = std::env::args().skip(1).collect();
+    if !trials.is_empty() {
+        if let Err(e) = acrobot_trials(&trials) {
+            eprintln!("error: {e:#}");
+            std::process::exit(2);
+        }
+    }
+}
+
+/// The final episodes of acrobot trial files against the holdable slab.
+fn acrobot_trials(paths: &[String]) -> anyhow::Result<()> {
+    let lin = linearise(&Acrobot, 1e-6);
+    let modes = lin.unstable_modes(&[5.0]);
+    let gains: Vec<_> = ACROBOT_WEIGHTINGS
+        .iter()
+        .filter_map(|(q, r)| lin.lqr_gain(q, *r))
+        .collect();
+    let in_slab = |s: &[f64; 4]| {
+        modes.iter().all(|m| {
+            let z: f64 = (0..4).map(|k| m.left[k] * s[k]).sum();
+            z.abs() <= m.bound
+        })
+    };
+    println!("## acrobot trials: final episode against the slab\n");
+    println!("| trial file | steps in the goal box | of them in the slab | held by saturated LQR from one of them |");
+    println!("| --- | ---: | ---: | --- |");
+    for path in paths {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("cannot read {path}: {e}"))?;
+        let trial: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{path} is not a trial file: {e}"))?;
+        if trial["task"] != "acrobot" {
+            anyhow::bail!("{path} is not an acrobot trial");
+        }
+        let states: Vec<[f64; 4]> =
+            serde_json::from_value(trial["trajectory"]["states"].clone())
+                .map_err(|e| anyhow::anyhow!("{path}: no acrobot trajectory: {e}"))?;
+        let in_box: Vec<&[f64; 4]> = states.iter().filter(|s| Acrobot.at_goal(s)).collect();
+        let candidates: Vec<&&[f64; 4]> = in_box.iter().filter(|s| in_slab(s)).collect();
+        let held = candidates.iter().any(|s| {
+            gains
+                .iter()
+                .any(|k| holds(&Acrobot, k, ***s, 2 * Acrobot.episode_steps()))
+        });
+        println!(
+            "| {path} | {} | {} | {} |",
+            in_box.len(),
+            candidates.len(),
+            if held { "yes" } else { "no" }
+        );
+    }
+    Ok(())
 }
