@@ -14,7 +14,7 @@
 use lawer_shared::acrobot::Acrobot;
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::Task;
-use lawer_trainer::upright::{hold_fraction, holds, linearise};
+use lawer_trainer::upright::{action_bound, hold_fraction, holds, linearise};
 
 /// LQR weightings `(q, r)` tried on the acrobot.
 const ACROBOT_WEIGHTINGS: [([f64; 4], f64); 4] = [
@@ -36,8 +36,7 @@ fn analyse<T: Task<S, A>, const S: usize, const A: usize>(
     weightings: &[([f64; S], f64)],
 ) {
     let lin = linearise(task, 1e-6);
-    let bound: [f64; A] =
-        std::array::from_fn(|k| task.action_low()[k].abs().max(task.action_high()[k].abs()));
+    let bound = action_bound(task);
     println!("## {name}\n");
     println!("unstable modes of one control period at upright, action bound {bound:?}:\n");
     println!("| growth per period | z = w^T s | most |dz| per period | held only while |z| <= | limit at rest, per coordinate |");
@@ -105,17 +104,11 @@ fn main() {
 /// The final episodes of acrobot trial files against the holdable slab.
 fn acrobot_trials(paths: &[String]) -> anyhow::Result<()> {
     let lin = linearise(&Acrobot, 1e-6);
-    let modes = lin.unstable_modes(&[5.0]);
+    let modes = lin.unstable_modes(&action_bound(&Acrobot));
     let gains: Vec<_> = ACROBOT_WEIGHTINGS
         .iter()
         .filter_map(|(q, r)| lin.lqr_gain(q, *r))
         .collect();
-    let in_slab = |s: &[f64; 4]| {
-        modes.iter().all(|m| {
-            let z: f64 = (0..4).map(|k| m.left[k] * s[k]).sum();
-            z.abs() <= m.bound
-        })
-    };
     println!("## acrobot trials: final episode against the slab\n");
     println!("| trial file | steps in the goal box | of them in the slab | held by saturated LQR from one of them |");
     println!("| --- | ---: | ---: | --- |");
@@ -131,7 +124,10 @@ fn acrobot_trials(paths: &[String]) -> anyhow::Result<()> {
             serde_json::from_value(trial["trajectory"]["states"].clone())
                 .map_err(|e| anyhow::anyhow!("{path}: no acrobot trajectory: {e}"))?;
         let in_box: Vec<&[f64; 4]> = states.iter().filter(|s| Acrobot.at_goal(s)).collect();
-        let candidates: Vec<&&[f64; 4]> = in_box.iter().filter(|s| in_slab(s)).collect();
+        let candidates: Vec<&&[f64; 4]> = in_box
+            .iter()
+            .filter(|s| modes.iter().all(|m| m.admits(s)))
+            .collect();
         let held = candidates.iter().any(|s| {
             gains
                 .iter()

@@ -46,6 +46,19 @@ impl<const S: usize> UnstableMode<S> {
     pub fn limit(&self, k: usize) -> f64 {
         self.bound / self.left[k].abs()
     }
+
+    /// Whether `s` lies in the mode's slab `|w^T s| <= bound` (necessary for holding `s`).
+    pub fn admits(&self, s: &[f64; S]) -> bool {
+        let z: f64 = (0..S).map(|k| self.left[k] * s[k]).sum();
+        z.abs() <= self.bound
+    }
+}
+
+/// The largest action magnitude per dimension, `max(|low_k|, |high_k|)`: the bound to give
+/// [`Linearisation::unstable_modes`].
+pub fn action_bound<T: Task<S, A>, const S: usize, const A: usize>(task: &T) -> [f64; A] {
+    let (low, high) = (task.action_low(), task.action_high());
+    std::array::from_fn(|k| low[k].abs().max(high[k].abs()))
 }
 
 /// Central differences of `task.step` at `s = 0, a = 0`, with step `eps`; differences of
@@ -254,6 +267,9 @@ mod tests {
         let slow = &modes[1];
         assert!(slow.eigenvalue > 1.0 && slow.eigenvalue < modes[0].eigenvalue);
         assert!(slow.limit(0) < 0.3, "{slow:?}");
+        assert!(slow.admits(&[0.9 * slow.limit(0), 0.0, 0.0, 0.0]));
+        assert!(!slow.admits(&[1.1 * slow.limit(0), 0.0, 0.0, 0.0]));
+        assert_eq!(action_bound(&Acrobot), [5.0]);
         // Inside the slab a small lean is held by LQR; a lean beyond it falls.
         let k = lin.lqr_gain(&[1.0, 1.0, 0.0, 0.0], 0.005).unwrap();
         assert!(holds(&Acrobot, &k, [0.01, 0.0, 0.0, 0.0], 200));
