@@ -43,9 +43,16 @@ plan() {
   case $task in
     pendulum) run pendulum 10 50 100 lawer,lawer-tau2,lawer-tau8,lawer-auto,ce-tree,ce-lwr,ce-net:10 ;;
     pendulum-c2-0.025) run "$task" 10 50 100 lawer,ce-tree:10 ;;
-    acrobot) run acrobot 8 100 100 lawer-auto,lawer,ce-tree:10 ;;   # CE-Tree: 16 min a trial here
+    acrobot) run acrobot 8 100 100 lawer-auto,lawer,ce-tree,ce-net:10 ;;   # CE-Tree: 16 min a trial here
     puddle-2d | puddle-3d)
-      run "$task" 5 50 100 lawer,lawer-auto,ce-tree,ce-net:10   # CE-LWR: not run here (too slow)
+      run "$task" 5 50 100 lawer,lawer-auto,ce-tree,ce-net:10
+      # tau with chosen kernels: 8 on both worlds, 2.5 and 1.5 on puddle-3d.
+      if [ "$task" = puddle-2d ]; then
+        run "$task" 5 50 100 lawer-auto-tau8:10
+        run "$task" 5 50 100 ce-lwr:10   # about 14 min a trial here; not run on puddle-3d
+      else
+        run "$task" 5 50 100 lawer-auto-tau8,lawer-auto-tau2.5,lawer-auto-tau1.5:10
+      fi
       # Does LAWER with chosen kernels keep improving? 10 collections, in a folder of its own.
       RUN_OUT="$OUT-long" run "$task" 10 50 100 lawer-auto:10 ;;
     *) echo "unknown task $task" >&2; exit 2 ;;
