@@ -49,7 +49,7 @@ plan() {
       # tau with chosen kernels: 8 on both worlds, 2.5 and 1.5 on puddle-3d.
       if [ "$task" = puddle-2d ]; then
         run "$task" 5 50 100 lawer-auto-tau8:10
-        run "$task" 5 50 100 ce-lwr:10   # about 14 min a trial here; not run on puddle-3d
+        run "$task" 5 50 100 ce-lwr:10   # about 22 min a trial here, two at a time; not on puddle-3d
       else
         run "$task" 5 50 100 lawer-auto-tau8,lawer-auto-tau2.5,lawer-auto-tau1.5:10
       fi
