@@ -46,10 +46,10 @@ plan() {
     acrobot) run acrobot 8 100 100 lawer-auto,lawer,ce-tree,ce-net:10 ;;   # CE-Tree: 16 min a trial here
     puddle-2d | puddle-3d)
       run "$task" 5 50 100 lawer,lawer-auto,ce-tree,ce-net:10
-      # tau with chosen kernels: 8 on both worlds, 2.5 and 1.5 on puddle-3d.
+      # tau with chosen kernels (8 on both worlds, 2.5 and 1.5 on puddle-3d); CE-LWR only on
+      # puddle-2d (about 22 min a trial here, two at a time).
       if [ "$task" = puddle-2d ]; then
-        run "$task" 5 50 100 lawer-auto-tau8:10
-        run "$task" 5 50 100 ce-lwr:10   # about 22 min a trial here, two at a time; not on puddle-3d
+        run "$task" 5 50 100 lawer-auto-tau8,ce-lwr:10
       else
         run "$task" 5 50 100 lawer-auto-tau8,lawer-auto-tau2.5,lawer-auto-tau1.5:10
       fi
