@@ -43,11 +43,11 @@ plan() {
   case $task in
     pendulum) run pendulum 10 50 100 lawer,lawer-tau2,lawer-tau8,lawer-auto,ce-tree,ce-lwr,ce-net:10 ;;
     pendulum-c2-0.025) run "$task" 10 50 100 lawer,ce-tree:10 ;;
-    acrobot) run acrobot 8 100 100 lawer-auto,lawer,ce-tree,ce-net:10 ;;   # CE-Tree: 16 min a trial here
+    acrobot) run acrobot 8 100 100 lawer-auto,lawer,ce-tree,ce-net,ce-lwr:10 ;;   # CE-Tree: 16 min a trial here
     puddle-2d | puddle-3d)
       run "$task" 5 50 100 lawer,lawer-auto,ce-tree,ce-net:10
       # tau with chosen kernels (8 on both worlds, 2.5 and 1.5 on puddle-3d); CE-LWR only on
-      # puddle-2d (about 22 min a trial here, two at a time).
+      # puddle-2d (8-26 min a trial here).
       if [ "$task" = puddle-2d ]; then
         run "$task" 5 50 100 lawer-auto-tau8,ce-lwr:10
       else
