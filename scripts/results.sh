@@ -46,12 +46,17 @@ plan() {
     acrobot) run acrobot 8 100 100 lawer-auto,lawer,ce-tree,ce-net,ce-lwr:10 ;;   # CE-Tree: 16 min a trial here
     puddle-2d | puddle-3d)
       run "$task" 5 50 100 lawer,lawer-auto,ce-tree,ce-net:10
-      # tau with chosen kernels (8 on both worlds, 2.5 and 1.5 on puddle-3d); CE-LWR only on
-      # puddle-2d (8-26 min a trial here).
+      # tau with chosen kernels (8 on both worlds, 2.5 and 1.5 on puddle-3d); CE-LWR with 5
+      # collections only on puddle-2d (8-26 min a trial here).
       if [ "$task" = puddle-2d ]; then
         run "$task" 5 50 100 lawer-auto-tau8,ce-lwr:10
       else
         run "$task" 5 50 100 lawer-auto-tau8,lawer-auto-tau2.5,lawer-auto-tau1.5:10
+      fi
+      # CE-LWR on puddle-3d: one collection only (6 min a trial here), beside LAWER with the
+      # same settings, in a folder of its own.
+      if [ "$task" = puddle-3d ]; then
+        RUN_OUT="$OUT-first" run "$task" 1 50 100 ce-lwr,lawer,lawer-auto:10
       fi
       # Does LAWER with chosen kernels keep improving? 10 collections, in a folder of its own.
       RUN_OUT="$OUT-long" run "$task" 10 50 100 lawer-auto:10 ;;
@@ -64,3 +69,4 @@ if [ -z "${REPORT_ONLY:-}" ]; then
 fi
 $L report "$OUT" --out docs/results
 if [ -d "$OUT-long" ]; then $L report "$OUT-long" --out docs/results/long; fi
+if [ -d "$OUT-first" ]; then $L report "$OUT-first" --out docs/results/puddle3d-first; fi
