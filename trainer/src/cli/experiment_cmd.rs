@@ -5,9 +5,48 @@ use crate::experiment::{plan, result_path, Algorithm, TrialJob, TrialResult, Tri
 use crate::tasks::dispatch;
 use indicatif::{ProgressBar, ProgressStyle};
 use lawer_shared::TaskId;
-use rayon::prelude::*;
 use serde_json::json;
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Runs `work` on every item with `jobs` workers that take the next item as soon as they are
+/// free, each inside its own thread pool of `threads / jobs` threads (at least one): `--jobs 2`
+/// runs two trials at once even when `RAYON_NUM_THREADS=1` leaves one thread in all. Results
+/// come back in the order of `items`; a trial's result does not depend on its thread count.
+fn run_queue<T: Sync, R: Send>(
+    items: &[T],
+    jobs: usize,
+    threads: usize,
+    work: impl Fn(&T) -> R + Sync,
+) -> Result<Vec<R>, CliError> {
+    let jobs = jobs.clamp(1, items.len().max(1));
+    let per_job = (threads / jobs).max(1);
+    let pools = (0..jobs)
+        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(per_job).build())
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| CliError::other(format!("cannot start the trial threads: {e}")))?;
+    let next = AtomicUsize::new(0);
+    let done: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for pool in &pools {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else { break };
+                let r = pool.install(|| work(item));
+                if let Ok(mut done) = done.lock() {
+                    done[i] = Some(r);
+                }
+            });
+        }
+    });
+    let done = done
+        .into_inner()
+        .map_err(|_| CliError::other("a trial thread panicked"))?;
+    done.into_iter()
+        .map(|r| r.ok_or_else(|| CliError::other("a trial did not finish")))
+        .collect()
+}
 
 /// What `lawer experiment` was asked to run.
 pub(super) struct ExperimentArgs {
@@ -61,7 +100,7 @@ pub(super) fn run(args: ExperimentArgs, out: &Path, json: bool) -> Result<(), Cl
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_prefix(task.name());
-    let jobs = jobs.unwrap_or(pending.len()).max(1);
+    let jobs = jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let run_one = |(algo, trial, path): &(Algorithm, usize, std::path::PathBuf)| {
         let job = TrialJob {
             algorithm: *algo,
@@ -80,10 +119,7 @@ pub(super) fn run(args: ExperimentArgs, out: &Path, json: bool) -> Result<(), Cl
         bar.inc(1);
         Ok(())
     };
-    let mut results: Vec<Result<(), CliError>> = Vec::new();
-    for chunk in pending.chunks(jobs) {
-        results.extend(chunk.par_iter().map(run_one).collect::<Vec<_>>());
-    }
+    let results = run_queue(&pending, jobs, rayon::current_num_threads(), run_one)?;
     bar.finish_and_clear();
     results.into_iter().collect::<Result<Vec<()>, _>>()?;
     let summary = json!({
@@ -109,4 +145,42 @@ pub(super) fn run(args: ExperimentArgs, out: &Path, json: bool) -> Result<(), Cl
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::{Duration, Instant};
+
+    #[test]
+    fn jobs_run_at_once_on_their_share_of_the_threads_and_results_keep_their_order() {
+        // One thread in all, two jobs: the first two items must overlap (each waits until two
+        // have started; run one at a time, the first would give up after 5 s).
+        let started = AtomicUsize::new(0);
+        let items: Vec<usize> = (0..6).collect();
+        let out = run_queue(&items, 2, 1, |&i| {
+            started.fetch_add(1, Ordering::SeqCst);
+            let t0 = Instant::now();
+            while started.load(Ordering::SeqCst) < 2 && t0.elapsed() < Duration::from_secs(5) {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            (
+                i * 10,
+                started.load(Ordering::SeqCst) >= 2,
+                rayon::current_num_threads(),
+            )
+        })
+        .unwrap();
+        assert_eq!(
+            out.iter().map(|r| r.0).collect::<Vec<_>>(),
+            [0, 10, 20, 30, 40, 50]
+        );
+        assert!(out.iter().all(|r| r.1), "the two jobs did not overlap");
+        assert!(out.iter().all(|r| r.2 == 1));
+        // Four threads, two jobs: two threads each; more jobs than items is fine.
+        let out = run_queue(&items, 2, 4, |_| rayon::current_num_threads()).unwrap();
+        assert!(out.iter().all(|&n| n == 2));
+        assert_eq!(run_queue(&items[..1], 8, 4, |&i| i).unwrap(), [0]);
+        assert!(run_queue(&items[..0], 2, 2, |&i| i).unwrap().is_empty());
+    }
 }

@@ -211,8 +211,8 @@ pub enum Command {
         /// Rprop epochs of CE-Net (default: the paper's 600).
         #[arg(long)]
         net_epochs: Option<usize>,
-        /// Trials run at once (default: all pending; 1 gives each trial the whole machine,
-        /// for timings).
+        /// Trials run at once, each on its share of the threads (default: one per thread of
+        /// RAYON_NUM_THREADS or the cores; 1 gives each trial all of them, for timings).
         #[arg(long)]
         jobs: Option<usize>,
         /// Run only shard I of N (0 <= I < N) of the trial list, e.g. --shard
