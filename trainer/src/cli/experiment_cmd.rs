@@ -177,9 +177,10 @@ mod tests {
         );
         assert!(out.iter().all(|r| r.1), "the two jobs did not overlap");
         assert!(out.iter().all(|r| r.2 == 1));
-        // Four threads, two jobs: two threads each; more jobs than items is fine.
+        // Four threads, two jobs: two threads each.
         let out = run_queue(&items, 2, 4, |_| rayon::current_num_threads()).unwrap();
         assert!(out.iter().all(|&n| n == 2));
+        // More jobs than items, and no items, are fine.
         assert_eq!(run_queue(&items[..1], 8, 4, |&i| i).unwrap(), [0]);
         assert!(run_queue(&items[..0], 2, 2, |&i| i).unwrap().is_empty());
     }
