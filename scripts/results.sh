@@ -27,6 +27,7 @@ run() {
   shift 4
   local args=("${common[@]}" --out "${RUN_OUT:-$OUT}" --cycles "$cycles" --net-epochs "$epochs")
   [ "$iterations" != task ] && args+=(--iterations "$iterations")
+  [ -n "${RUN_KEEP:-}" ] && args+=(--max-transitions "$RUN_KEEP")
   for spec in "$@"; do
     $L experiment "$task" --algo "${spec%%:*}" --trials "${spec##*:}" "${args[@]}"
   done
@@ -59,7 +60,9 @@ plan() {
         RUN_OUT="$OUT-first" run "$task" 1 50 100 ce-lwr,lawer,lawer-auto:10
       fi
       # Does LAWER with chosen kernels keep improving? 10 collections, in a folder of its own.
-      RUN_OUT="$OUT-long" run "$task" 10 50 100 lawer-auto:10 ;;
+      RUN_OUT="$OUT-long" run "$task" 10 50 100 lawer-auto:10
+      # Does the history cap (5000 / 3000 transitions) limit it? All 5 collections kept.
+      RUN_KEEP=10000 RUN_OUT="$OUT-keep" run "$task" 5 50 100 lawer-auto:10 ;;
     *) echo "unknown task $task" >&2; exit 2 ;;
   esac
 }
@@ -69,4 +72,5 @@ if [ -z "${REPORT_ONLY:-}" ]; then
 fi
 $L report "$OUT" --out docs/results
 if [ -d "$OUT-long" ]; then $L report "$OUT-long" --out docs/results/long; fi
+if [ -d "$OUT-keep" ]; then $L report "$OUT-keep" --out docs/results/keep; fi
 if [ -d "$OUT-first" ]; then $L report "$OUT-first" --out docs/results/puddle3d-first; fi

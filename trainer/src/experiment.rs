@@ -84,6 +84,21 @@ pub struct TrialSettings {
     pub iterations: Option<usize>,
     /// Rprop epochs of CE-Net.
     pub net_epochs: Option<usize>,
+    /// Local forgetting's cap on the history, for every algorithm alike (default: the
+    /// task's, [`Forgetting::for_task`]). Absent from files written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_transitions: Option<usize>,
+}
+
+impl TrialSettings {
+    /// The local forgetting of these settings on `task`.
+    pub fn forgetting(&self, task: TaskId) -> Forgetting {
+        let mut rule = Forgetting::for_task(task);
+        if let Some(n) = self.max_transitions {
+            rule.max_total = n;
+        }
+        rule
+    }
 }
 
 /// The exploration-free episode of a trial's final policy.
@@ -190,7 +205,7 @@ impl TaskJob for TrialJob {
                             tau,
                             ..LawerConfig::default()
                         },
-                        forgetting: Forgetting::for_task(task.id()),
+                        forgetting: self.settings.forgetting(task.id()),
                         iterations: Some(iterations),
                         export: Export::Best,
                     };
@@ -237,7 +252,7 @@ impl TaskJob for TrialJob {
                 Algorithm::Ce(regressor) => {
                     let mut config = BaselineConfig::paper(regressor, seed, self.settings.cycles);
                     config.iterations = Some(iterations);
-                    config.forgetting = Forgetting::for_task(task.id());
+                    config.forgetting = self.settings.forgetting(task.id());
                     if let Some(e) = self.settings.net_epochs {
                         config.net.epochs = e;
                     }
@@ -373,6 +388,36 @@ mod tests {
         assert!(succeeded(&world, &path));
         path[0] = [0.45, 0.6, 0.0, 0.0]; // inside the vertical puddle
         assert!(!succeeded(&world, &path));
+    }
+
+    #[test]
+    fn the_history_cap_is_the_tasks_unless_set_and_old_files_still_match() {
+        let default = TrialSettings {
+            cycles: 5,
+            ..TrialSettings::default()
+        };
+        for id in [TaskId::Puddle3d, TaskId::Acrobot] {
+            assert_eq!(default.forgetting(id), Forgetting::for_task(id));
+        }
+        let keep = TrialSettings {
+            max_transitions: Some(10_000),
+            ..default
+        };
+        let rule = keep.forgetting(TaskId::Puddle3d);
+        assert_eq!(rule.max_total, 10_000);
+        assert_eq!(
+            rule.per_cell,
+            Forgetting::for_task(TaskId::Puddle3d).per_cell
+        );
+        // Files written before the setting existed read as the default (so they resume),
+        // and the default is written the same way as before.
+        let old = r#"{"cycles":5,"iterations":50,"net_epochs":100}"#;
+        let read: TrialSettings = serde_json::from_str(old).unwrap();
+        assert_eq!(read.max_transitions, None);
+        assert_eq!(serde_json::to_string(&read).unwrap(), old);
+        let text = serde_json::to_string(&keep).unwrap();
+        assert!(text.contains(r#""max_transitions":10000"#), "{text}");
+        assert_eq!(serde_json::from_str::<TrialSettings>(&text).unwrap(), keep);
     }
 
     #[test]

@@ -635,6 +635,39 @@ fn experiment_resumes_shards_and_reports() {
     assert_bad_input(&run(&["--cycles", "3"]), "other settings");
     assert_bad_input(&run(&["--algo", "dqn"]), "unknown algorithm");
     assert_bad_input(&run(&["--shard", "2/2"]), "--shard");
+    assert_bad_input(&run(&["--max-transitions", "0"]), "--max-transitions");
+    // The history cap is one of the settings a result was run with.
+    assert_bad_input(&run(&["--max-transitions", "200"]), "other settings");
+    let capped_dir = tmpdir("experiment-capped");
+    let capped = capped_dir.to_str().unwrap();
+    json(&lawer(&[
+        "experiment",
+        "pendulum",
+        "--algo",
+        "lawer",
+        "--trials",
+        "1",
+        "--cycles",
+        "2",
+        "--iterations",
+        "5",
+        "--max-transitions",
+        "200",
+        "--out",
+        capped,
+        "--json",
+    ]));
+    let read = |p: PathBuf| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+    };
+    let with_cap = read(capped_dir.join("pendulum/lawer/trial-1.json"));
+    let without = read(dir.join("pendulum/lawer/trial-1.json"));
+    assert_eq!(with_cap["settings"]["max_transitions"], 200);
+    assert!(without["settings"].get("max_transitions").is_none());
+    assert_ne!(
+        with_cap["curve"], without["curve"],
+        "200 transitions learn differently"
+    );
 
     let report_dir = dir.join("report");
     let rep = json(&lawer(&[
@@ -673,4 +706,5 @@ fn experiment_resumes_shards_and_reports() {
         "no trial results",
     );
     let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&capped_dir);
 }

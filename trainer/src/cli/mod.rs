@@ -211,6 +211,10 @@ pub enum Command {
         /// Rprop epochs of CE-Net (default: the paper's 600).
         #[arg(long)]
         net_epochs: Option<usize>,
+        /// Local forgetting: transitions kept in all, for every algorithm (default: 12000;
+        /// puddle-2d 5000, puddle-3d 3000).
+        #[arg(long)]
+        max_transitions: Option<usize>,
         /// Trials run at once, each on its share of the threads (default: one per thread of
         /// RAYON_NUM_THREADS or the cores; 1 gives each trial all of them, for timings).
         #[arg(long)]
@@ -697,6 +701,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             cycles,
             iterations,
             net_epochs,
+            max_transitions,
             jobs,
             shard,
             out,
@@ -721,11 +726,17 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     "--trials, --cycles, --iterations and --net-epochs must be at least 1",
                 ));
             }
+            if max_transitions.is_some_and(|n| n == 0 || n > HOST_CAPACITY) {
+                return Err(CliError::input(format!(
+                    "--max-transitions must be in 1..={HOST_CAPACITY}"
+                )));
+            }
             let shard = parse_shard(shard.as_deref())?;
             let settings = TrialSettings {
                 cycles,
                 iterations,
                 net_epochs,
+                max_transitions,
             };
             experiment_cmd::run(
                 experiment_cmd::ExperimentArgs {
