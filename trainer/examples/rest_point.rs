@@ -1,0 +1,337 @@
+//! Why LAWER's puddle agents come to rest short of the goal (docs/results.md, "Why the
+//! puddle agents rest short of the goal").
+//!
+//! Trains one trial of LAWER with chosen kernels as `lawer experiment PUDDLE --algo
+//! lawer-auto --cycles 5 --iterations 50 [--max-transitions CAP]` does, finds where its
+//! exploration-free episode comes to rest, and measures there:
+//!
+//! 1. the policy's mean force at rest along each position axis through the rest point (where
+//!    it changes sign is the policy's own set point);
+//! 2. the slopes of the learned `V_L` and `Q_L` at the rest point (local linear fits, with the
+//!    state kernel and the eq. 13 weights, of the FQI run's values at the data), and the
+//!    spread of the advantages among the rest point's neighbours against the part of it the
+//!    force explains;
+//! 3. by simulation: the slope of the policy's own `Q^pi` in the force (one step of `+-0.5`,
+//!    then the policy's mean), and the exploring policy's 50-step value at rest along the
+//!    approach axis, beside the learned `V_L` there;
+//! 4. the slope the optimal controller's Q has at that distance from the goal: the LQR of one
+//!    free axis (`p' = p + v' dt`, `v' = v + f dt`, reward `-e^2 - 0.01 f^2`, gamma).
+//!
+//! ```text
+//! cargo run --release -p lawer-trainer --example rest_point -- [puddle-2d|puddle-3d] [SEED] [CAP] [DV]
+//! ```
+//!
+//! `CAP` is the history cap (default: the task's), `DV` replaces the chosen velocity entries
+//! of `D` (to see what a narrower velocity kernel changes).
+
+use lawer_shared::kernel::Kernel;
+use lawer_shared::puddle::{Puddle, DT, GOAL};
+use lawer_shared::ridge::LocalRidge;
+use lawer_shared::Task;
+use lawer_trainer::bandwidth::select_for_task;
+use lawer_trainer::data::{episode, Forgetting, Transition};
+use lawer_trainer::lawer::{run_fqi, LawerConfig};
+use lawer_trainer::policy::LawerPolicy;
+use lawer_trainer::problem::Problem;
+use lawer_trainer::train::{train_on, Export, TrainConfig};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Kernel weights below this do not count as neighbours (LAWER's cut-off).
+const CUTOFF: f64 = 1e-3;
+/// Rollouts of the exploring policy per start.
+const ROLLOUTS: usize = 400;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let world = args.first().map_or("puddle-2d", String::as_str);
+    let seed: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(9);
+    let cap: Option<usize> = args.get(2).and_then(|s| s.parse().ok()).filter(|&n| n > 0);
+    let dv: Option<f64> = args
+        .get(3)
+        .and_then(|s| s.parse().ok())
+        .filter(|&d: &f64| d > 0.0);
+    match world {
+        "puddle-2d" => diagnose::<_, 2, 4, 2, 6>(&Puddle::<2>, seed, cap, dv),
+        "puddle-3d" => diagnose::<_, 3, 6, 3, 9>(&Puddle::<3>, seed, cap, dv),
+        other => {
+            eprintln!("unknown world '{other}' (puddle-2d or puddle-3d)");
+            std::process::exit(2);
+        }
+    }
+}
+
+fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const SA: usize>(
+    task: &T,
+    seed: u64,
+    cap: Option<usize>,
+    dv: Option<f64>,
+) {
+    let mut forgetting = Forgetting::for_task(task.id());
+    if let Some(n) = cap {
+        forgetting.max_total = n;
+    }
+    let config = TrainConfig {
+        seed,
+        cycles: 5,
+        lawer: LawerConfig::default(),
+        forgetting,
+        iterations: Some(50),
+        export: Export::Best,
+    };
+    let sel = select_for_task::<T, S, A, SA>(task, &config.lawer, seed, &forgetting);
+    let mut problem = Problem::of(task);
+    problem.state_bandwidth = sel.state;
+    problem.action_bandwidth = sel.action;
+    if let Some(d) = dv {
+        problem.state_bandwidth[K..].fill(d);
+    }
+    let out = train_on::<T, S, A, SA>(task, &problem, &config, |_| {});
+    let ep = episode(
+        task,
+        &out.policy,
+        task.fixed_start(),
+        task.episode_steps(),
+        None,
+    );
+    let Some(end) = ep.last().map(|t| t.next) else {
+        return;
+    };
+    let rest: [f64; S] = std::array::from_fn(|k| if k < K { end[k] } else { 0.0 });
+    let dist = (0..K).map(|k| (end[k] - GOAL).powi(2)).sum::<f64>().sqrt();
+    println!(
+        "{} seed {seed}, history cap {}: D {:.1?}, D_A {:.3?}",
+        task.id().name(),
+        forgetting.max_total,
+        problem.state_bandwidth,
+        problem.action_bandwidth
+    );
+    println!(
+        "kept collection {} (return {:.2}); the episode ends at {:.3?}, {dist:.3} from the goal",
+        out.exported_cycle, out.exported_return, end
+    );
+    // The axis the agent is furthest short on is the one probed below.
+    let axis = (0..K)
+        .max_by(|&a, &b| (GOAL - end[a]).total_cmp(&(GOAL - end[b])))
+        .unwrap_or(0);
+
+    println!(
+        "\n1. policy mean force at rest along axis {axis} (the rest point's other coordinates)"
+    );
+    for i in 0..=8 {
+        let c = end[axis] - 0.16 + 0.04 * i as f64;
+        if !(0.0..=1.0).contains(&c) {
+            continue;
+        }
+        let mut s = rest;
+        s[axis] = c;
+        let o = out.policy.evaluate(&s);
+        println!("   at {c:.2}: force {:+.3}", o.mean[axis]);
+    }
+
+    let data: Vec<Transition<S, A>> = out.exported_data.transitions().copied().collect();
+    let sk = Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask);
+    let ak = Kernel::from_bandwidth(&problem.action_bandwidth, [false; A]);
+    let (fqi, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &data, &sk, &ak, 50);
+    let fits = local_fits::<S, A, SA>(&data, &fqi.q, &fqi.v, &rest, &sk, &ak);
+    let (dv_dp, dv_dv) = (fits.v_slopes[axis], fits.v_slopes[K + axis]);
+    println!(
+        "\n2. learned values at the rest point ({} transitions)",
+        data.len()
+    );
+    println!(
+        "   V_L {:.3}: dV/dp {dv_dp:+.3}, dV/dv {dv_dv:+.3} (axis {axis})",
+        fits.v_intercept
+    );
+    println!(
+        "   Q_L: dQ/df {:+.4} per N on axis {axis}; implied by V_L, gamma (dt^2 dV/dp + dt dV/dv): {:+.4}",
+        fits.q_force_slopes[axis],
+        task.gamma() * (DT * DT * dv_dp + DT * dv_dv)
+    );
+    println!(
+        "   advantages of the {} neighbours: sd {:.4}; force sd {:.3}, explaining sd {:.4}",
+        fits.neighbours,
+        fits.advantage_sd,
+        fits.force_sd[axis],
+        (fits.q_force_slopes[axis] * fits.force_sd[axis]).abs()
+    );
+
+    println!("\n3. the policy by simulation");
+    let mut plus = [0.0; A];
+    plus[axis] = 0.5;
+    let mut minus = [0.0; A];
+    minus[axis] = -0.5;
+    println!(
+        "   dQ^pi/df at rest: {:+.4} per N (one step of +-0.5 N, then the mean policy, 200 steps)",
+        q_pi(task, &out.policy, &rest, &plus, 200) - q_pi(task, &out.policy, &rest, &minus, 200)
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for i in 0..=4 {
+        let c = end[axis] + (GOAL + 0.04 - end[axis]) * i as f64 / 4.0;
+        let mut s = rest;
+        s[axis] = c;
+        let mc = (0..ROLLOUTS)
+            .map(|_| exploring_value(task, &out.policy, &s, 50, &mut rng))
+            .sum::<f64>()
+            / ROLLOUTS as f64;
+        let learned = local_fits::<S, A, SA>(&data, &fqi.q, &fqi.v, &s, &sk, &ak).v_intercept;
+        println!(
+            "   at {c:.2}: exploring policy's 50-step value {mc:.3}, learned V_L {learned:.3}"
+        );
+    }
+
+    let (gain, slope) = lqr_slope(task.gamma(), GOAL - end[axis]);
+    println!(
+        "\n4. optimal (LQR, one free axis): force {:+.3} N at rest {:.3} short, dQ*/df {:+.4} per N",
+        gain * (GOAL - end[axis]),
+        GOAL - end[axis],
+        slope
+    );
+}
+
+/// The local linear fits at one state.
+struct Fits<const S: usize, const A: usize> {
+    v_intercept: f64,
+    v_slopes: [f64; S],
+    q_force_slopes: [f64; A],
+    neighbours: usize,
+    advantage_sd: f64,
+    force_sd: [f64; A],
+}
+
+/// Local linear fits at `at` of the FQI's `V` (on the state, kernel weights) and `Q` (on state
+/// and force, the eq. 13 weights around force 0), slopes in raw units; and the spread of the
+/// advantages `Q - V` and of the forces among the neighbours.
+fn local_fits<const S: usize, const A: usize, const SA: usize>(
+    data: &[Transition<S, A>],
+    q: &[f64],
+    v: &[f64],
+    at: &[f64; S],
+    sk: &Kernel<f64, S>,
+    ak: &Kernel<f64, A>,
+) -> Fits<S, A> {
+    let mut rv = LocalRidge::<f64, S, 1>::new();
+    let mut rq = LocalRidge::<f64, SA, 1>::new();
+    // Weighted first and second moments of the advantage and of each force component.
+    let (mut mass, mut m_adv, mut m2_adv) = (0.0, 0.0, 0.0);
+    let (mut m_f, mut m2_f) = ([0.0; A], [0.0; A]);
+    let mut neighbours = 0;
+    for (i, t) in data.iter().enumerate() {
+        let z = sk.scaled_difference(&t.s, at);
+        let w = (-sk.distance2(&z)).exp();
+        if w < CUTOFF {
+            continue;
+        }
+        neighbours += 1;
+        let za = ak.scaled_difference(&t.a, &[0.0; A]);
+        let wa = (-ak.distance2(&za)).exp();
+        let d: [f64; SA] = std::array::from_fn(|k| if k < S { z[k] } else { za[k - S] });
+        rv.push(w, &z, &[v[i]]);
+        rq.push(w * wa, &d, &[q[i]]);
+        let a = q[i] - v[i];
+        mass += w;
+        m_adv += w * a;
+        m2_adv += w * a * a;
+        for k in 0..A {
+            m_f[k] += w * t.a[k];
+            m2_f[k] += w * t.a[k] * t.a[k];
+        }
+    }
+    let fv = rv.solve(1e-2);
+    let fq = rq.solve(1e-2);
+    let v_slopes =
+        std::array::from_fn(|k| fv.as_ref().map_or(0.0, |f| f.slopes[(k, 0)] * sk.scale[k]));
+    let q_force_slopes = std::array::from_fn(|k| {
+        fq.as_ref()
+            .map_or(0.0, |f| f.slopes[(S + k, 0)] * ak.scale[k])
+    });
+    let sd = |m: f64, m2: f64| (m2 / mass - (m / mass).powi(2)).max(0.0).sqrt();
+    let advantage_sd = sd(m_adv, m2_adv);
+    let force_sd = std::array::from_fn(|k| sd(m_f[k], m2_f[k]));
+    Fits {
+        v_intercept: fv.map_or(f64::NAN, |f| f.intercept[0]),
+        v_slopes,
+        q_force_slopes,
+        neighbours,
+        advantage_sd,
+        force_sd,
+    }
+}
+
+/// The discounted return of one step of force `a` from `s`, then the policy's mean.
+fn q_pi<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    policy: &LawerPolicy<S, A>,
+    s: &[f64; S],
+    a: &[f64; A],
+    steps: usize,
+) -> f64 {
+    let mut s = *s;
+    let (mut ret, mut disc) = (0.0, 1.0);
+    for k in 0..steps {
+        let act = if k == 0 { *a } else { policy.mean(&s) };
+        let st = task.step(&s, &act);
+        ret += disc * st.reward;
+        disc *= task.gamma();
+        s = st.next;
+    }
+    ret
+}
+
+/// The discounted return of one rollout of the exploring (sampling) policy from `s`.
+fn exploring_value<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    policy: &LawerPolicy<S, A>,
+    s: &[f64; S],
+    steps: usize,
+    rng: &mut ChaCha8Rng,
+) -> f64 {
+    let mut s = *s;
+    let (mut ret, mut disc) = (0.0, 1.0);
+    for _ in 0..steps {
+        let st = task.step(&s, &policy.sample(&s, rng));
+        ret += disc * st.reward;
+        disc *= task.gamma();
+        s = st.next;
+    }
+    ret
+}
+
+/// The discounted LQR of one free axis: its position gain, and the optimal Q's slope in the
+/// force at force 0, at rest `short` before the goal.
+fn lqr_slope(gamma: f64, short: f64) -> (f64, f64) {
+    let (b0, b1, r) = (DT * DT, DT, 0.01);
+    let a = [[1.0, DT], [0.0, 1.0]];
+    let mut p = [[0.0f64; 2]; 2];
+    let mut gain = [0.0; 2];
+    let mut h = r;
+    for _ in 0..20_000 {
+        let pb = [p[0][0] * b0 + p[0][1] * b1, p[1][0] * b0 + p[1][1] * b1];
+        h = r + gamma * (b0 * pb[0] + b1 * pb[1]);
+        let bpa = [
+            pb[0] * a[0][0] + pb[1] * a[1][0],
+            pb[0] * a[0][1] + pb[1] * a[1][1],
+        ];
+        gain = [gamma * bpa[0] / h, gamma * bpa[1] / h];
+        let cl = [
+            [a[0][0] - b0 * gain[0], a[0][1] - b0 * gain[1]],
+            [a[1][0] - b1 * gain[0], a[1][1] - b1 * gain[1]],
+        ];
+        let mut next = [[0.0; 2]; 2];
+        for i in 0..2 {
+            for j in 0..2 {
+                let mut acc = 0.0;
+                for k in 0..2 {
+                    for l in 0..2 {
+                        acc += cl[k][i] * p[k][l] * cl[l][j];
+                    }
+                }
+                let q = if i == 0 && j == 0 { 1.0 } else { 0.0 };
+                next[i][j] = q + r * gain[i] * gain[j] + gamma * acc;
+            }
+        }
+        p = next;
+    }
+    // f* = -K x with x = (-short, 0); dQ/df at f = 0 is 2 h f*.
+    (gain[0], 2.0 * h * gain[0] * short)
+}
