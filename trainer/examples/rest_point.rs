@@ -5,15 +5,16 @@
 //! lawer-auto --cycles 5 --iterations 50 [--max-transitions CAP]` does, finds where its
 //! exploration-free episode comes to rest, and measures there:
 //!
-//! 1. the policy's mean force at rest along each position axis through the rest point (where
-//!    it changes sign is the policy's own set point);
+//! 1. the policy's mean force at rest along the position axis the agent is furthest short on,
+//!    through the rest point (where it changes sign is the policy's own set point);
 //! 2. the slopes of the learned `V_L` and `Q_L` at the rest point (local linear fits, with the
-//!    state kernel and the eq. 13 weights, of the FQI run's values at the data), and the
-//!    spread of the advantages among the rest point's neighbours against the part of it the
-//!    force explains;
+//!    state kernel and the eq. 13 weights, of the FQI run's values at the data), the share of
+//!    wall hits among its neighbours, and the spread of the advantages among them against the
+//!    part of it the force explains;
 //! 3. by simulation: the slope of the policy's own `Q^pi` in the force (one step of `+-0.5`,
-//!    then the policy's mean), and the exploring policy's 50-step value at rest along the
-//!    approach axis, beside the learned `V_L` there;
+//!    then the policy's mean), the policy's `V^pi` along the velocity at the rest point (and
+//!    the slope a linear fit under the velocity kernel's weights gives it), and the exploring
+//!    policy's 50-step value at rest along the approach axis, beside the learned `V_L` there;
 //! 4. the slope the optimal controller's Q has at that distance from the goal: the LQR of one
 //!    free axis (`p' = p + v' dt`, `v' = v + f dt`, reward `-e^2 - 0.01 f^2`, gamma).
 //!
@@ -25,7 +26,7 @@
 //! of `D` (to see what a narrower velocity kernel changes).
 
 use lawer_shared::kernel::Kernel;
-use lawer_shared::puddle::{Puddle, DT, GOAL};
+use lawer_shared::puddle::{Puddle, DT, GOAL, WALL_PENALTY};
 use lawer_shared::ridge::LocalRidge;
 use lawer_shared::Task;
 use lawer_trainer::bandwidth::select_for_task;
@@ -149,6 +150,11 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         task.gamma() * (DT * DT * dv_dp + DT * dv_dv)
     );
     println!(
+        "   {} neighbours, {:.1}% of their kernel weight on wall hits",
+        fits.neighbours,
+        100.0 * fits.wall_hits
+    );
+    println!(
         "   advantages of the {} neighbours: sd {:.4}; force sd {:.3}, explaining sd {:.4}",
         fits.neighbours,
         fits.advantage_sd,
@@ -165,6 +171,41 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         "   dQ^pi/df at rest: {:+.4} per N (one step of +-0.5 N, then the mean policy, 200 steps)",
         q_pi(task, &out.policy, &rest, &plus, 200) - q_pi(task, &out.policy, &rest, &minus, 200)
     );
+    // V^pi (the mean policy, 50 steps) along the velocity of the probed axis, and the slope a
+    // linear fit with the chosen velocity kernel's weights gives it.
+    {
+        let (mut sw, mut sv, mut sy, mut svv, mut svy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut line = String::new();
+        for i in -16..=16 {
+            let v = 0.05 * i as f64;
+            let mut s = rest;
+            s[K + axis] = v;
+            let val = q_pi(task, &out.policy, &s, &out.policy.mean(&s), 50);
+            if i % 4 == 0 {
+                line.push_str(&format!(" {v:+.1}: {val:.2}"));
+            }
+            let w = (-problem.state_bandwidth[K + axis] * v * v).exp();
+            sw += w;
+            sv += w * v;
+            sy += w * val;
+            svv += w * v * v;
+            svy += w * v * val;
+        }
+        let slope = (svy / sw - sv / sw * sy / sw) / (svv / sw - (sv / sw).powi(2));
+        println!("   V^pi (mean policy, 50 steps) at the rest point by velocity:{line}");
+        println!(
+            "   its slope in v at 0 {:+.3}; the kernel-weighted linear fit's {slope:+.3}",
+            {
+                let mut a = rest;
+                a[K + axis] = 0.01;
+                let mut b = rest;
+                b[K + axis] = -0.01;
+                (q_pi(task, &out.policy, &a, &out.policy.mean(&a), 50)
+                    - q_pi(task, &out.policy, &b, &out.policy.mean(&b), 50))
+                    / 0.02
+            }
+        );
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     for i in 0..=4 {
         let c = end[axis] + (GOAL + 0.04 - end[axis]) * i as f64 / 4.0;
@@ -195,6 +236,7 @@ struct Fits<const S: usize, const A: usize> {
     v_slopes: [f64; S],
     q_force_slopes: [f64; A],
     neighbours: usize,
+    wall_hits: f64,
     advantage_sd: f64,
     force_sd: [f64; A],
 }
@@ -216,6 +258,7 @@ fn local_fits<const S: usize, const A: usize, const SA: usize>(
     let (mut mass, mut m_adv, mut m2_adv) = (0.0, 0.0, 0.0);
     let (mut m_f, mut m2_f) = ([0.0; A], [0.0; A]);
     let mut neighbours = 0;
+    let mut hits = 0.0;
     for (i, t) in data.iter().enumerate() {
         let z = sk.scaled_difference(&t.s, at);
         let w = (-sk.distance2(&z)).exp();
@@ -229,6 +272,9 @@ fn local_fits<const S: usize, const A: usize, const SA: usize>(
         rv.push(w, &z, &[v[i]]);
         rq.push(w * wa, &d, &[q[i]]);
         let a = q[i] - v[i];
+        if t.r <= WALL_PENALTY {
+            hits += w;
+        }
         mass += w;
         m_adv += w * a;
         m2_adv += w * a * a;
@@ -253,6 +299,7 @@ fn local_fits<const S: usize, const A: usize, const SA: usize>(
         v_slopes,
         q_force_slopes,
         neighbours,
+        wall_hits: hits / mass,
         advantage_sd,
         force_sd,
     }
