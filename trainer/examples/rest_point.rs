@@ -9,8 +9,8 @@
 //!    through the rest point (where it changes sign is the policy's own set point);
 //! 2. the slopes of the learned `V_L` and `Q_L` at the rest point (local linear fits, with the
 //!    state kernel and the eq. 13 weights, of the FQI run's values at the data), the share of
-//!    wall hits among its neighbours, and the spread of the advantages among them against the
-//!    part of it the force explains;
+//!    wall hits among its neighbours, the spread of the advantages among them against the
+//!    part of it the force explains, and `V_L` there after 1 to 100 FQI iterations;
 //! 3. by simulation: the slope of the policy's own `Q^pi` in the force (one step of `+-0.5`,
 //!    then the policy's mean), the policy's `V^pi` along the velocity at the rest point (and
 //!    the slope a linear fit under the velocity kernel's weights gives it), and the exploring
@@ -134,6 +134,15 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
     let sk = Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask);
     let ak = Kernel::from_bandwidth(&problem.action_bandwidth, [false; A]);
     let (fqi, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &data, &sk, &ak, 50);
+    let local_reward = {
+        let (mut sw, mut sr) = (0.0, 0.0);
+        for t in &data {
+            let w = (-sk.distance2(&sk.scaled_difference(&t.s, &rest))).exp();
+            sw += w;
+            sr += w * t.r;
+        }
+        sr / sw
+    };
     let fits = local_fits::<S, A, SA>(&data, &fqi.q, &fqi.v, &rest, &sk, &ak);
     let (dv_dp, dv_dv) = (fits.v_slopes[axis], fits.v_slopes[K + axis]);
     println!(
@@ -161,6 +170,16 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         fits.force_sd[axis],
         (fits.q_force_slopes[axis] * fits.force_sd[axis]).abs()
     );
+
+    println!(
+        "   V_L at the rest point after L iterations (the reward there is {local_reward:.4} a step):"
+    );
+    for l in [1, 2, 5, 10, 25, 50, 100] {
+        let (f, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &data, &sk, &ak, l);
+        let v = local_fits::<S, A, SA>(&data, &f.q, &f.v, &rest, &sk, &ak).v_intercept;
+        let still = local_reward * (1.0 - task.gamma().powi(l as i32)) / (1.0 - task.gamma());
+        println!("     L {l:3}: {v:.3} (sitting still: {still:.3})");
+    }
 
     println!("\n3. the policy by simulation");
     let mut plus = [0.0; A];
