@@ -61,8 +61,10 @@ plan() {
       fi
       # Does LAWER with chosen kernels keep improving? 10 collections, in a folder of its own.
       RUN_OUT="$OUT-long" run "$task" 10 50 100 lawer-auto:10
-      # Does the history cap (5000 / 3000 transitions) limit it? All 5 collections kept.
-      RUN_KEEP=10000 RUN_OUT="$OUT-keep" run "$task" 5 50 100 lawer-auto:10 ;;
+      # Does the history cap (5000 / 3000 transitions) limit it? All 5 collections kept, and
+      # one collection's worth.
+      RUN_KEEP=10000 RUN_OUT="$OUT-keep" run "$task" 5 50 100 lawer-auto:10
+      RUN_KEEP=2000 RUN_OUT="$OUT-cap2000" run "$task" 5 50 100 lawer-auto:10 ;;
     *) echo "unknown task $task" >&2; exit 2 ;;
   esac
 }
@@ -73,4 +75,5 @@ fi
 $L report "$OUT" --out docs/results
 if [ -d "$OUT-long" ]; then $L report "$OUT-long" --out docs/results/long; fi
 if [ -d "$OUT-keep" ]; then $L report "$OUT-keep" --out docs/results/keep; fi
+if [ -d "$OUT-cap2000" ]; then $L report "$OUT-cap2000" --out docs/results/cap2000; fi
 if [ -d "$OUT-first" ]; then $L report "$OUT-first" --out docs/results/puddle3d-first; fi
