@@ -46,20 +46,33 @@ const ROLLOUTS: usize = 400;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let world = args.first().map_or("puddle-2d", String::as_str);
-    let seed: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(9);
-    let cap: Option<usize> = args.get(2).and_then(|s| s.parse().ok()).filter(|&n| n > 0);
-    let dv: Option<f64> = args
-        .get(3)
-        .and_then(|s| s.parse().ok())
-        .filter(|&d: &f64| d > 0.0);
+    let seed: u64 = arg(&args, 1, "SEED", |&n: &u64| n > 0).unwrap_or(9);
+    let cap: Option<usize> = arg(&args, 2, "CAP", |&n: &usize| n > 0);
+    let dv: Option<f64> = arg(&args, 3, "DV", |&d: &f64| d.is_finite() && d > 0.0);
     match world {
         "puddle-2d" => diagnose::<_, 2, 4, 2, 6>(&Puddle::<2>, seed, cap, dv),
         "puddle-3d" => diagnose::<_, 3, 6, 3, 9>(&Puddle::<3>, seed, cap, dv),
-        other => {
-            eprintln!("unknown world '{other}' (puddle-2d or puddle-3d)");
-            std::process::exit(2);
-        }
+        other => fail(&format!("unknown world '{other}' (puddle-2d or puddle-3d)")),
     }
+}
+
+/// The optional positional argument `i`, which must parse and pass `valid`.
+fn arg<V: std::str::FromStr>(
+    args: &[String],
+    i: usize,
+    name: &str,
+    valid: impl Fn(&V) -> bool,
+) -> Option<V> {
+    let text = args.get(i)?;
+    match text.parse::<V>() {
+        Ok(v) if valid(&v) => Some(v),
+        _ => fail(&format!("{name} must be a positive number, got '{text}'")),
+    }
+}
+
+fn fail(message: &str) -> ! {
+    eprintln!("rest_point: {message}");
+    std::process::exit(2);
 }
 
 fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const SA: usize>(
