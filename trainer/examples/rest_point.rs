@@ -244,7 +244,7 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         let mut s = rest;
         s[axis] = c;
         let mc = (0..ROLLOUTS)
-            .map(|_| exploring_value(task, &out.policy, &s, 50, &mut rng))
+            .map(|_| discounted_return(task, &s, 50, |_, x| out.policy.sample(x, &mut rng)))
             .sum::<f64>()
             / ROLLOUTS as f64;
         let learned = local_fits::<S, A, SA>(&data, &fqi.q, &fqi.v, &s, &sk, &ak).v_intercept;
@@ -337,19 +337,18 @@ fn local_fits<const S: usize, const A: usize, const SA: usize>(
     }
 }
 
-/// The discounted return of one step of force `a` from `s`, then the policy's mean.
-fn q_pi<T: Task<S, A>, const S: usize, const A: usize>(
+/// The discounted return of `steps` steps from `s`, choosing each action with
+/// `act(step, state)`.
+fn discounted_return<T: Task<S, A>, const S: usize, const A: usize>(
     task: &T,
-    policy: &LawerPolicy<S, A>,
     s: &[f64; S],
-    a: &[f64; A],
     steps: usize,
+    mut act: impl FnMut(usize, &[f64; S]) -> [f64; A],
 ) -> f64 {
     let mut s = *s;
     let (mut ret, mut disc) = (0.0, 1.0);
     for k in 0..steps {
-        let act = if k == 0 { *a } else { policy.mean(&s) };
-        let st = task.step(&s, &act);
+        let st = task.step(&s, &act(k, &s));
         ret += disc * st.reward;
         disc *= task.gamma();
         s = st.next;
@@ -357,23 +356,20 @@ fn q_pi<T: Task<S, A>, const S: usize, const A: usize>(
     ret
 }
 
-/// The discounted return of one rollout of the exploring (sampling) policy from `s`.
-fn exploring_value<T: Task<S, A>, const S: usize, const A: usize>(
+/// One step of force `a` from `s`, then the policy's mean: a sample of `Q^pi(s, a)`.
+fn q_pi<T: Task<S, A>, const S: usize, const A: usize>(
     task: &T,
     policy: &LawerPolicy<S, A>,
     s: &[f64; S],
+    a: &[f64; A],
     steps: usize,
-    rng: &mut ChaCha8Rng,
 ) -> f64 {
-    let mut s = *s;
-    let (mut ret, mut disc) = (0.0, 1.0);
-    for _ in 0..steps {
-        let st = task.step(&s, &policy.sample(&s, rng));
-        ret += disc * st.reward;
-        disc *= task.gamma();
-        s = st.next;
-    }
-    ret
+    discounted_return(
+        task,
+        s,
+        steps,
+        |k, x| if k == 0 { *a } else { policy.mean(x) },
+    )
 }
 
 /// The discounted LQR of one free axis: its position gain, and the optimal Q's slope in the
