@@ -167,6 +167,58 @@ impl<T: RealField + Copy, const N: usize, const O: usize> LocalRidge<T, N, O> {
     }
 }
 
+/// Raw weighted sums of one local regression, over points `x_j` in any frame:
+/// `sum w`, `sum w x`, `sum w y`, `sum w x x^T`, `sum w x y^T`.
+///
+/// The same regression as a [`LocalRidge`], for a caller that forms these sums faster than
+/// Welford's update allows (the trainer's eq. 14 sums precomputed per-point products in `f64`).
+/// [`RawMoments::centred_at`] turns them into means and centred co-moments about a query.
+/// Raw sums lose digits when the points sit far from their spread; in `f64`, with points of
+/// order one, that costs about one digit. [`LocalRidge`]'s own update stays the one for
+/// `f32` (the runtime's eq. 15).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RawMoments<T: RealField + Copy, const N: usize, const O: usize> {
+    /// `sum w`.
+    pub w: T,
+    /// `sum w x`.
+    pub wx: [T; N],
+    /// `sum w y`.
+    pub wy: [T; O],
+    /// `sum w x x^T`.
+    pub wxx: [[T; N]; N],
+    /// `sum w x y^T`.
+    pub wxy: [[T; O]; N],
+}
+
+impl<T: RealField + Copy, const N: usize, const O: usize> RawMoments<T, N, O> {
+    /// The regression of `y` on `d = x - query` (so the intercept is the prediction at the
+    /// query). Empty (nothing to solve) when `sum w <= 0`.
+    pub fn centred_at(&self, query: &[T; N]) -> LocalRidge<T, N, O> {
+        let mut r = LocalRidge::new();
+        if self.w <= T::zero() {
+            return r;
+        }
+        r.mass = self.w;
+        let mut mean_x = [T::zero(); N];
+        for k in 0..N {
+            mean_x[k] = self.wx[k] / self.w;
+            r.mean_d[k] = mean_x[k] - query[k];
+        }
+        for k in 0..O {
+            r.mean_y[k] = self.wy[k] / self.w;
+        }
+        for a in 0..N {
+            for b in 0..N {
+                r.comoment_dd[(a, b)] = self.wxx[a][b] - self.wx[a] * mean_x[b];
+            }
+            for b in 0..O {
+                r.comoment_dy[(a, b)] = self.wxy[a][b] - self.wx[a] * r.mean_y[b];
+            }
+        }
+        r
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -230,5 +282,45 @@ mod tests {
         r.push(3.0, &[-1.0], &[-1.0]);
         let fit = r.solve(1e9).unwrap();
         assert!((fit.intercept[0] - (-0.5)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn raw_sums_give_the_welford_fit_in_any_frame() {
+        let pts: [([f64; 2], f64, f64); 5] = [
+            ([1.1, 2.2], 0.5, 0.3),
+            ([0.7, 2.4], 1.0, 1.2),
+            ([1.5, 1.9], 0.2, 2.0),
+            ([1.0, 2.9], 2.0, 0.7),
+            ([0.3, 1.5], 0.7, 1.5),
+        ];
+        let query = [1.0, 2.0];
+        let mut welford = LocalRidge::<f64, 2, 1>::new();
+        let mut raw = RawMoments::<f64, 2, 1> {
+            w: 0.0,
+            wx: [0.0; 2],
+            wy: [0.0; 1],
+            wxx: [[0.0; 2]; 2],
+            wxy: [[0.0; 1]; 2],
+        };
+        for (x, y, w) in pts {
+            welford.push(w, &[x[0] - query[0], x[1] - query[1]], &[y]);
+            raw.w += w;
+            raw.wy[0] += w * y;
+            for a in 0..2 {
+                raw.wx[a] += w * x[a];
+                raw.wxy[a][0] += w * x[a] * y;
+                for b in 0..2 {
+                    raw.wxx[a][b] += w * x[a] * x[b];
+                }
+            }
+        }
+        let (fw, fr) = (
+            welford.solve(0.05).unwrap(),
+            raw.centred_at(&query).solve(0.05).unwrap(),
+        );
+        assert!((fw.intercept[0] - fr.intercept[0]).abs() < 1e-12);
+        assert!((fw.slopes - fr.slopes).norm() < 1e-12);
+        raw.w = 0.0;
+        assert!(raw.centred_at(&query).solve(0.05).is_none());
     }
 }

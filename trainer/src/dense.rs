@@ -159,4 +159,36 @@ mod tests {
                 / b.v.len() as f64;
         assert!(mean < 1e-2 * range, "mean |dV| {mean} of range {range}");
     }
+
+    /// Without angles the sparse path sums per-point products for eq. 14
+    /// ([`crate::moments`]); it still gives the dense reference's V.
+    #[test]
+    fn sparse_path_without_angles_equals_the_dense_reference() {
+        use crate::data::collect;
+        use crate::policy::LawerPolicy;
+        use crate::problem::Problem;
+        use lawer_shared::puddle::Puddle;
+        let task = Puddle::<2>;
+        let policy = LawerPolicy::initial(&Problem::of(&task), LawerConfig::default().ridge_policy);
+        let mut data = collect(&task, &policy, 3, 1);
+        data.truncate(800);
+        let queries = Queries::of(&data);
+        let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+        let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; 2]);
+        let rewards = Rewards::of(&data);
+        let bellman = rewards.bellman(&queries.next, task.gamma());
+        let config = LawerConfig {
+            cutoff: 1e-14,
+            ..LawerConfig::default()
+        };
+        let sparse = SparseLawer::new::<2, 6>(config, task.gamma(), &data, &queries, &sk, &ak);
+        let dense = DenseLawer::<4, 2, 6>::new(config, task.gamma(), &data, &queries, sk, ak);
+        let a = fitted_q_iteration(&bellman, &sparse, &sparse, 8, |_| {});
+        let b = fitted_q_iteration(&bellman, &dense, &dense, 8, |_| {});
+        let range = b.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(range > 1.0, "V must have moved away from 0");
+        for (x, y) in a.v.iter().zip(&b.v) {
+            assert!((x - y).abs() < 1e-9 * range, "{x} vs {y}");
+        }
+    }
 }

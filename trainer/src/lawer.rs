@@ -11,11 +11,14 @@
 //!   ([`awr_value`]).
 //!
 //! The fast path ([`SparseLawer`]) drops kernel weights below a cut-off and reuses the
-//! neighbour lists and the Q smoother for all `L` iterations (design.md, cost note);
+//! neighbour lists and the Q smoother for all `L` iterations (design.md, cost note); where
+//! no state component is an angle, eq. 14 sums per-point products ([`crate::moments`])
+//! instead of calling [`awr_value`];
 //! [`crate::dense`] runs the same functions over all pairs as a reference.
 
 use crate::data::Transition;
 use crate::fqi::{fitted_q_iteration, FqiOutcome, QRegressor, Rewards, VEstimate, VEstimator};
+use crate::moments::MomentFeatures;
 use crate::neighbours::{GridIndex, NeighbourLists};
 use lawer_shared::kernel::Kernel;
 use lawer_shared::ridge::LocalRidge;
@@ -211,6 +214,7 @@ pub struct SparseLawer<const S: usize> {
     hat_offsets: Vec<usize>,
     hat: Vec<(u32, f64)>,
     fallback: f64,
+    moments: Option<MomentFeatures<S>>,
 }
 
 impl<const S: usize> SparseLawer<S> {
@@ -247,6 +251,7 @@ impl<const S: usize> SparseLawer<S> {
             hat_offsets.push(hat.len());
         }
         let fallback = pessimistic_value(data, gamma);
+        let moments = MomentFeatures::new(state_kernel, &points, &queries.states);
         SparseLawer {
             config,
             n: data.len(),
@@ -257,6 +262,7 @@ impl<const S: usize> SparseLawer<S> {
             hat_offsets,
             hat,
             fallback,
+            moments,
         }
     }
 
@@ -314,6 +320,18 @@ impl<const S: usize> VEstimator for SparseLawer<S> {
             })
             .collect();
         let u = relative_weights(&log_weights);
+        if let Some(moments) = &self.moments {
+            let products = moments.products(&u, q);
+            let v = (0..self.lists.len())
+                .into_par_iter()
+                .map(|z| {
+                    moments
+                        .value(self.config.ridge_v, &products, q, z, self.lists.of(z))
+                        .unwrap_or(self.fallback)
+                })
+                .collect();
+            return VEstimate { v, log_weights };
+        }
         let v_new = (0..self.lists.len())
             .into_par_iter()
             .map(|z| {

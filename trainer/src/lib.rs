@@ -3,6 +3,7 @@
 //! Read it top to bottom next to the paper:
 //! - [`fqi`]: the FQI loop of eqs. 1-2 / Algorithm 1, generic over the regressors;
 //! - [`lawer`]: the LAWER regressors (eqs. 11-14), fast sparse path;
+//! - [`moments`]: eq. 14's sums from per-point products where the state has no angle;
 //! - [`dense`]: the same equations, dense, as a reference;
 //! - [`policy`]: the eq. 15 policy in `f64` (the shared implementation) and its export;
 //! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR, sharing the FQI data handling;
@@ -32,6 +33,7 @@ pub mod experiment;
 pub mod fixtures;
 pub mod fqi;
 pub mod lawer;
+pub mod moments;
 pub mod neighbours;
 pub mod policy;
 pub mod problem;
