@@ -117,31 +117,55 @@ impl<const S: usize, const A: usize, const SA: usize> VEstimator for DenseLawer<
 mod tests {
     use super::*;
     use crate::bench::pendulum_data;
-    use crate::fqi::{fitted_q_iteration, Rewards};
+    use crate::fqi::{fitted_q_iteration, FqiOutcome, Rewards};
     use crate::lawer::SparseLawer;
     use lawer_shared::pendulum::Pendulum;
     use lawer_shared::Task;
+
+    /// The default settings with a cut-off that no kernel weight of these tests falls below.
+    fn negligible_cutoff() -> LawerConfig {
+        LawerConfig {
+            cutoff: 1e-14,
+            ..LawerConfig::default()
+        }
+    }
+
+    /// 8 FQI iterations on `data` under `config`, with the sparse path or the dense reference.
+    fn fqi<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        task: &T,
+        data: &[Transition<S, A>],
+        config: LawerConfig,
+        dense: bool,
+    ) -> FqiOutcome {
+        let queries = Queries::of(data);
+        let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
+        let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
+        let rewards = Rewards::of(data);
+        let bellman = rewards.bellman(&queries.next, task.gamma());
+        if dense {
+            let d = DenseLawer::<S, A, SA>::new(config, task.gamma(), data, &queries, sk, ak);
+            fitted_q_iteration(&bellman, &d, &d, 8, |_| {})
+        } else {
+            let s = SparseLawer::new::<A, SA>(config, task.gamma(), data, &queries, &sk, &ak);
+            fitted_q_iteration(&bellman, &s, &s, 8, |_| {})
+        }
+    }
+
+    /// The largest |V| of the reference, which must have moved away from 0.
+    fn range(reference: &FqiOutcome) -> f64 {
+        let range = reference.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(range > 1.0, "V must have moved away from 0");
+        range
+    }
 
     /// With a negligible cut-off the sparse path computes the same V as the dense reference.
     #[test]
     fn sparse_path_equals_the_dense_reference() {
         let task = Pendulum::STANDARD;
         let data: Vec<_> = pendulum_data(900, 5).transitions().copied().collect();
-        let queries = Queries::of(&data);
-        let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
-        let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false]);
-        let rewards = Rewards::of(&data);
-        let bellman = rewards.bellman(&queries.next, 0.99);
-        let config = LawerConfig {
-            cutoff: 1e-14,
-            ..LawerConfig::default()
-        };
-        let sparse = SparseLawer::new::<1, 3>(config, 0.99, &data, &queries, &sk, &ak);
-        let dense = DenseLawer::<2, 1, 3>::new(config, 0.99, &data, &queries, sk, ak);
-        let a = fitted_q_iteration(&bellman, &sparse, &sparse, 8, |_| {});
-        let b = fitted_q_iteration(&bellman, &dense, &dense, 8, |_| {});
-        let range = b.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        assert!(range > 1.0, "V must have moved away from 0");
+        let a = fqi::<_, 2, 1, 3>(&task, &data, negligible_cutoff(), false);
+        let b = fqi::<_, 2, 1, 3>(&task, &data, negligible_cutoff(), true);
+        let range = range(&b);
         for (x, y) in a.v.iter().zip(&b.v) {
             assert!((x - y).abs() < 1e-6 * range, "{x} vs {y}");
         }
@@ -149,8 +173,7 @@ mod tests {
             assert!((x - y).abs() < 1e-6, "{x} vs {y}");
         }
         // The default cut-off changes V only a little.
-        let cut = SparseLawer::new::<1, 3>(LawerConfig::default(), 0.99, &data, &queries, &sk, &ak);
-        let c = fitted_q_iteration(&bellman, &cut, &cut, 8, |_| {});
+        let c = fqi::<_, 2, 1, 3>(&task, &data, LawerConfig::default(), false);
         let mean: f64 =
             c.v.iter()
                 .zip(&b.v)
@@ -172,21 +195,9 @@ mod tests {
         let policy = LawerPolicy::initial(&Problem::of(&task), LawerConfig::default().ridge_policy);
         let mut data = collect(&task, &policy, 3, 1);
         data.truncate(800);
-        let queries = Queries::of(&data);
-        let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
-        let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; 2]);
-        let rewards = Rewards::of(&data);
-        let bellman = rewards.bellman(&queries.next, task.gamma());
-        let config = LawerConfig {
-            cutoff: 1e-14,
-            ..LawerConfig::default()
-        };
-        let sparse = SparseLawer::new::<2, 6>(config, task.gamma(), &data, &queries, &sk, &ak);
-        let dense = DenseLawer::<4, 2, 6>::new(config, task.gamma(), &data, &queries, sk, ak);
-        let a = fitted_q_iteration(&bellman, &sparse, &sparse, 8, |_| {});
-        let b = fitted_q_iteration(&bellman, &dense, &dense, 8, |_| {});
-        let range = b.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        assert!(range > 1.0, "V must have moved away from 0");
+        let a = fqi::<_, 4, 2, 6>(&task, &data, negligible_cutoff(), false);
+        let b = fqi::<_, 4, 2, 6>(&task, &data, negligible_cutoff(), true);
+        let range = range(&b);
         for (x, y) in a.v.iter().zip(&b.v) {
             assert!((x - y).abs() < 1e-9 * range, "{x} vs {y}");
         }
