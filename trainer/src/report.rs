@@ -355,7 +355,7 @@ fn register_font() -> bool {
     false
 }
 
-/// What [`write`] produced.
+/// What [`write()`] produced.
 #[derive(Clone, Debug, Serialize)]
 pub struct ReportFiles {
     /// The summary CSV.

@@ -1,5 +1,5 @@
 //! The `lawer` command line (design.md, command-line contract): arguments, errors and
-//! dispatch here; the work of each subcommand in [`train_cmd`] and [`snapshot_cmd`].
+//! dispatch here; the work of each subcommand in `train_cmd` and `snapshot_cmd`.
 
 mod experiment_cmd;
 mod fit_cmd;
