@@ -52,21 +52,33 @@ pub fn puddle_penalty(xy: [f64; 2]) -> f64 {
         .sum()
 }
 
+/// The unclipped next position and velocity of one axis under force `f` (already clipped).
+fn axis_step(p: f64, v: f64, f: f64) -> (f64, f64) {
+    let v_next = (v + f * DT).clamp(-MAX_VELOCITY, MAX_VELOCITY);
+    (p + v_next * DT, v_next)
+}
+
+/// Whether one step from positions `p` and velocities `v` under force `f` (slices of length
+/// `K`, the force already clipped) tries to leave `[0, 1]^K`: the wall event of design.md
+/// (`p'` clipped, `v' = 0`, an extra reward of [`WALL_PENALTY`]).
+pub fn leaves_area(p: &[f64], v: &[f64], f: &[f64]) -> bool {
+    p.iter()
+        .zip(v)
+        .zip(f)
+        .any(|((&p, &v), &f)| !(0.0..=1.0).contains(&axis_step(p, v, f).0))
+}
+
 /// One step on positions `p` and velocities `v` (slices of length `K`) under force `f`
 /// (already clipped); writes the next state into `p_out`, `v_out` and returns the reward.
 fn step_k(p: &[f64], v: &[f64], f: &[f64], p_out: &mut [f64], v_out: &mut [f64]) -> f64 {
     let mut dist2 = 0.0;
     let mut force2 = 0.0;
-    let mut left = false;
     for k in 0..p.len() {
         dist2 += (p[k] - GOAL) * (p[k] - GOAL);
         force2 += f[k] * f[k];
-        v_out[k] = (v[k] + f[k] * DT).clamp(-MAX_VELOCITY, MAX_VELOCITY);
-        p_out[k] = p[k] + v_out[k] * DT;
-        if !(0.0..=1.0).contains(&p_out[k]) {
-            left = true;
-        }
+        (p_out[k], v_out[k]) = axis_step(p[k], v[k], f[k]);
     }
+    let left = leaves_area(p, v, f);
     let mut reward = -dist2 - 0.01 * force2 + puddle_penalty([p[0], p[1]]);
     if left {
         for k in 0..p.len() {
@@ -172,6 +184,40 @@ mod tests {
         assert_eq!(puddle_penalty([0.8, 0.2]), 0.0);
         assert!((puddle_penalty([0.45, 0.75]) + 20.0).abs() < 1e-12);
         assert!(in_puddle([0.45, 0.5]) && !in_puddle([0.7, 0.5]));
+    }
+
+    #[test]
+    fn leaving_the_area_is_the_step_that_pays_the_wall_penalty() {
+        // 0.95 + (0.5 + 0.2) 0.1 = 1.02 leaves; 0.95 + 0.3 0.1 = 0.98 does not; the velocity
+        // bound applies first (0.95 + 1.0 0.1 = 1.05 from v 0.95, f 2).
+        assert!(leaves_area(&[0.5, 0.95], &[0.0, 0.5], &[0.0, 2.0]));
+        assert!(!leaves_area(&[0.5, 0.95], &[0.0, 0.3], &[0.0, 0.0]));
+        assert!(leaves_area(
+            &[0.02, 0.5, 0.5],
+            &[-0.3, 0.0, 0.0],
+            &[0.0, 0.0, 0.0]
+        ));
+        // Against the step itself on a grid near the walls: the penalty is paid exactly when
+        // `leaves_area` says so.
+        let w = Puddle::<2>;
+        for i in 0..=20 {
+            for j in 0..=8 {
+                let (p, v, f) = (
+                    0.9 + 0.005 * i as f64,
+                    -1.0 + 0.25 * j as f64,
+                    2.0 - 0.5 * j as f64,
+                );
+                let s = [0.8, p, 0.0, v];
+                let a = [0.0, f];
+                let plain = -((0.8f64 - GOAL).powi(2) + (p - GOAL).powi(2)) - 0.01 * f * f;
+                let paid = (w.step(&s, &a).reward - plain).abs() > 1.0;
+                assert_eq!(
+                    paid,
+                    leaves_area(&[0.8, p], &[0.0, v], &a),
+                    "p {p} v {v} f {f}"
+                );
+            }
+        }
     }
 
     #[test]
