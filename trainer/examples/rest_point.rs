@@ -10,7 +10,11 @@
 //! 2. the slopes of the learned `V_L` and `Q_L` at the rest point (local linear fits, with the
 //!    state kernel and the eq. 13 weights, of the FQI run's values at the data), the share of
 //!    wall hits among its neighbours, the spread of the advantages among them against the
-//!    part of it the force explains, and `V_L` there after 1 to 100 FQI iterations;
+//!    part of it the force explains; the same at rest from the rest point to the wall beyond
+//!    the goal, for the FQI run and for three counterfactual refits of the same data (the
+//!    walls' -5 taken out of every wall hit, or of those within 0.3 of the rest point only;
+//!    the Bellman targets used as `Q` without eq. 13's smoothing); and `V_L` at the rest
+//!    point after 1 to 100 FQI iterations;
 //! 3. by simulation: the slope of the policy's own `Q^pi` in the force (one step of `+-0.5`,
 //!    then the policy's mean), the policy's `V^pi` along the velocity at the rest point (and
 //!    the slope a linear fit under the velocity kernel's weights gives it), and the exploring
@@ -26,12 +30,13 @@
 //! of `D` (to see what a narrower velocity kernel changes).
 
 use lawer_shared::kernel::Kernel;
-use lawer_shared::puddle::{Puddle, DT, GOAL, WALL_PENALTY};
+use lawer_shared::puddle::{leaves_area, Puddle, DT, GOAL, WALL_PENALTY};
 use lawer_shared::ridge::LocalRidge;
 use lawer_shared::Task;
 use lawer_trainer::bandwidth::select_for_task;
 use lawer_trainer::data::{episode, Forgetting, Transition};
-use lawer_trainer::lawer::{run_fqi, LawerConfig};
+use lawer_trainer::fqi::{fitted_q_iteration, QRegressor, Rewards};
+use lawer_trainer::lawer::{run_fqi, LawerConfig, Queries, SparseLawer};
 use lawer_trainer::policy::LawerPolicy;
 use lawer_trainer::problem::Problem;
 use lawer_trainer::train::{train_on, Export, TrainConfig};
@@ -183,7 +188,73 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         fits.force_sd[axis],
         (fits.q_force_slopes[axis] * fits.force_sd[axis]).abs()
     );
-
+    // The same from the rest point to the goal and past it, at rest along the probed axis;
+    // then refitted on the same data with the walls' -5 taken out of the rewards (a
+    // counterfactual to see what the walls do to the learned slopes, not the task).
+    println!("   at rest along axis {axis}, from the rest point past the goal:");
+    let profile = |data: &[Transition<S, A>], q: &[f64], v: &[f64]| {
+        for i in 0..=8 {
+            let c = end[axis] + (1.0 - end[axis]) * i as f64 / 8.0;
+            let mut s = rest;
+            s[axis] = c;
+            let f = local_fits::<S, A, SA>(data, q, v, &s, &sk, &ak);
+            println!(
+                "     at {c:.3}: {} neighbours ({:.1}% wall hits), V_L {:.3}, dQ/df {:+.4}, advantages sd {:.4}",
+                f.neighbours,
+                100.0 * f.wall_hits,
+                f.v_intercept,
+                f.q_force_slopes[axis],
+                f.advantage_sd
+            );
+        }
+    };
+    profile(&data, &fqi.q, &fqi.v);
+    // Counterfactual refits of the same data (to see what the walls and eq. 13's smoothing do
+    // to the learned values; none of them is the task or LAWER).
+    let without_walls = |within: f64| -> Vec<Transition<S, A>> {
+        data.iter()
+            .map(|t| {
+                let mut t = *t;
+                let off = (0..K).map(|k| (t.s[k] - rest[k]).powi(2)).sum::<f64>();
+                if off < within * within && leaves_area(&t.s[..K], &t.s[K..], &t.a) {
+                    t.r -= WALL_PENALTY;
+                }
+                t
+            })
+            .collect()
+    };
+    for (what, within) in [
+        ("every wall hit's -5 taken out", f64::INFINITY),
+        (
+            "the -5 taken out of wall hits within 0.3 of the rest point only",
+            0.3,
+        ),
+    ] {
+        let refit = without_walls(within);
+        let changed = refit.iter().zip(&data).filter(|(a, b)| a.r != b.r).count();
+        let (f, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &refit, &sk, &ak, 50);
+        println!("   refitted with {what} ({changed} transitions):");
+        profile(&refit, &f.q, &f.v);
+    }
+    {
+        // Q_{k+1}(i) = r_i + gamma V_k(s'_i) itself, instead of eq. 13's smoother.
+        struct Targets;
+        impl QRegressor for Targets {
+            fn regress(&self, targets: &[f64]) -> Vec<f64> {
+                targets.to_vec()
+            }
+        }
+        let queries = Queries::of(&data);
+        let lawer =
+            SparseLawer::new::<A, SA>(config.lawer, task.gamma(), &data, &queries, &sk, &ak);
+        let rewards = Rewards::of(&data);
+        let bellman = rewards.bellman(&queries.next, task.gamma());
+        let f = fitted_q_iteration(&bellman, &Targets, &lawer, 50, |_| {});
+        println!(
+            "   refitted with the Bellman targets as Q (eq. 13 not smoothing them), walls kept:"
+        );
+        profile(&data, &f.q, &f.v);
+    }
     println!(
         "   V_L at the rest point after L iterations (the reward there is {local_reward:.4} a step):"
     );
@@ -304,7 +375,7 @@ fn local_fits<const S: usize, const A: usize, const SA: usize>(
         rv.push(w, &z, &[v[i]]);
         rq.push(w * wa, &d, &[q[i]]);
         let a = q[i] - v[i];
-        if t.r <= WALL_PENALTY {
+        if leaves_area(&t.s[..S / 2], &t.s[S / 2..], &t.a) {
             hits += w;
         }
         mass += w;
