@@ -61,6 +61,8 @@ plan() {
       fi
       # Does LAWER with chosen kernels keep improving? 10 collections, in a folder of its own.
       RUN_OUT="$OUT-long" run "$task" 10 50 100 lawer-auto:10
+      # And with the paper's 20 collections.
+      RUN_OUT="$OUT-20" run "$task" 20 50 100 lawer-auto:10
       # Does the history cap (5000 / 3000 transitions) limit it? All 5 collections kept, and
       # one collection's worth.
       RUN_KEEP=10000 RUN_OUT="$OUT-keep" run "$task" 5 50 100 lawer-auto:10
@@ -74,6 +76,7 @@ if [ -z "${REPORT_ONLY:-}" ]; then
 fi
 $L report "$OUT" --out docs/results
 if [ -d "$OUT-long" ]; then $L report "$OUT-long" --out docs/results/long; fi
+if [ -d "$OUT-20" ]; then $L report "$OUT-20" --out docs/results/twenty; fi
 if [ -d "$OUT-keep" ]; then $L report "$OUT-keep" --out docs/results/keep; fi
 if [ -d "$OUT-cap2000" ]; then $L report "$OUT-cap2000" --out docs/results/cap2000; fi
 if [ -d "$OUT-first" ]; then $L report "$OUT-first" --out docs/results/puddle3d-first; fi
