@@ -188,9 +188,7 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         fits.force_sd[axis],
         (fits.q_force_slopes[axis] * fits.force_sd[axis]).abs()
     );
-    // The same from the rest point to the goal and past it, at rest along the probed axis;
-    // then refitted on the same data with the walls' -5 taken out of the rewards (a
-    // counterfactual to see what the walls do to the learned slopes, not the task).
+    // The same at rest along the probed axis, from the rest point to the wall beyond the goal.
     println!("   at rest along axis {axis}, from the rest point past the goal:");
     let profile = |data: &[Transition<S, A>], q: &[f64], v: &[f64]| {
         for i in 0..=8 {
