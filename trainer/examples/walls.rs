@@ -189,7 +189,7 @@ fn number(args: &[String], i: usize, name: &str) -> Option<usize> {
 }
 
 fn fail(message: &str) -> ! {
-    eprintln!("wall_penalty: {message}");
+    eprintln!("walls: {message}");
     std::process::exit(2);
 }
 
@@ -209,7 +209,7 @@ fn compare<T, const S: usize, const A: usize, const SA: usize>(
     // Where the counterfactual policy is judged: on the task, unless the goal moved.
     let judge = match change {
         Change::NoPenalty => same,
-        Change::Goal(_) => Variant { task, change },
+        Change::Goal(_) => variant,
     };
     let runs: Vec<(Outcome, Outcome)> = (1..=trials as u64)
         .into_par_iter()
