@@ -2,7 +2,7 @@
 //! [`lawer_shared`], exactly as firmware would (f32 policy, f64 plant).
 
 use crate::{EvalError, Policy};
-use lawer_shared::Task;
+use lawer_shared::{episode, Task};
 
 /// Default support threshold: a step whose total kernel weight `sum_j w_j(s)` is below this
 /// counts as outside the data (the state is farther than about one kernel width from every
@@ -35,7 +35,6 @@ pub fn run_episode<T, const S: usize, const A: usize, const M: usize>(
 where
     T: Task<S, A>,
 {
-    let mut state = start;
     let mut ep = Episode {
         steps: 0,
         total_return: 0.0,
@@ -43,21 +42,28 @@ where
         final_state: start,
         steps_at_goal_at_end: 0,
     };
-    for _ in 0..steps {
-        let out = policy.evaluate(&state.map(|x| x as f32))?;
-        if out.kernel_weight < support_threshold {
-            ep.low_support_steps += 1;
-        }
-        let step = task.step(&state, &out.mean.map(f64::from));
-        ep.total_return += step.reward;
-        state = step.next;
-        ep.steps += 1;
-        if task.at_goal(&state) {
-            ep.steps_at_goal_at_end += 1;
-        } else {
-            ep.steps_at_goal_at_end = 0;
-        }
-    }
-    ep.final_state = state;
+    let mut low_support = 0;
+    ep.final_state = episode::run(
+        task,
+        start,
+        steps,
+        |state| {
+            let out = policy.evaluate(&state.map(|x| x as f32))?;
+            if out.kernel_weight < support_threshold {
+                low_support += 1;
+            }
+            Ok(out.mean.map(f64::from))
+        },
+        |step| {
+            ep.total_return += step.reward;
+            ep.steps += 1;
+            if task.at_goal(&step.next) {
+                ep.steps_at_goal_at_end += 1;
+            } else {
+                ep.steps_at_goal_at_end = 0;
+            }
+        },
+    )?;
+    ep.low_support_steps = low_support;
     Ok(ep)
 }

@@ -17,14 +17,6 @@ pub struct Policy<const S: usize, const A: usize, const M: usize> {
     support: Vec<SupportPoint<f32, S, A>, M>,
 }
 
-fn field<const N: usize>(a: &snapshot::F32s<'_>) -> Result<[f32; N], SnapshotError> {
-    let mut out = [0.0; N];
-    for (k, v) in out.iter_mut().enumerate() {
-        *v = a.get(k).ok_or(SnapshotError::Decode)?;
-    }
-    Ok(out)
-}
-
 impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
     /// The bytes of RAM this policy type occupies.
     pub const fn ram_bytes() -> usize {
@@ -85,25 +77,7 @@ impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
     }
 
     fn params_of(p: &Payload<'_>) -> Result<PolicyParams<f32, S, A>, SnapshotError> {
-        let found = (p.state_dim as usize, p.action_dim as usize);
-        if found != (S, A) {
-            return Err(SnapshotError::DimensionMismatch {
-                expected: (S, A),
-                found,
-            });
-        }
-        let mut angle = [false; S];
-        for (k, a) in angle.iter_mut().enumerate() {
-            *a = (p.angle_mask >> k) & 1 == 1;
-        }
-        Ok(PolicyParams {
-            kernel: Kernel::from_bandwidth(&field::<S>(&p.bandwidth)?, angle),
-            ridge: p.ridge,
-            action_low: field::<A>(&p.action_low)?,
-            action_high: field::<A>(&p.action_high)?,
-            sigma_init: field::<A>(&p.sigma_init)?,
-            alpha0: p.alpha0,
-        })
+        p.params::<f32, S, A>()
     }
 
     fn fill(&mut self, p: &Payload<'_>) -> Result<(), SnapshotError> {
@@ -116,25 +90,12 @@ impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
         }
         self.task = TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
         for j in 0..m {
-            let mut point = SupportPoint {
-                state: [0.0; S],
-                action: [0.0; A],
-                log_weight: p.log_weights.get(j).ok_or(SnapshotError::Decode)?,
-                residual: [0.0; A],
-            };
-            for k in 0..S {
-                point.state[k] = p.states.get(j * S + k).ok_or(SnapshotError::Decode)?;
-            }
-            for k in 0..A {
-                point.action[k] = p.actions.get(j * A + k).ok_or(SnapshotError::Decode)?;
-                point.residual[k] = p.residuals.get(j * A + k).ok_or(SnapshotError::Decode)?;
-            }
-            self.support
-                .push(point)
-                .map_err(|_| SnapshotError::CapacityExceeded {
+            self.support.push(p.support_point(j)?).map_err(|_| {
+                SnapshotError::CapacityExceeded {
                     needed: m,
                     capacity: M,
-                })?;
+                }
+            })?;
         }
         Ok(())
     }

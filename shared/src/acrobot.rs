@@ -6,6 +6,8 @@
 //! deviation from upright, so the goal is `phi1 = theta2 = 0`.
 
 use crate::angle::wrap;
+use crate::rk4::rk4;
+use crate::settings::{TaskSettings, DEFAULT_MAX_TRANSITIONS};
 use crate::task::{Step, Task, TaskId};
 use core::f64::consts::PI;
 
@@ -36,6 +38,16 @@ pub const MAX_VELOCITY: [f64; 2] = [4.0 * PI, 9.0 * PI];
 pub struct Acrobot;
 
 impl Acrobot {
+    /// The paper's settings: `D = diag(20, 23.6, 10, 10.5)`, `D_A = 2`, `L = 100`, 25 + 25
+    /// episodes per collection.
+    pub const SETTINGS: TaskSettings<4, 1> = TaskSettings {
+        state_bandwidth: [20.0, 23.6, 10.0, 10.5],
+        action_bandwidth: [2.0],
+        fqi_iterations: 100,
+        episodes_per_cycle: (25, 25),
+        max_transitions: DEFAULT_MAX_TRANSITIONS,
+    };
+
     /// Time derivative of the book state `(theta1, theta2, theta1', theta2')` under torque
     /// `tau` (Sutton & Barto, section 11.3).
     pub fn derivative(x: &[f64; 4], tau: f64) -> [f64; 4] {
@@ -61,22 +73,7 @@ impl Acrobot {
 
     /// One RK4 sub-step of length `h` on the book state, velocities clipped afterwards.
     pub fn rk4(x: &[f64; 4], tau: f64, h: f64) -> [f64; 4] {
-        let add = |a: &[f64; 4], k: &[f64; 4], f: f64| {
-            [
-                a[0] + f * k[0],
-                a[1] + f * k[1],
-                a[2] + f * k[2],
-                a[3] + f * k[3],
-            ]
-        };
-        let k1 = Self::derivative(x, tau);
-        let k2 = Self::derivative(&add(x, &k1, h / 2.0), tau);
-        let k3 = Self::derivative(&add(x, &k2, h / 2.0), tau);
-        let k4 = Self::derivative(&add(x, &k3, h), tau);
-        let mut out = [0.0; 4];
-        for i in 0..4 {
-            out[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
+        let mut out = rk4(x, h, |x| Self::derivative(x, tau));
         out[2] = out[2].clamp(-MAX_VELOCITY[0], MAX_VELOCITY[0]);
         out[3] = out[3].clamp(-MAX_VELOCITY[1], MAX_VELOCITY[1]);
         out
@@ -90,12 +87,6 @@ impl Task<4, 1> for Acrobot {
     fn angle_mask(&self) -> [bool; 4] {
         [true, true, false, false]
     }
-    fn state_bandwidth(&self) -> [f64; 4] {
-        [20.0, 23.6, 10.0, 10.5]
-    }
-    fn action_bandwidth(&self) -> [f64; 1] {
-        [2.0]
-    }
     fn action_low(&self) -> [f64; 1] {
         [-MAX_TORQUE]
     }
@@ -104,12 +95,6 @@ impl Task<4, 1> for Acrobot {
     }
     fn episode_steps(&self) -> usize {
         100
-    }
-    fn fqi_iterations(&self) -> usize {
-        100
-    }
-    fn episodes_per_cycle(&self) -> (usize, usize) {
-        (25, 25)
     }
     fn fixed_start(&self) -> [f64; 4] {
         // Hanging down at rest: book theta1 = 0, so phi1 = wrap(-pi) = -pi.

@@ -18,12 +18,15 @@
 
 pub mod acrobot;
 pub mod angle;
+pub mod episode;
 pub mod kernel;
 pub mod pendulum;
 pub mod policy;
 pub mod puddle;
 pub mod real;
 pub mod ridge;
+pub mod rk4;
+pub mod settings;
 pub mod snapshot;
 pub mod task;
 

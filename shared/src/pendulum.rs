@@ -4,6 +4,8 @@
 //! one RK4 step of `dt = 0.05` with `u` held, `r = -c1 theta^2 - c2 u^2`.
 
 use crate::angle::wrap;
+use crate::rk4::rk4;
+use crate::settings::{TaskSettings, DEFAULT_MAX_TRANSITIONS};
 use crate::task::{Step, Task, TaskId};
 use core::f64::consts::PI;
 
@@ -33,6 +35,16 @@ impl Pendulum {
     /// The `pendulum-c2-0.025` task.
     pub const COSTLY_TORQUE: Pendulum = Pendulum { c1: 1.0, c2: 0.025 };
 
+    /// The paper's settings for both pendulum tasks: `D = diag(30, 3)`, `D_A = 2`, `L = 150`,
+    /// 5 + 5 episodes per collection.
+    pub const SETTINGS: TaskSettings<2, 1> = TaskSettings {
+        state_bandwidth: [30.0, 3.0],
+        action_bandwidth: [2.0],
+        fqi_iterations: 150,
+        episodes_per_cycle: (5, 5),
+        max_transitions: DEFAULT_MAX_TRANSITIONS,
+    };
+
     /// `d/dt (theta, omega)` under torque `u`.
     pub fn derivative(x: &[f64; 2], u: f64) -> [f64; 2] {
         let acc = (MASS * GRAVITY * libm::sin(x[0]) + u) / (0.5 * MASS * LENGTH * LENGTH);
@@ -41,15 +53,7 @@ impl Pendulum {
 
     /// One RK4 step of length `h` with `u` held; the angle is not wrapped.
     pub fn rk4(x: &[f64; 2], u: f64, h: f64) -> [f64; 2] {
-        let add = |a: &[f64; 2], k: &[f64; 2], f: f64| [a[0] + f * k[0], a[1] + f * k[1]];
-        let k1 = Self::derivative(x, u);
-        let k2 = Self::derivative(&add(x, &k1, h / 2.0), u);
-        let k3 = Self::derivative(&add(x, &k2, h / 2.0), u);
-        let k4 = Self::derivative(&add(x, &k3, h), u);
-        [
-            x[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            x[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-        ]
+        rk4(x, h, |x| Self::derivative(x, u))
     }
 
     /// Mechanical energy per the dynamics above (kinetic `0.25 m l^2 omega^2`, potential
@@ -70,12 +74,6 @@ impl Task<2, 1> for Pendulum {
     fn angle_mask(&self) -> [bool; 2] {
         [true, false]
     }
-    fn state_bandwidth(&self) -> [f64; 2] {
-        [30.0, 3.0]
-    }
-    fn action_bandwidth(&self) -> [f64; 1] {
-        [2.0]
-    }
     fn action_low(&self) -> [f64; 1] {
         [-MAX_TORQUE]
     }
@@ -84,12 +82,6 @@ impl Task<2, 1> for Pendulum {
     }
     fn episode_steps(&self) -> usize {
         150
-    }
-    fn fqi_iterations(&self) -> usize {
-        150
-    }
-    fn episodes_per_cycle(&self) -> (usize, usize) {
-        (5, 5)
     }
     fn fixed_start(&self) -> [f64; 2] {
         [wrap(PI), 0.0]

@@ -84,6 +84,14 @@ impl<T: Real, const S: usize, const A: usize> PolicyParams<T, S, A> {
         if state.iter().any(|x| !x.is_finite()) {
             return Err(EvalError::NonFiniteState);
         }
+        let sums = self.weighted_sums(support, state);
+        Ok(self.finish(&sums))
+    }
+
+    /// The kernel- and advantage-weighted sums of eq. 15 at `state`: the local regression of
+    /// the actions, the weighted residuals and `sum_j w_j(s)`. The weights are kept relative to
+    /// the largest `ln u_j - d_j^2` so far (`log_ref`), so that no `exp` overflows.
+    fn weighted_sums(&self, support: &[SupportPoint<T, S, A>], state: &[T; S]) -> Sums<T, S, A> {
         let mut reg = LocalRidge::<T, S, A>::new();
         let mut residual = [T::zero(); A];
         let mut log_ref = T::zero();
@@ -116,6 +124,24 @@ impl<T: Real, const S: usize, const A: usize> PolicyParams<T, S, A> {
                 residual[k] += w * p.residual[k];
             }
         }
+        Sums {
+            reg,
+            residual,
+            log_ref,
+            kernel_weight,
+        }
+    }
+
+    /// Eq. 15 from the weighted sums: the mean (clipped to the bounds) and the std that blends
+    /// `sigma_init^2` with the data's residuals by `lambda = alpha_0 / (alpha_0 + mass)`.
+    fn finish(&self, sums: &Sums<T, S, A>) -> PolicyOutput<T, A> {
+        let Sums {
+            reg,
+            residual,
+            log_ref,
+            kernel_weight,
+        } = sums;
+        let (log_ref, kernel_weight) = (*log_ref, *kernel_weight);
         let mut out = PolicyOutput {
             mean: [T::zero(); A],
             std: self.sigma_init,
@@ -157,8 +183,16 @@ impl<T: Real, const S: usize, const A: usize> PolicyParams<T, S, A> {
                 }
             }
         }
-        Ok(out)
+        out
     }
+}
+
+/// What [`PolicyParams::evaluate`] sums over the support before it solves.
+struct Sums<T: Real, const S: usize, const A: usize> {
+    reg: LocalRidge<T, S, A>,
+    residual: [T; A],
+    log_ref: T,
+    kernel_weight: T,
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! and costs an extra `-5`. The reward is
 //! `-|p - g|^2 - 0.01 |f|^2 - 10 sum_puddles max(0, 0.1 - d) / 0.1`.
 
+use crate::settings::TaskSettings;
 use crate::task::{Step, Task, TaskId};
 
 /// Control period (s).
@@ -91,19 +92,26 @@ fn step_k(p: &[f64], v: &[f64], f: &[f64], p_out: &mut [f64], v_out: &mut [f64])
 }
 
 macro_rules! puddle_task {
-    ($k:literal, $s:literal, $id:expr, $bw:expr, $abw:expr) => {
+    ($k:literal, $s:literal, $id:expr, $bw:expr, $abw:expr, $cap:expr) => {
+        impl Puddle<$k> {
+            /// The paper's kernels, `L = 50` and 20 + 20 episodes per collection; the history
+            /// is capped lower than elsewhere because the box is small against the kernels
+            /// (nearly every pair of states is within the cut-off).
+            pub const SETTINGS: TaskSettings<$s, $k> = TaskSettings {
+                state_bandwidth: $bw,
+                action_bandwidth: $abw,
+                fqi_iterations: 50,
+                episodes_per_cycle: (20, 20),
+                max_transitions: $cap,
+            };
+        }
+
         impl Task<$s, $k> for Puddle<$k> {
             fn id(&self) -> TaskId {
                 $id
             }
             fn angle_mask(&self) -> [bool; $s] {
                 [false; $s]
-            }
-            fn state_bandwidth(&self) -> [f64; $s] {
-                $bw
-            }
-            fn action_bandwidth(&self) -> [f64; $k] {
-                $abw
             }
             fn action_low(&self) -> [f64; $k] {
                 [-MAX_FORCE; $k]
@@ -113,12 +121,6 @@ macro_rules! puddle_task {
             }
             fn episode_steps(&self) -> usize {
                 50
-            }
-            fn fqi_iterations(&self) -> usize {
-                50
-            }
-            fn episodes_per_cycle(&self) -> (usize, usize) {
-                (20, 20)
             }
             fn fixed_start(&self) -> [f64; $s] {
                 let mut s = [0.0; $s];
@@ -148,13 +150,21 @@ macro_rules! puddle_task {
     };
 }
 
-puddle_task!(2, 4, TaskId::Puddle2d, [10.0, 10.0, 2.5, 2.5], [2.5, 2.5]);
+puddle_task!(
+    2,
+    4,
+    TaskId::Puddle2d,
+    [10.0, 10.0, 2.5, 2.5],
+    [2.5, 2.5],
+    5_000
+);
 puddle_task!(
     3,
     6,
     TaskId::Puddle3d,
     [8.0, 8.0, 8.0, 2.0, 2.0, 2.0],
-    [1.0, 1.0, 1.0]
+    [1.0, 1.0, 1.0],
+    3_000
 );
 
 /// Whether position `(x, y)` lies inside a puddle.

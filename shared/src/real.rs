@@ -14,6 +14,8 @@ pub trait Real: RealField + Copy {
     fn exp_libm(self) -> Self;
     /// The natural logarithm, from `libm`.
     fn ln_libm(self) -> Self;
+    /// The value of a snapshot's `f32` in this type (exact: every `f32` is an `f64`).
+    fn from_snapshot_f32(x: f32) -> Self;
 }
 
 impl Real for f64 {
@@ -25,6 +27,10 @@ impl Real for f64 {
     fn ln_libm(self) -> Self {
         libm::log(self)
     }
+    #[inline]
+    fn from_snapshot_f32(x: f32) -> Self {
+        f64::from(x)
+    }
 }
 
 impl Real for f32 {
@@ -35,6 +41,10 @@ impl Real for f32 {
     #[inline]
     fn ln_libm(self) -> Self {
         libm::logf(self)
+    }
+    #[inline]
+    fn from_snapshot_f32(x: f32) -> Self {
+        x
     }
 }
 

@@ -97,27 +97,20 @@ pub struct Step<const S: usize> {
     pub reward: f64,
 }
 
-/// A plant with `S` state and `A` action dimensions, plus the learning settings the paper
-/// uses for it. Implement this trait to add a task of your own.
+/// A plant with `S` state and `A` action dimensions: its dynamics, reward, bounds, starts and
+/// episode length. How it is learned (kernels, `L`, episodes per collection) is data beside
+/// it, a [`crate::settings::TaskSettings`]. Implement this trait to add a task of your own.
 pub trait Task<const S: usize, const A: usize>: Sync {
     /// The task's id, stored in snapshots.
     fn id(&self) -> TaskId;
     /// Which state components are angles (wrapped, compared by wrapped difference).
     fn angle_mask(&self) -> [bool; S];
-    /// The diagonal of the state kernel matrix `D`.
-    fn state_bandwidth(&self) -> [f64; S];
-    /// The diagonal of the action kernel matrix `D_A`.
-    fn action_bandwidth(&self) -> [f64; A];
     /// Lower action bounds.
     fn action_low(&self) -> [f64; A];
     /// Upper action bounds.
     fn action_high(&self) -> [f64; A];
     /// Steps per episode.
     fn episode_steps(&self) -> usize;
-    /// FQI iterations `L` per data collection.
-    fn fqi_iterations(&self) -> usize;
-    /// Episodes per data collection: `(from the fixed start, from random starts)`.
-    fn episodes_per_cycle(&self) -> (usize, usize);
     /// The discount factor.
     fn gamma(&self) -> f64 {
         0.99

@@ -2,29 +2,27 @@
 
 use lawer_runtime::controller::{run_episode, DEFAULT_SUPPORT_THRESHOLD};
 use lawer_shared::pendulum::Pendulum;
+use lawer_shared::settings::{TaskSettings, DEFAULT_MAX_TRANSITIONS};
 use lawer_shared::{Task, TaskId};
-use lawer_trainer::cli::load_runtime;
-use lawer_trainer::data::Forgetting;
-use lawer_trainer::lawer::LawerConfig;
+use lawer_trainer::flight::load_runtime;
+use lawer_trainer::params::{Export, TrainParams};
 use lawer_trainer::tasks::{dispatch, TaskJob};
-use lawer_trainer::train::{evaluate, train, Export, TrainConfig};
+use lawer_trainer::train::{evaluate, train};
 use rand::{Rng, SeedableRng};
 
-fn config(seed: u64, cycles: usize, iterations: Option<usize>) -> TrainConfig {
-    TrainConfig {
-        seed,
-        cycles,
-        lawer: LawerConfig::default(),
-        forgetting: Forgetting::default(),
-        iterations,
-        export: Export::Last,
-    }
+fn config(seed: u64, cycles: usize, iterations: Option<usize>) -> TrainParams {
+    let mut p = TrainParams::new(seed, cycles, DEFAULT_MAX_TRANSITIONS);
+    p.iterations = iterations;
+    p.export = Export::Last;
+    p
 }
+
+const SETTINGS: TaskSettings<2, 1> = Pendulum::SETTINGS;
 
 #[test]
 fn lawer_learns_the_pendulum_and_the_runtime_flies_it() {
     let task = Pendulum::STANDARD;
-    let out = train::<_, 2, 1, 3>(&task, &config(1, 6, None), |_| {});
+    let out = train::<_, 2, 1, 3>(&task, &SETTINGS, &config(1, 6, None), |_| {});
     let first = out.cycles[0].return_;
     let last = out.cycles.last().unwrap().return_;
     // Random torques from the bottom score about -370; a swing-up that holds scores > -250.
@@ -81,14 +79,14 @@ fn the_same_seed_gives_the_same_snapshot_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| train::<_, 2, 1, 3>(&task, &config(7, 3, Some(30)), |_| {}))
+            .install(|| train::<_, 2, 1, 3>(&task, &SETTINGS, &config(7, 3, Some(30)), |_| {}))
             .policy
             .to_snapshot()
     };
     let one = run(1);
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
-    let other_seed = train::<_, 2, 1, 3>(&task, &config(8, 3, Some(30)), |_| {});
+    let other_seed = train::<_, 2, 1, 3>(&task, &SETTINGS, &config(8, 3, Some(30)), |_| {});
     assert_ne!(one, other_seed.policy.to_snapshot());
 }
 
@@ -101,8 +99,9 @@ impl TaskJob for SmokeJob {
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         self,
         task: &T,
+        settings: &TaskSettings<S, A>,
     ) -> Self::Output {
-        let out = train::<T, S, A, SA>(task, &config(1, 1, Some(5)), |_| {});
+        let out = train::<T, S, A, SA>(task, settings, &config(1, 1, Some(5)), |_| {});
         let bytes = out.policy.to_snapshot();
         let rt = load_runtime::<S, A>(&bytes).unwrap();
         assert_eq!(rt.task(), task.id());

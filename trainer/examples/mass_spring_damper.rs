@@ -1,8 +1,10 @@
 //! Your own plant in one file: a mass-spring-damper driven to a setpoint.
 //!
-//! Implement [`lawer_shared::Task`] for the plant (dynamics, reward, bounds, kernels), train
-//! LAWER on it with [`lawer_trainer::train::train`], export the snapshot, and run it with the
-//! `no_std` runtime in the simulated controller loop, as firmware would.
+//! Implement [`lawer_shared::Task`] for the plant (dynamics, reward, bounds, starts), write
+//! how it is learned as data beside it (a [`TaskSettings`]: kernels, `L`, episodes per
+//! collection, history cap), train LAWER on it with [`lawer_trainer::train::train`], export
+//! the snapshot, and run it with the `no_std` runtime in the simulated controller loop, as
+//! firmware would. docs/design.md, "Adding a task", walks through it.
 //!
 //! ```text
 //! cargo run --release -p lawer-trainer --example mass_spring_damper -- [OUT.lawer]
@@ -12,11 +14,11 @@
 
 use lawer_runtime::controller::{run_episode, DEFAULT_SUPPORT_THRESHOLD};
 use lawer_runtime::Policy;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::task::Step;
 use lawer_shared::{Task, TaskId};
-use lawer_trainer::data::Forgetting;
-use lawer_trainer::lawer::LawerConfig;
-use lawer_trainer::train::{train, Export, TrainConfig};
+use lawer_trainer::params::TrainParams;
+use lawer_trainer::train::train;
 
 /// `m x'' = -k x - c x' + u`, integrated with semi-implicit Euler substeps; the reward
 /// penalises the distance to `setpoint` and the force.
@@ -33,19 +35,23 @@ const SUBSTEPS: usize = 10;
 /// Force bound (N).
 const MAX_FORCE: f64 = 3.0;
 
+/// How LAWER learns it. Kernel widths 1/sqrt(D): 0.2 m in position, 0.5 m/s in velocity, 1 N
+/// in force; 60 FQI iterations; 1 episode from the fixed start and 10 from random starts per
+/// collection.
+const SETTINGS: TaskSettings<2, 1> = TaskSettings {
+    state_bandwidth: [25.0, 4.0],
+    action_bandwidth: [1.0],
+    fqi_iterations: 60,
+    episodes_per_cycle: (1, 10),
+    max_transitions: 12_000,
+};
+
 impl Task<2, 1> for MassSpringDamper {
     fn id(&self) -> TaskId {
         TaskId::Custom
     }
     fn angle_mask(&self) -> [bool; 2] {
         [false, false]
-    }
-    // Kernel widths 1/sqrt(D): 0.2 m in position, 0.5 m/s in velocity, 1 N in force.
-    fn state_bandwidth(&self) -> [f64; 2] {
-        [25.0, 4.0]
-    }
-    fn action_bandwidth(&self) -> [f64; 1] {
-        [1.0]
     }
     fn action_low(&self) -> [f64; 1] {
         [-MAX_FORCE]
@@ -55,12 +61,6 @@ impl Task<2, 1> for MassSpringDamper {
     }
     fn episode_steps(&self) -> usize {
         80
-    }
-    fn fqi_iterations(&self) -> usize {
-        60
-    }
-    fn episodes_per_cycle(&self) -> (usize, usize) {
-        (1, 10)
     }
     fn gamma(&self) -> f64 {
         0.95
@@ -102,15 +102,8 @@ fn main() {
         .unwrap_or_else(|| "target/mass_spring_damper.lawer".into());
 
     // Train: 8 collections of 11 episodes, FQI by AWR after each.
-    let config = TrainConfig {
-        seed: 1,
-        cycles: 8,
-        lawer: LawerConfig::default(),
-        forgetting: Forgetting::default(),
-        iterations: None,
-        export: Export::Best,
-    };
-    let outcome = train::<_, 2, 1, 3>(&plant, &config, |c| {
+    let config = TrainParams::new(1, 8, SETTINGS.max_transitions);
+    let outcome = train::<_, 2, 1, 3>(&plant, &SETTINGS, &config, |c| {
         println!(
             "collection {:2}: return {:8.2}, {} transitions, {:.1} s",
             c.cycle, c.return_, c.transitions, c.seconds

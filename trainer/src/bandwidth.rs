@@ -23,11 +23,14 @@
 //! leave-one-out error on the Bellman targets `r + gamma V(s')` of that run, which are fixed
 //! while the candidates are scored.
 
-use crate::data::{explore, Forgetting, Transition};
-use crate::lawer::{q_smoother_row_at, run_fqi, LawerConfig};
+use crate::collect::explore;
+use crate::history::Transition;
+use crate::lawer::{q_smoother_row_at, run_fqi};
 use crate::neighbours::GridIndex;
+use crate::params::{Forgetting, LawerParams};
 use lawer_shared::angle::wrap;
 use lawer_shared::kernel::Kernel;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -123,7 +126,7 @@ pub fn one_step_targets<const S: usize, const A: usize>(
 /// The leave-one-out error of the eq. 13 smoother with kernels `(state, action)` on the
 /// standardised target columns `ys`.
 pub fn loo_error<const S: usize, const A: usize, const SA: usize>(
-    config: &LawerConfig,
+    config: &LawerParams,
     data: &[Transition<S, A>],
     angle: [bool; S],
     ys: &[Vec<f64>],
@@ -172,7 +175,7 @@ pub fn loo_error<const S: usize, const A: usize, const SA: usize>(
 
 /// The grid search of the module docs for target columns `ys`; `round` tags the candidates.
 pub fn search<const S: usize, const A: usize, const SA: usize>(
-    config: &LawerConfig,
+    config: &LawerParams,
     data: &[Transition<S, A>],
     angle: [bool; S],
     ys: &[Vec<f64>],
@@ -240,7 +243,7 @@ pub fn search<const S: usize, const A: usize, const SA: usize>(
 /// targets; each of the `rounds` after it runs FQI (`iterations` iterations) with the kernels
 /// chosen so far and scores its Bellman targets `r + gamma V_L(s')`.
 pub fn select<const S: usize, const A: usize, const SA: usize>(
-    config: &LawerConfig,
+    config: &LawerParams,
     data: &[Transition<S, A>],
     angle: [bool; S],
     gamma: f64,
@@ -251,7 +254,7 @@ pub fn select<const S: usize, const A: usize, const SA: usize>(
     for round in 1..=rounds {
         let sk = Kernel::from_bandwidth(&sel.state, angle);
         let ak = Kernel::from_bandwidth(&sel.action, [false; A]);
-        let (_, bellman) = run_fqi::<S, A, SA>(config, gamma, data, &sk, &ak, iterations);
+        let (_, bellman) = run_fqi::<S, A, SA>(config, gamma, data, (&sk, &ak), iterations);
         let ys = standardise(vec![bellman]);
         let mut next = search::<S, A, SA>(config, data, angle, &ys, round);
         let mut tried = std::mem::take(&mut sel.tried);
@@ -264,12 +267,13 @@ pub fn select<const S: usize, const A: usize, const SA: usize>(
 
 /// Chooses `(D, D_A)` for online LAWER on a built-in task, before any training: [`select`]
 /// on as many exploring transitions as the history may hold (`forgetting.max_total`, rounded
-/// up to whole episodes) from random starts ([`crate::data::explore`] with `seed`), with the
+/// up to whole episodes) from random starts ([`crate::collect::explore`] with `seed`), with the
 /// task's `L` for the pilot FQI runs. This is what `lawer train --bandwidth auto` and the
 /// `lawer-auto` algorithm of `lawer experiment` use instead of the paper's hand-set kernels.
 pub fn select_for_task<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     task: &T,
-    config: &LawerConfig,
+    settings: &TaskSettings<S, A>,
+    config: &LawerParams,
     seed: u64,
     forgetting: &Forgetting,
 ) -> Selection<S, A> {
@@ -277,13 +281,13 @@ pub fn select_for_task<T: Task<S, A>, const S: usize, const A: usize, const SA: 
         .max_total
         .div_ceil(task.episode_steps().max(1))
         .max(1);
-    let data = explore(task, seed, episodes);
+    let data = explore(task, settings, seed, episodes);
     select::<S, A, SA>(
         config,
         &data,
         task.angle_mask(),
         task.gamma(),
-        task.fqi_iterations(),
+        settings.fqi_iterations,
         ROUNDS,
     )
 }
@@ -315,7 +319,7 @@ mod tests {
     #[test]
     fn loo_error_is_lowest_near_the_data_length_scale() {
         let data = wiggly(3000);
-        let config = LawerConfig::default();
+        let config = LawerParams::default();
         let ys = one_step_targets(&data, &[false]);
         let sel = search::<1, 1, 2>(&config, &data, [false], &ys, 0);
         // Kernel width 1/sqrt(D): the wiggles have period 0.63 (features ~0.1).
@@ -332,7 +336,7 @@ mod tests {
     #[test]
     fn selection_is_deterministic_across_thread_counts() {
         let data = wiggly(1500);
-        let config = LawerConfig::default();
+        let config = LawerParams::default();
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()

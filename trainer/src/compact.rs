@@ -16,6 +16,7 @@
 //!    closed loop spends its time.
 
 use crate::policy::LawerPolicy;
+use lawer_shared::kernel::Kernel;
 use lawer_shared::policy::SupportPoint;
 use lawer_shared::ridge::LocalRidge;
 use rayon::prelude::*;
@@ -42,11 +43,27 @@ pub fn compact<const S: usize, const A: usize>(
     if n <= budget || budget == 0 {
         return policy.clone();
     }
-    let kernel = policy.params.kernel;
-    let dist2 = |a: &[f64; S], b: &[f64; S]| kernel.distance2(&kernel.scaled_difference(a, b));
     let states: Vec<[f64; S]> = policy.support.iter().map(|p| p.state).collect();
+    let kernel = policy.params.kernel;
+    let (centres, owner) = k_means(&kernel, &states, budget);
+    let support = cluster_support(policy, &centres, &owner);
+    let mut small = LawerPolicy {
+        params: policy.params,
+        support,
+        task: policy.task,
+    };
+    fit_actions(policy, &mut small);
+    small
+}
 
-    // Farthest-point seeding from the first support point.
+/// Step 1: `budget` centres of `states` (farthest-point seeding from the first state, then
+/// Lloyd iterations) and the centre each state belongs to.
+fn k_means<const S: usize>(
+    kernel: &Kernel<f64, S>,
+    states: &[[f64; S]],
+    budget: usize,
+) -> (Vec<[f64; S]>, Vec<usize>) {
+    let dist2 = |a: &[f64; S], b: &[f64; S]| kernel.distance2(&kernel.scaled_difference(a, b));
     let mut centres = vec![states[0]];
     let mut nearest: Vec<f64> = states.iter().map(|s| dist2(s, &states[0])).collect();
     while centres.len() < budget {
@@ -59,10 +76,9 @@ pub fn compact<const S: usize, const A: usize>(
         centres.push(c);
         nearest
             .par_iter_mut()
-            .zip(&states)
+            .zip(states)
             .for_each(|(d, s)| *d = d.min(dist2(s, &c)));
     }
-
     let assign = |centres: &[[f64; S]]| -> Vec<usize> {
         states
             .par_iter()
@@ -80,43 +96,63 @@ pub fn compact<const S: usize, const A: usize>(
     };
     let mut owner = assign(&centres);
     for _ in 0..LLOYD_ITERATIONS {
-        let mut sum = vec![[0.0; S]; budget];
-        let mut sin = vec![[0.0; S]; budget];
-        let mut count = vec![0usize; budget];
-        for (s, &k) in states.iter().zip(&owner) {
-            count[k] += 1;
-            for d in 0..S {
-                if kernel.angle[d] {
-                    sum[k][d] += s[d].cos();
-                    sin[k][d] += s[d].sin();
-                } else {
-                    sum[k][d] += s[d];
-                }
-            }
-        }
-        for k in 0..budget {
-            if count[k] == 0 {
-                continue;
-            }
-            for d in 0..S {
-                centres[k][d] = if kernel.angle[d] {
-                    sin[k][d].atan2(sum[k][d])
-                } else {
-                    sum[k][d] / count[k] as f64
-                };
-            }
-        }
+        recentre(kernel, states, &owner, &mut centres);
         owner = assign(&centres);
     }
+    (centres, owner)
+}
 
-    // Cluster weights and residuals.
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); budget];
+/// One Lloyd update: each centre moves to the mean of its members (circular mean on angles).
+fn recentre<const S: usize>(
+    kernel: &Kernel<f64, S>,
+    states: &[[f64; S]],
+    owner: &[usize],
+    centres: &mut [[f64; S]],
+) {
+    let budget = centres.len();
+    let mut sum = vec![[0.0; S]; budget];
+    let mut sin = vec![[0.0; S]; budget];
+    let mut count = vec![0usize; budget];
+    for (s, &k) in states.iter().zip(owner) {
+        count[k] += 1;
+        for d in 0..S {
+            if kernel.angle[d] {
+                sum[k][d] += s[d].cos();
+                sin[k][d] += s[d].sin();
+            } else {
+                sum[k][d] += s[d];
+            }
+        }
+    }
+    for k in 0..budget {
+        if count[k] == 0 {
+            continue;
+        }
+        for d in 0..S {
+            centres[k][d] = if kernel.angle[d] {
+                sin[k][d].atan2(sum[k][d])
+            } else {
+                sum[k][d] / count[k] as f64
+            };
+        }
+    }
+}
+
+/// Step 2: one support point per non-empty cluster, with the cluster's summed advantage
+/// weight and `u`-weighted mean squared residual; its action is the full policy's mean (step 3
+/// refits it).
+fn cluster_support<const S: usize, const A: usize>(
+    policy: &LawerPolicy<S, A>,
+    centres: &[[f64; S]],
+    owner: &[usize],
+) -> Vec<SupportPoint<f64, S, A>> {
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); centres.len()];
     for (j, &k) in owner.iter().enumerate() {
         members[k].push(j);
     }
-    let support: Vec<SupportPoint<f64, S, A>> = members
+    members
         .par_iter()
-        .zip(&centres)
+        .zip(centres)
         .filter(|(m, _)| !m.is_empty())
         .map(|(m, c)| {
             let lw = m.iter().map(|&j| policy.support[j].log_weight);
@@ -141,15 +177,7 @@ pub fn compact<const S: usize, const A: usize>(
                 residual,
             }
         })
-        .collect();
-
-    let mut small = LawerPolicy {
-        params: policy.params,
-        support,
-        task: policy.task,
-    };
-    fit_actions(policy, &mut small);
-    small
+        .collect()
 }
 
 /// The smoother row of the compact policy's mean at `s`: `mu_c(s) = sum_k row[k] a_k`

@@ -9,11 +9,12 @@
 
 use crate::bandwidth::select_for_task;
 use crate::baselines::{train_baseline, BaselineConfig, Regressor};
-use crate::data::{episode, Forgetting};
-use crate::lawer::LawerConfig;
+use crate::collect::episode;
+use crate::params::{Forgetting, LawerParams, TrainParams};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
-use crate::train::{train_on, Export, TrainConfig};
+use crate::train::train_on;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -51,7 +52,7 @@ impl Algorithm {
             None => (false, rest),
         };
         let tau = match rest {
-            "" => LawerConfig::default().tau,
+            "" => LawerParams::default().tau,
             t => t.strip_prefix("-tau")?.parse().ok()?,
         };
         (tau.is_finite() && tau > 0.0).then_some(Algorithm::Lawer { tau, auto })
@@ -63,7 +64,7 @@ impl fmt::Display for Algorithm {
         match self {
             Algorithm::Lawer { tau, auto } => {
                 f.write_str(if *auto { "lawer-auto" } else { "lawer" })?;
-                if *tau != LawerConfig::default().tau {
+                if *tau != LawerParams::default().tau {
                     write!(f, "-tau{tau}")?;
                 }
                 Ok(())
@@ -85,19 +86,16 @@ pub struct TrialSettings {
     /// Rprop epochs of CE-Net.
     pub net_epochs: Option<usize>,
     /// Local forgetting's cap on the history, for every algorithm alike (default: the
-    /// task's, [`Forgetting::for_task`]). Absent from files written before it existed.
+    /// task's, [`TaskSettings::max_transitions`]). Absent from files written before it
+    /// existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_transitions: Option<usize>,
 }
 
 impl TrialSettings {
-    /// The local forgetting of these settings on `task`.
-    pub fn forgetting(&self, task: TaskId) -> Forgetting {
-        let mut rule = Forgetting::for_task(task);
-        if let Some(n) = self.max_transitions {
-            rule.max_total = n;
-        }
-        rule
+    /// The local forgetting of these settings on a task whose own cap is `task_cap`.
+    pub fn forgetting(&self, task_cap: usize) -> Forgetting {
+        Forgetting::with_cap(self.max_transitions.unwrap_or(task_cap))
     }
 }
 
@@ -186,91 +184,119 @@ pub struct TrialJob {
     pub settings: TrialSettings,
 }
 
+/// What a trial's learner leaves: its learning curve, kept policy's return and episode.
+struct Run<const S: usize> {
+    curve: Vec<f64>,
+    cycle_seconds: Vec<f64>,
+    final_return: f64,
+    best_cycle: usize,
+    seconds: f64,
+    states: Vec<[f64; S]>,
+    actions: Vec<Vec<f64>>,
+    bandwidth: Option<Vec<f64>>,
+}
+
+impl TrialJob {
+    /// Online LAWER with the paper's kernels or ones chosen from exploring data.
+    fn run_lawer<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        &self,
+        task: &T,
+        settings: &TaskSettings<S, A>,
+        (tau, auto): (f64, bool),
+        iterations: usize,
+    ) -> Run<S> {
+        let seed = self.trial as u64;
+        let mut params = TrainParams::new(seed, self.settings.cycles, settings.max_transitions);
+        params.lawer.tau = tau;
+        params.forgetting = self.settings.forgetting(settings.max_transitions);
+        params.iterations = Some(iterations);
+        let t0 = Instant::now();
+        let mut problem = Problem::of(task, settings);
+        if auto {
+            let sel = select_for_task::<T, S, A, SA>(
+                task,
+                settings,
+                &params.lawer,
+                seed,
+                &params.forgetting,
+            );
+            problem.state_bandwidth = sel.state;
+            problem.action_bandwidth = sel.action;
+        }
+        let bandwidth = problem
+            .state_bandwidth
+            .iter()
+            .chain(&problem.action_bandwidth)
+            .copied()
+            .collect();
+        let out = train_on::<T, S, A, SA>(task, settings, &problem, &params, |_| {});
+        let ep = episode(
+            task,
+            &out.policy,
+            task.fixed_start(),
+            task.episode_steps(),
+            None,
+        );
+        Run {
+            curve: out.cycles.iter().map(|c| c.return_).collect(),
+            cycle_seconds: out.cycles.iter().map(|c| c.seconds).collect(),
+            final_return: out.exported_return,
+            best_cycle: out.exported_cycle,
+            // The trial's cost includes choosing the kernels.
+            seconds: t0.elapsed().as_secs_f64(),
+            states: ep.iter().map(|t| t.s).collect(),
+            actions: ep.iter().map(|t| t.a.to_vec()).collect(),
+            bandwidth: Some(bandwidth),
+        }
+    }
+
+    /// A CE baseline with the paper's settings.
+    fn run_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        &self,
+        task: &T,
+        settings: &TaskSettings<S, A>,
+        regressor: Regressor,
+        iterations: usize,
+    ) -> Run<S> {
+        let mut config = BaselineConfig::paper(regressor, self.trial as u64, self.settings.cycles);
+        config.iterations = Some(iterations);
+        config.forgetting = self.settings.forgetting(settings.max_transitions);
+        if let Some(e) = self.settings.net_epochs {
+            config.net.epochs = e;
+        }
+        let out = train_baseline::<T, S, A, SA>(task, settings, &config, |_| {});
+        Run {
+            curve: out.cycles.iter().map(|c| c.return_).collect(),
+            cycle_seconds: out.cycles.iter().map(|c| c.seconds).collect(),
+            final_return: out.best_return,
+            best_cycle: out.best_cycle,
+            seconds: out.seconds,
+            states: out.trajectory.iter().map(|(s, _)| *s).collect(),
+            actions: out.trajectory.iter().map(|(_, a)| a.to_vec()).collect(),
+            bandwidth: None,
+        }
+    }
+}
+
 impl TaskJob for TrialJob {
     type Output = TrialResult;
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         self,
         task: &T,
+        settings: &TaskSettings<S, A>,
     ) -> TrialResult {
-        let seed = self.trial as u64;
-        let iterations = self.settings.iterations.unwrap_or(task.fqi_iterations());
-        let mut bandwidth = None;
-        let (curve, cycle_seconds, final_return, best_cycle, seconds, states, actions) =
-            match self.algorithm {
-                Algorithm::Lawer { tau, auto } => {
-                    let config = TrainConfig {
-                        seed,
-                        cycles: self.settings.cycles,
-                        lawer: LawerConfig {
-                            tau,
-                            ..LawerConfig::default()
-                        },
-                        forgetting: self.settings.forgetting(task.id()),
-                        iterations: Some(iterations),
-                        export: Export::Best,
-                    };
-                    let t0 = Instant::now();
-                    let mut problem = Problem::of(task);
-                    if auto {
-                        let sel = select_for_task::<T, S, A, SA>(
-                            task,
-                            &config.lawer,
-                            seed,
-                            &config.forgetting,
-                        );
-                        problem.state_bandwidth = sel.state;
-                        problem.action_bandwidth = sel.action;
-                    }
-                    bandwidth = Some(
-                        problem
-                            .state_bandwidth
-                            .iter()
-                            .chain(&problem.action_bandwidth)
-                            .copied()
-                            .collect(),
-                    );
-                    let mut out = train_on::<T, S, A, SA>(task, &problem, &config, |_| {});
-                    // The trial's cost includes choosing the kernels.
-                    out.seconds = t0.elapsed().as_secs_f64();
-                    let ep = episode(
-                        task,
-                        &out.policy,
-                        task.fixed_start(),
-                        task.episode_steps(),
-                        None,
-                    );
-                    (
-                        out.cycles.iter().map(|c| c.return_).collect::<Vec<_>>(),
-                        out.cycles.iter().map(|c| c.seconds).collect::<Vec<_>>(),
-                        out.exported_return,
-                        out.exported_cycle,
-                        out.seconds,
-                        ep.iter().map(|t| t.s).collect::<Vec<_>>(),
-                        ep.iter().map(|t| t.a.to_vec()).collect::<Vec<_>>(),
-                    )
-                }
-                Algorithm::Ce(regressor) => {
-                    let mut config = BaselineConfig::paper(regressor, seed, self.settings.cycles);
-                    config.iterations = Some(iterations);
-                    config.forgetting = self.settings.forgetting(task.id());
-                    if let Some(e) = self.settings.net_epochs {
-                        config.net.epochs = e;
-                    }
-                    let out = train_baseline::<T, S, A, SA>(task, &config, |_| {});
-                    (
-                        out.cycles.iter().map(|c| c.return_).collect(),
-                        out.cycles.iter().map(|c| c.seconds).collect(),
-                        out.best_return,
-                        out.best_cycle,
-                        out.seconds,
-                        out.trajectory.iter().map(|(s, _)| *s).collect(),
-                        out.trajectory.iter().map(|(_, a)| a.to_vec()).collect(),
-                    )
-                }
-            };
+        let iterations = self.settings.iterations.unwrap_or(settings.fqi_iterations);
+        let run = match self.algorithm {
+            Algorithm::Lawer { tau, auto } => {
+                self.run_lawer::<T, S, A, SA>(task, settings, (tau, auto), iterations)
+            }
+            Algorithm::Ce(regressor) => {
+                self.run_baseline::<T, S, A, SA>(task, settings, regressor, iterations)
+            }
+        };
         // The trajectory's states after each step, for the success test.
-        let mut after: Vec<[f64; S]> = states.iter().skip(1).copied().collect();
-        if let (Some(s), Some(a)) = (states.last(), actions.last()) {
+        let mut after: Vec<[f64; S]> = run.states.iter().skip(1).copied().collect();
+        if let (Some(s), Some(a)) = (run.states.last(), run.actions.last()) {
             let a: [f64; A] = std::array::from_fn(|k| a[k]);
             after.push(task.step(s, &a).next);
         }
@@ -280,18 +306,18 @@ impl TaskJob for TrialJob {
             trial: self.trial,
             settings: self.settings,
             iterations,
-            curve,
-            cycle_seconds,
-            final_return,
-            best_cycle,
-            seconds,
-            smoothness: smoothness(&actions),
+            curve: run.curve,
+            cycle_seconds: run.cycle_seconds,
+            final_return: run.final_return,
+            best_cycle: run.best_cycle,
+            seconds: run.seconds,
+            smoothness: smoothness(&run.actions),
             success: !after.is_empty() && succeeded(task, &after),
             trajectory: Trajectory {
-                states: states.iter().map(|s| s.to_vec()).collect(),
-                actions,
+                states: run.states.iter().map(|s| s.to_vec()).collect(),
+                actions: run.actions,
             },
-            bandwidth,
+            bandwidth: run.bandwidth,
         }
     }
 }
@@ -396,19 +422,16 @@ mod tests {
             cycles: 5,
             ..TrialSettings::default()
         };
-        for id in [TaskId::Puddle3d, TaskId::Acrobot] {
-            assert_eq!(default.forgetting(id), Forgetting::for_task(id));
-        }
+        let puddle = lawer_shared::puddle::Puddle::<3>::SETTINGS.max_transitions;
+        assert_eq!(puddle, 3_000);
+        assert_eq!(default.forgetting(puddle), Forgetting::with_cap(puddle));
         let keep = TrialSettings {
             max_transitions: Some(10_000),
             ..default
         };
-        let rule = keep.forgetting(TaskId::Puddle3d);
+        let rule = keep.forgetting(puddle);
         assert_eq!(rule.max_total, 10_000);
-        assert_eq!(
-            rule.per_cell,
-            Forgetting::for_task(TaskId::Puddle3d).per_cell
-        );
+        assert_eq!(rule.per_cell, Forgetting::default().per_cell);
         // Files written before the setting existed read as the default (so they resume),
         // and the default is written the same way as before.
         let old = r#"{"cycles":5,"iterations":50,"net_epochs":100}"#;

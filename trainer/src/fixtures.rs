@@ -1,19 +1,16 @@
-//! `lawer fixtures`: regenerates `fixtures/`: a compact snapshot per task that learns, golden
+//! The checked-in fixtures (`lawer fixtures` writes them): a compact snapshot per task that learns, golden
 //! vectors of the trainer's `f64` evaluation for the runtime parity test, and the return the
 //! host runtime gets on the snapshot (which the firmware must reproduce).
 
-use crate::cli::{load_runtime, write_atomic, CliError};
 use crate::compact::compact;
-use crate::data::Forgetting;
-use crate::lawer::LawerConfig;
+use crate::flight::{fly, FlightError};
+use crate::params::TrainParams;
 use crate::policy::LawerPolicy;
-use crate::train::{train, Export, TrainConfig};
-use lawer_runtime::controller::{run_episode, DEFAULT_SUPPORT_THRESHOLD};
+use crate::train::train;
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::Task;
 use rand::{Rng, SeedableRng};
 use serde_json::json;
-use std::path::Path;
 
 /// Seed, collections and support budget of the pendulum fixture.
 pub const PENDULUM_FIXTURE: (u64, usize, usize) = (5, 20, 512);
@@ -36,37 +33,37 @@ fn golden_states(policy: &LawerPolicy<2, 1>, task: &Pendulum) -> Vec<[f64; 2]> {
     states
 }
 
-/// Writes the pendulum fixture into `dir`.
-pub fn regenerate(dir: &Path, json_out: bool) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::input(format!("cannot create {}: {e}", dir.display())))?;
-    let task = Pendulum::STANDARD;
+/// The pendulum fixture: the compacted snapshot, its golden vectors and the return the host
+/// runtime gets flying it (which the firmware must reproduce).
+pub struct Fixture {
+    /// The snapshot bytes.
+    pub snapshot: Vec<u8>,
+    /// The golden vectors and the recorded returns (`pendulum.golden.json`).
+    pub golden: serde_json::Value,
+    /// The runtime's return on the snapshot (`pendulum.return.txt`).
+    pub runtime_return: f64,
+    /// The return of the uncompacted policy (trainer, `f64`).
+    pub full_return: f64,
+    /// Support points of the snapshot.
+    pub support_points: usize,
+    /// Golden states.
+    pub golden_states: usize,
+}
+
+/// Trains, compacts and flies the pendulum fixture.
+pub fn pendulum() -> Result<Fixture, FlightError> {
+    let (task, settings) = (Pendulum::STANDARD, Pendulum::SETTINGS);
     let (seed, cycles, budget) = PENDULUM_FIXTURE;
-    let config = TrainConfig {
-        seed,
-        cycles,
-        lawer: LawerConfig::default(),
-        forgetting: Forgetting::default(),
-        iterations: None,
-        export: Export::Best,
-    };
-    let outcome = train::<_, 2, 1, 3>(&task, &config, |_| {});
-    let bytes = compact(&outcome.policy, budget).to_snapshot();
+    let params = TrainParams::new(seed, cycles, settings.max_transitions);
+    let outcome = train::<_, 2, 1, 3>(&task, &settings, &params, |_| {});
+    let compacted = compact(&outcome.policy, budget);
+    let bytes = compacted.to_snapshot();
     // Golden values come from the snapshot as stored (its f32 values read into f64), so the
     // parity test measures the runtime's f32 arithmetic alone.
-    let stored =
-        LawerPolicy::<2, 1>::from_snapshot(&bytes).map_err(|e| CliError::other(e.to_string()))?;
+    let stored = LawerPolicy::<2, 1>::from_snapshot(&bytes).map_err(FlightError::Load)?;
     let states = golden_states(&stored, &task);
     let outs: Vec<_> = states.iter().map(|s| stored.evaluate(s)).collect();
-    let rt = load_runtime::<2, 1>(&bytes).map_err(|e| CliError::other(e.to_string()))?;
-    let ep = run_episode(
-        &*rt,
-        &task,
-        task.fixed_start(),
-        task.episode_steps(),
-        DEFAULT_SUPPORT_THRESHOLD,
-    )
-    .map_err(|e| CliError::other(e.to_string()))?;
+    let ep = fly(&bytes, &task, None, None)?;
     let golden = json!({
         "task": "pendulum",
         "seed": seed,
@@ -82,33 +79,12 @@ pub fn regenerate(dir: &Path, json_out: bool) -> Result<(), CliError> {
         "runtime_low_support_steps": ep.low_support_steps,
         "runtime_final_state": ep.final_state,
     });
-    write_atomic(&dir.join("pendulum.lawer"), &bytes)?;
-    let text = serde_json::to_string_pretty(&golden).map_err(|e| CliError::other(e.to_string()))?;
-    write_atomic(&dir.join("pendulum.golden.json"), text.as_bytes())?;
-    // The firmware compares against this number; a plain text file keeps it free of JSON.
-    write_atomic(
-        &dir.join("pendulum.return.txt"),
-        format!("{:.9}\n", ep.total_return).as_bytes(),
-    )?;
-    let summary = json!({
-        "fixture": dir.join("pendulum.lawer").display().to_string(),
-        "bytes": bytes.len(),
-        "support_points": rt.support_len(),
-        "full_return": outcome.exported_return,
-        "runtime_return": ep.total_return,
-        "golden_states": states.len(),
-    });
-    if json_out {
-        println!("{summary}");
-    } else {
-        println!(
-            "fixtures/pendulum.lawer: {} bytes, {} support points, return {:.3} (full policy {:.3}); {} golden states",
-            bytes.len(),
-            rt.support_len(),
-            ep.total_return,
-            outcome.exported_return,
-            states.len()
-        );
-    }
-    Ok(())
+    Ok(Fixture {
+        support_points: stored.support.len(),
+        snapshot: bytes,
+        golden,
+        runtime_return: ep.total_return,
+        full_return: outcome.exported_return,
+        golden_states: states.len(),
+    })
 }

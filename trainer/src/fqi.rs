@@ -1,5 +1,6 @@
-//! Fitted Q-iteration (paper section 2, eqs. 1-2, and Algorithm 1), generic over the
-//! Q-regressor and the V-estimate.
+//! Fitted Q-iteration (paper section 2, eqs. 1-2, and Algorithm 1), generic over how `Q` is
+//! regressed and how `V` is estimated from it; LAWER ([`crate::lawer`]) and the CE baselines
+//! ([`crate::baselines`]) run this one loop.
 //!
 //! ```text
 //! V_0 = 0
@@ -10,33 +11,18 @@
 //!                                                      advantage-weighted regression for LAWER)
 //! ```
 //!
-//! V lives on a fixed list of query states: the `N` data states first, then the next states
-//! that are not data states; `next[i]` says which query is `s'_i`.
+//! V lives on a fixed list of query states; `next[i]` says which query is `s'_i`.
 
-use crate::data::Transition;
+use crate::history::Transition;
 
-/// Eq. 2: fits Q to the targets and returns it at the data's own `(s_i, a_i)`.
-pub trait QRegressor {
-    /// `Q_{k+1}(s_i, a_i)` for every data point, from the targets `Q~_{k+1}(i)`.
-    fn regress(&self, targets: &[f64]) -> Vec<f64>;
-}
-
-/// What a V-estimate returns: V at every query state, and the (log) weights of the data under
-/// the improved policy.
-#[derive(Clone, Debug, PartialEq)]
-pub struct VEstimate {
-    /// `V_{k+1}` at every query state.
-    pub v: Vec<f64>,
-    /// `ln u_i` per data point (LAWER's advantage weights; zero for greedy estimates).
-    pub log_weights: Vec<f64>,
-}
-
-/// The policy-improvement / V step.
-pub trait VEstimator {
-    /// `V_{k+1}` from `Q_{k+1}` at the data and `V_k` at the queries.
-    fn estimate(&self, q: &[f64], v: &[f64]) -> VEstimate;
-    /// Number of query states.
+/// One FQI learner: eq. 2's regression and the V step that follows it.
+pub trait FittedQ {
+    /// Number of query states V lives on.
     fn queries(&self) -> usize;
+    /// Eq. 2: fits `Q_{k+1}` to the targets `Q~_{k+1}(i)` of iteration `k`.
+    fn fit(&mut self, iteration: usize, targets: &[f64]);
+    /// `V_{k+1}` at every query state from the last fitted `Q_{k+1}` and `V_k`.
+    fn values(&mut self, iteration: usize, v: &[f64]) -> Vec<f64>;
 }
 
 /// The owned half of [`Bellman`]: rewards and terminal flags of a history.
@@ -96,34 +82,21 @@ impl Bellman<'_> {
     }
 }
 
-/// The result of an FQI run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FqiOutcome {
-    /// `V_L` at the query states.
-    pub v: Vec<f64>,
-    /// `Q_L` at the data.
-    pub q: Vec<f64>,
-    /// `ln u_i` of the last iteration.
-    pub log_weights: Vec<f64>,
-}
-
-/// Runs `iterations` FQI iterations from `V_0 = 0`; `on_iteration` is called after each.
+/// Runs `iterations` FQI iterations from `V_0 = 0` and returns `V_L` at the queries. With
+/// `final_values` false the last V step is skipped (a learner that keeps its last `Q` needs
+/// no `V_L`) and the returned V is `V_{L-1}`.
 pub fn fitted_q_iteration(
     bellman: &Bellman<'_>,
-    regressor: &impl QRegressor,
-    estimator: &impl VEstimator,
+    learner: &mut impl FittedQ,
     iterations: usize,
-    mut on_iteration: impl FnMut(usize),
-) -> FqiOutcome {
-    let mut v = vec![0.0; estimator.queries()];
-    let mut q = vec![0.0; bellman.rewards.len()];
-    let mut log_weights = vec![0.0; bellman.rewards.len()];
+    final_values: bool,
+) -> Vec<f64> {
+    let mut v = vec![0.0; learner.queries()];
     for k in 0..iterations {
-        q = regressor.regress(&bellman.targets(&v));
-        let est = estimator.estimate(&q, &v);
-        v = est.v;
-        log_weights = est.log_weights;
-        on_iteration(k);
+        learner.fit(k, &bellman.targets(&v));
+        if final_values || k + 1 < iterations {
+            v = learner.values(k, &v);
+        }
     }
-    FqiOutcome { v, q, log_weights }
+    v
 }

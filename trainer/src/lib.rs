@@ -1,44 +1,49 @@
-//! `lawer-trainer`: LAWER on the host.
+//! `lawer-trainer`: LAWER on the host (docs/design.md says where each equation lives).
 //!
 //! Read it top to bottom next to the paper:
-//! - [`fqi`]: the FQI loop of eqs. 1-2 / Algorithm 1, generic over the regressors;
-//! - [`lawer`]: the LAWER regressors (eqs. 11-14), fast sparse path;
-//! - [`moments`]: eq. 14's sums from per-point products where the state has no angle;
-//! - [`dense`]: the same equations, dense, as a reference;
+//! - [`params`]: every hyper-parameter and its check (a task's own settings sit beside its
+//!   plant, [`lawer_shared::settings`]);
+//! - [`fqi`]: the FQI loop of eqs. 1-2 / Algorithm 1, generic over the learner;
+//! - [`lawer`]: eqs. 11-15, the fast sparse path ([`lawer::sparse`], [`lawer::moments`]) and
+//!   the dense reference ([`lawer::dense`]);
 //! - [`policy`]: the eq. 15 policy in `f64` (the shared implementation) and its export;
-//! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR, sharing the FQI data handling;
-//! - [`compact`]: a policy with a support budget for microcontrollers;
-//! - [`data`]: the history, data collection and local forgetting (section 4.1);
+//! - [`history`] and [`collect`]: the history with local forgetting (section 4.1), and data
+//!   collection with the stochastic policy;
+//! - [`train`]: the online loop of collections and FQI runs;
+//! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR in the same FQI loop;
 //! - [`problem`]: dims, bounds, kernels and discount of a task or of logged data;
 //! - [`bandwidth`]: choosing the kernel `D` from data by leave-one-out error;
-//! - [`train`]: the online loop of collections and FQI runs;
+//! - [`compact`]: a policy with a support budget for microcontrollers;
+//! - [`flight`]: a snapshot flown by the `f32` runtime on the host;
 //! - [`transitions_file`]: batch data files (`lawer fit`, `lawer train --save-data`);
 //! - [`experiment`] and [`report`]: trials of every algorithm, their aggregation and figures;
+//! - [`bench`] and [`fixtures`]: the sparse-against-dense benchmark and the checked-in
+//!   fixtures;
 //! - [`neighbours`]: fixed-radius neighbour search for the kernels;
-//! - [`upright`]: which upright states a bounded action can hold at all (task analysis);
-//! - [`cli`]: the `lawer` command line.
+//! - [`tasks`]: from a task id to code for its dims;
+//! - [`cli`]: the `lawer` command line (nothing above imports it).
 #![deny(unsafe_code)]
 // Index loops read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 pub mod bandwidth;
 pub mod baselines;
 pub mod bench;
 pub mod cli;
+pub mod collect;
 pub mod compact;
-pub mod data;
-pub mod dense;
 pub mod experiment;
 pub mod fixtures;
+pub mod flight;
 pub mod fqi;
+pub mod history;
 pub mod lawer;
-pub mod moments;
 pub mod neighbours;
+pub mod params;
 pub mod policy;
 pub mod problem;
 pub mod report;
 pub mod tasks;
 pub mod train;
 pub mod transitions_file;
-pub mod upright;

@@ -4,17 +4,14 @@
 //! The math is [`lawer_shared::policy::PolicyParams::evaluate`], the same function the
 //! runtime runs in `f32`.
 
+use crate::params::LawerParams;
 use crate::problem::Problem;
-use lawer_shared::kernel::Kernel;
 use lawer_shared::policy::{PolicyOutput, PolicyParams, SupportPoint};
 use lawer_shared::snapshot::{self, F32s, Payload, SnapshotError};
 use lawer_shared::TaskId;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
-
-/// `alpha_0` of eq. 15 (the paper uses 3 in every experiment).
-pub const ALPHA0: f64 = 3.0;
 
 /// A LAWER policy in `f64` with its support.
 #[derive(Clone, Debug)]
@@ -30,16 +27,16 @@ pub struct LawerPolicy<const S: usize, const A: usize> {
 impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     /// The policy without data: mean at the centre of the bounds, `sigma = sigma_init`
     /// (half the action range, as the paper's "bandwidth of the action space").
-    pub fn initial(problem: &Problem<S, A>, ridge: f64) -> Self {
+    pub fn initial(problem: &Problem<S, A>, params: &LawerParams) -> Self {
         let (lo, hi) = (problem.action_low, problem.action_high);
         LawerPolicy {
             params: PolicyParams {
-                kernel: Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask),
-                ridge,
+                kernel: problem.state_kernel(),
+                ridge: params.ridge_policy,
                 action_low: lo,
                 action_high: hi,
                 sigma_init: std::array::from_fn(|k| 0.5 * (hi[k] - lo[k])),
-                alpha0: ALPHA0,
+                alpha0: params.alpha0,
             },
             support: Vec::new(),
             task: problem.id,
@@ -103,53 +100,12 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     /// Reads a snapshot back into an `f64` policy (the values are the snapshot's `f32`s).
     pub fn from_snapshot(bytes: &[u8]) -> Result<Self, SnapshotError> {
         let p = snapshot::parse(bytes)?;
-        let found = (p.state_dim as usize, p.action_dim as usize);
-        if found != (S, A) {
-            return Err(SnapshotError::DimensionMismatch {
-                expected: (S, A),
-                found,
-            });
-        }
-        let get = |a: &F32s<'_>, i: usize| a.get(i).map(f64::from).ok_or(SnapshotError::Decode);
-        let arr = |a: &F32s<'_>| -> Result<[f64; A], SnapshotError> {
-            let mut out = [0.0; A];
-            for (k, v) in out.iter_mut().enumerate() {
-                *v = get(a, k)?;
-            }
-            Ok(out)
-        };
-        let mut bandwidth = [0.0; S];
-        let mut angle = [false; S];
-        for k in 0..S {
-            bandwidth[k] = get(&p.bandwidth, k)?;
-            angle[k] = (p.angle_mask >> k) & 1 == 1;
-        }
-        let mut support = Vec::with_capacity(p.support_len());
-        for j in 0..p.support_len() {
-            let mut point = SupportPoint {
-                state: [0.0; S],
-                action: [0.0; A],
-                log_weight: get(&p.log_weights, j)?,
-                residual: [0.0; A],
-            };
-            for k in 0..S {
-                point.state[k] = get(&p.states, j * S + k)?;
-            }
-            for k in 0..A {
-                point.action[k] = get(&p.actions, j * A + k)?;
-                point.residual[k] = get(&p.residuals, j * A + k)?;
-            }
-            support.push(point);
-        }
+        let params = p.params::<f64, S, A>()?;
+        let support = (0..p.support_len())
+            .map(|j| p.support_point(j))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(LawerPolicy {
-            params: PolicyParams {
-                kernel: Kernel::from_bandwidth(&bandwidth, angle),
-                ridge: f64::from(p.ridge),
-                action_low: arr(&p.action_low)?,
-                action_high: arr(&p.action_high)?,
-                sigma_init: arr(&p.sigma_init)?,
-                alpha0: f64::from(p.alpha0),
-            },
+            params,
             support,
             task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
         })

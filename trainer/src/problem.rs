@@ -4,6 +4,8 @@
 //! command line (dims, bounds, angle dims, a given or selected bandwidth) for logged data of a
 //! plant lawer has no model of.
 
+use lawer_shared::kernel::Kernel;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
 
 /// Dims, bounds, kernels and discount of a batch RL problem with `S` state and `A` action dims.
@@ -26,16 +28,26 @@ pub struct Problem<const S: usize, const A: usize> {
 }
 
 impl<const S: usize, const A: usize> Problem<S, A> {
-    /// The problem `task` poses, with the task's own kernels.
-    pub fn of<T: Task<S, A>>(task: &T) -> Self {
+    /// The problem `task` poses, with the kernels of its `settings`.
+    pub fn of<T: Task<S, A>>(task: &T, settings: &TaskSettings<S, A>) -> Self {
         Problem {
             id: task.id(),
             angle_mask: task.angle_mask(),
-            state_bandwidth: task.state_bandwidth(),
-            action_bandwidth: task.action_bandwidth(),
+            state_bandwidth: settings.state_bandwidth,
+            action_bandwidth: settings.action_bandwidth,
             action_low: task.action_low(),
             action_high: task.action_high(),
             gamma: task.gamma(),
         }
+    }
+
+    /// The state kernel `D` of eqs. 12-15.
+    pub fn state_kernel(&self) -> Kernel<f64, S> {
+        Kernel::from_bandwidth(&self.state_bandwidth, self.angle_mask)
+    }
+
+    /// The action kernel `D_A` of eq. 13.
+    pub fn action_kernel(&self) -> Kernel<f64, A> {
+        Kernel::from_bandwidth(&self.action_bandwidth, [false; A])
     }
 }

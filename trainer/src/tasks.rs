@@ -1,18 +1,21 @@
-//! From a [`TaskId`] to code monomorphised for that task's dimensions.
+//! From a [`TaskId`] to code monomorphised for that task's dimensions, with its plant and
+//! its learning settings.
 
 use lawer_shared::acrobot::Acrobot;
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::puddle::Puddle;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
 
 /// Work that runs on any task: `S` state dims, `A` action dims, `SA = S + A`.
 pub trait TaskJob {
     /// What the job returns.
     type Output;
-    /// Runs the job on `task`.
+    /// Runs the job on `task`, learnt with `settings`.
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         self,
         task: &T,
+        settings: &TaskSettings<S, A>,
     ) -> Self::Output;
 }
 
@@ -20,11 +23,11 @@ pub trait TaskJob {
 /// no built-in plant.
 pub fn dispatch<J: TaskJob>(id: TaskId, job: J) -> Result<J::Output, J> {
     Ok(match id {
-        TaskId::Pendulum => job.run::<_, 2, 1, 3>(&Pendulum::STANDARD),
-        TaskId::PendulumC2 => job.run::<_, 2, 1, 3>(&Pendulum::COSTLY_TORQUE),
-        TaskId::Acrobot => job.run::<_, 4, 1, 5>(&Acrobot),
-        TaskId::Puddle2d => job.run::<_, 4, 2, 6>(&Puddle::<2>),
-        TaskId::Puddle3d => job.run::<_, 6, 3, 9>(&Puddle::<3>),
+        TaskId::Pendulum => job.run::<_, 2, 1, 3>(&Pendulum::STANDARD, &Pendulum::SETTINGS),
+        TaskId::PendulumC2 => job.run::<_, 2, 1, 3>(&Pendulum::COSTLY_TORQUE, &Pendulum::SETTINGS),
+        TaskId::Acrobot => job.run::<_, 4, 1, 5>(&Acrobot, &Acrobot::SETTINGS),
+        TaskId::Puddle2d => job.run::<_, 4, 2, 6>(&Puddle::<2>, &Puddle::<2>::SETTINGS),
+        TaskId::Puddle3d => job.run::<_, 6, 3, 9>(&Puddle::<3>, &Puddle::<3>::SETTINGS),
         // TaskId is non_exhaustive for users of lawer-shared.
         #[allow(unreachable_patterns)]
         _ => return Err(job),

@@ -2,43 +2,16 @@
 //! stochastic policy, forget locally, run FQI by AWR on the history, rebuild the policy,
 //! evaluate it exploration-free from the fixed start; repeat.
 
-use crate::data::{collect, episode, Dataset, Forgetting};
-use crate::lawer::{run_fqi, LawerConfig};
+use crate::collect::{collect, episode};
+use crate::history::Dataset;
+use crate::lawer;
+use crate::params::{Export, TrainParams};
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
-use lawer_shared::kernel::Kernel;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
 use serde::Serialize;
 use std::time::Instant;
-
-/// Settings of a training run.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TrainConfig {
-    /// Seed of every random stream of the run.
-    pub seed: u64,
-    /// Data collections.
-    pub cycles: usize,
-    /// LAWER regressor settings (`tau`, cut-off, ridges).
-    pub lawer: LawerConfig,
-    /// Local forgetting.
-    pub forgetting: Forgetting,
-    /// FQI iterations per collection; `None` uses the task's `L`.
-    pub iterations: Option<usize>,
-    /// Which collection's policy is kept for export.
-    pub export: Export,
-}
-
-/// Which policy a training run exports.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Export {
-    /// The policy with the best exploration-free return over all collections (ties: the
-    /// later one). Online LAWER oscillates between collections (design.md); keeping the best
-    /// evaluated policy is the usual remedy, and the report says which collection it was.
-    #[default]
-    Best,
-    /// The policy after the last collection.
-    Last,
-}
 
 /// One line of the learning curve.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -83,56 +56,40 @@ pub fn evaluate<T: Task<S, A>, const S: usize, const A: usize>(
         .sum()
 }
 
-/// One FQI-by-AWR run on `data` (Algorithm 1 with the LAWER regressors) and the policy of
-/// eq. 15 over the whole history.
-pub fn fit_policy<const S: usize, const A: usize, const SA: usize>(
-    problem: &Problem<S, A>,
-    data: &Dataset<S, A>,
-    config: &LawerConfig,
-    iterations: usize,
-) -> LawerPolicy<S, A> {
-    let transitions: Vec<_> = data.transitions().copied().collect();
-    let sk = Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask);
-    let ak = Kernel::from_bandwidth(&problem.action_bandwidth, [false; A]);
-    let (out, _) = run_fqi::<S, A, SA>(config, problem.gamma, &transitions, &sk, &ak, iterations);
-    let support = transitions
-        .iter()
-        .zip(out.log_weights)
-        .map(|(t, lw)| (t.s, t.a, lw))
-        .collect();
-    LawerPolicy::initial(problem, config.ridge_policy).with_support(support)
-}
-
-/// Trains LAWER on `task` with the task's own kernels (the paper's `D`, `D_A`); `progress`
+/// Trains LAWER on `task` with the kernels of its `settings` (the paper's `D`, `D_A`); `progress`
 /// sees every collection's report as it finishes.
 pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     task: &T,
-    config: &TrainConfig,
+    settings: &TaskSettings<S, A>,
+    params: &TrainParams,
     progress: impl FnMut(&CycleReport),
 ) -> TrainOutcome<S, A> {
-    train_on::<T, S, A, SA>(task, &Problem::of(task), config, progress)
+    let problem = Problem::of(task, settings);
+    train_on::<T, S, A, SA>(task, settings, &problem, params, progress)
 }
 
 /// Trains LAWER on `task` with the kernels of `problem` (e.g. chosen by
 /// [`crate::bandwidth::select_for_task`]); local forgetting uses the same state kernel.
 pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     task: &T,
+    settings: &TaskSettings<S, A>,
     problem: &Problem<S, A>,
-    config: &TrainConfig,
+    config: &TrainParams,
     mut progress: impl FnMut(&CycleReport),
 ) -> TrainOutcome<S, A> {
     let start = Instant::now();
-    let sk = Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask);
-    let iterations = config.iterations.unwrap_or(task.fqi_iterations());
-    let mut policy = LawerPolicy::initial(problem, config.lawer.ridge_policy);
+    let sk = problem.state_kernel();
+    let iterations = config.iterations.unwrap_or(settings.fqi_iterations);
+    let mut policy = LawerPolicy::initial(problem, &config.lawer);
     let mut data = Dataset::new();
     let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
     let mut kept: Option<(LawerPolicy<S, A>, usize, f64, Dataset<S, A>)> = None;
     for cycle in 1..=config.cycles {
         let t0 = Instant::now();
-        data.extend(collect(task, &policy, config.seed, cycle));
+        data.extend(collect(task, settings, &policy, config.seed, cycle));
         data.forget(&sk, &config.forgetting);
-        policy = fit_policy::<S, A, SA>(problem, &data, &config.lawer, iterations);
+        let transitions: Vec<_> = data.transitions().copied().collect();
+        policy = lawer::fit::<S, A, SA>(&config.lawer, problem, &transitions, iterations);
         let report = CycleReport {
             cycle,
             transitions: data.len(),

@@ -6,7 +6,7 @@
 //! commas or whitespace. Lines are read one at a time, so a file is never held in memory
 //! whole; every problem is reported with its line and column.
 
-use crate::data::Transition;
+use crate::history::Transition;
 use std::fmt;
 use std::io::{BufRead, Write};
 

@@ -16,7 +16,7 @@ use cortex_m_semihosting::{debug, hprintln};
 use lawer_runtime::controller::DEFAULT_SUPPORT_THRESHOLD;
 use lawer_runtime::Policy;
 use lawer_shared::pendulum::Pendulum;
-use lawer_shared::Task;
+use lawer_shared::{episode, Task};
 
 /// The snapshot, in flash.
 static SNAPSHOT: &[u8] = include_bytes!("../../../fixtures/pendulum.lawer");
@@ -185,35 +185,37 @@ fn main() -> ! {
     }
 
     let task = Pendulum::STANDARD;
-    let mut state = task.fixed_start();
     let mut total = 0.0f64;
     let mut low_support = 0u32;
     let mut eval_ticks = 0u64;
     let mut at_goal_run = 0u32;
     let steps = task.episode_steps();
-    for _ in 0..steps {
+    let act = |state: &[f64; 2]| {
         let s32 = [state[0] as f32, state[1] as f32];
         let t = ticks();
-        let out = match policy.evaluate(&s32) {
-            Ok(o) => o,
-            Err(e) => {
-                hprintln!("lawer-firmware: evaluation failed: {}", e);
-                exit(debug::EXIT_FAILURE)
-            }
-        };
+        let out = policy.evaluate(&s32)?;
         eval_ticks += ticks() - t;
         if out.kernel_weight < DEFAULT_SUPPORT_THRESHOLD {
             low_support += 1;
         }
-        let step = task.step(&state, &[out.mean[0] as f64]);
+        Ok([out.mean[0] as f64])
+    };
+    let record = |step: &episode::StepRecord<2, 1>| {
         total += step.reward;
-        state = step.next;
-        at_goal_run = if task.at_goal(&state) {
+        at_goal_run = if task.at_goal(&step.next) {
             at_goal_run + 1
         } else {
             0
         };
-    }
+    };
+    let state = match episode::run(&task, task.fixed_start(), steps, act, record) {
+        Ok(s) => s,
+        Err(e) => {
+            let e: lawer_runtime::EvalError = e;
+            hprintln!("lawer-firmware: evaluation failed: {}", e);
+            exit(debug::EXIT_FAILURE)
+        }
+    };
 
     let expected = parse_return(HOST_RETURN).unwrap_or(f64::NAN);
     let rel = libm_abs(total - expected) / libm_abs(expected);

@@ -8,19 +8,24 @@
 //! policy is a search over a Q model, not the locally weighted Gaussian the runtime runs).
 
 pub mod ce;
+pub mod ce_fqi;
 pub mod extra_trees;
 pub mod net;
+pub mod q_model;
 
-use crate::data::{Dataset, Forgetting, Transition};
+use crate::history::{Dataset, Transition};
 use crate::lawer::{join, pessimistic_value};
 use crate::neighbours::GridIndex;
+use crate::params::{Forgetting, LawerParams};
+use crate::problem::Problem;
 use crate::train::CycleReport;
 use ce::CrossEntropy;
+use ce_fqi::ce_fqi;
 use extra_trees::{ExtraTrees, ExtraTreesConfig};
-use lawer_shared::kernel::Kernel;
-use lawer_shared::ridge::LocalRidge;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
 use net::{Net, NetConfig};
+use q_model::{Joined, LwrQ, QModel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -57,11 +62,14 @@ pub struct BaselineConfig {
     pub net: NetConfig,
     /// Ridge of the LWR Q regression, relative to the local weight mass.
     pub ridge: f64,
+    /// CE-LWR drops joint kernel weights below this (LAWER's cut-off).
+    pub cutoff: f64,
 }
 
 impl BaselineConfig {
-    /// The paper's settings for `regressor`.
+    /// The paper's settings for `regressor`, with LAWER's ridge and cut-off for CE-LWR.
     pub fn paper(regressor: Regressor, seed: u64, cycles: usize) -> Self {
+        let lawer = LawerParams::default();
         BaselineConfig {
             regressor,
             seed,
@@ -70,103 +78,15 @@ impl BaselineConfig {
             forgetting: Forgetting::default(),
             trees: ExtraTreesConfig::default(),
             net: NetConfig::default(),
-            ridge: 1e-2,
+            ridge: lawer.ridge_q,
+            cutoff: lawer.cutoff,
         }
     }
 }
 
-/// `a -> Q(s, a)` at one state.
-pub type ActionValue<'a, const A: usize> = Box<dyn Fn(&[f64; A]) -> f64 + 'a>;
-
-/// `Q(s, .)` at one state: the state's share of the work is done once, then any number of
-/// actions are scored.
-pub trait QModel<const S: usize, const A: usize>: Sync {
-    /// The function `a -> Q(s, a)`.
-    fn at_state<'a>(&'a self, s: &[f64; S]) -> ActionValue<'a, A>;
-}
-
-struct Joined<F>(F);
-
-impl<const S: usize, const A: usize, const SA: usize> QModel<S, A> for Joined<ExtraTrees<SA>> {
-    fn at_state<'a>(&'a self, s: &[f64; S]) -> ActionValue<'a, A> {
-        let s = *s;
-        Box::new(move |a| self.0.predict(&join::<S, A, SA>(&s, a)))
-    }
-}
-
-impl<const S: usize, const A: usize, const SA: usize> QModel<S, A> for Joined<Net<SA>> {
-    fn at_state<'a>(&'a self, s: &[f64; S]) -> ActionValue<'a, A> {
-        let s = *s;
-        Box::new(move |a| self.0.predict(&join::<S, A, SA>(&s, a)))
-    }
-}
-
-/// Eq. 13 at arbitrary `(s, a)`: the LWR over `[1, s, a]` with weights `w_j(s) w_j^a(a)`.
-struct LwrQ<'a, const S: usize, const A: usize, const SA: usize> {
-    index: &'a GridIndex<'a, S>,
-    data: &'a [Transition<S, A>],
-    action_kernel: &'a Kernel<f64, A>,
-    ridge: f64,
-    fallback: f64,
-    y: Vec<f64>,
-}
-
-impl<const S: usize, const A: usize, const SA: usize> QModel<S, A> for LwrQ<'_, S, A, SA> {
-    fn at_state<'b>(&'b self, s: &[f64; S]) -> ActionValue<'b, A> {
-        let mut nb = Vec::new();
-        self.index.query(s, &mut nb);
-        Box::new(move |a| {
-            let mut reg = LocalRidge::<f64, SA, 1>::new();
-            for n in &nb {
-                let j = n.index as usize;
-                let za = self.action_kernel.scaled_difference(&self.data[j].a, a);
-                let w = n.weight * (-self.action_kernel.distance2(&za)).exp();
-                if w >= 1e-3 {
-                    reg.push(w, &join::<S, A, SA>(&n.z, &za), &[self.y[j]]);
-                }
-            }
-            reg.solve(self.ridge)
-                .map_or(self.fallback, |fit| fit.intercept[0])
-        })
-    }
-}
-
 /// A random stream for `(seed, a, b)`, independent of the thread that uses it.
-fn stream(seed: u64, a: u64, b: u64) -> ChaCha8Rng {
+pub(crate) fn stream(seed: u64, a: u64, b: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (a << 32) ^ b)
-}
-
-/// FQI with CE maximisation (eqs. 1-2): `Q_1` fits the rewards, then `Q_{k+1}` fits
-/// `r_i + gamma max_a Q_k(s'_i, a)`; `fit(targets, k)` regresses one iteration's targets.
-#[allow(clippy::too_many_arguments)]
-pub fn ce_fqi<const S: usize, const A: usize, M: QModel<S, A>>(
-    data: &[Transition<S, A>],
-    gamma: f64,
-    low: &[f64; A],
-    high: &[f64; A],
-    ce: &CrossEntropy,
-    iterations: usize,
-    seed: u64,
-    mut fit: impl FnMut(&[f64], usize) -> M,
-) -> M {
-    let rewards: Vec<f64> = data.iter().map(|t| t.r).collect();
-    let mut model = fit(&rewards, 0);
-    for k in 1..iterations {
-        let targets: Vec<f64> = data
-            .par_iter()
-            .enumerate()
-            .map(|(i, t)| {
-                if t.terminal {
-                    return t.r;
-                }
-                let q = model.at_state(&t.next);
-                let mut rng = stream(seed, k as u64, i as u64);
-                t.r + gamma * ce.maximise(low, high, &mut rng, |a| q(a)).1
-            })
-            .collect();
-        model = fit(&targets, k);
-    }
-    model
 }
 
 /// The result of [`train_baseline`].
@@ -195,7 +115,7 @@ fn rollout<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
 ) -> Vec<Transition<S, A>> {
     let ce = CrossEntropy::paper(A);
     let (low, high) = (task.action_low(), task.action_high());
-    crate::data::rollout(task, start, task.episode_steps(), |s| {
+    crate::collect::rollout(task, start, task.episode_steps(), |s| {
         let mut a = match model {
             Some(m) => {
                 let q = m.at_state(s);
@@ -223,6 +143,7 @@ type Collection<const S: usize, const A: usize> =
 /// exploration noise.
 fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
     task: &T,
+    settings: &TaskSettings<S, A>,
     model: Option<&M>,
     seed: u64,
     cycle: usize,
@@ -238,7 +159,7 @@ fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
         None => (f64::NEG_INFINITY, Vec::new()),
     };
     let next = if collect_next {
-        let (fixed, random) = task.episodes_per_cycle();
+        let (fixed, random) = settings.episodes_per_cycle;
         let episodes: Vec<Vec<Transition<S, A>>> = (0..fixed + random)
             .into_par_iter()
             .map(|e| {
@@ -262,6 +183,7 @@ fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
 /// Fits the CE baseline's Q on `data` and runs [`use_model`] with it.
 fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     task: &T,
+    settings: &TaskSettings<S, A>,
     config: &BaselineConfig,
     data: &[Transition<S, A>],
     iterations: usize,
@@ -277,19 +199,19 @@ fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
             let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, k| {
                 Joined(ExtraTrees::fit(&config.trees, &x, y, seed ^ k as u64))
             });
-            use_model(task, Some(&m), config.seed, cycle, next)
+            use_model(task, settings, Some(&m), config.seed, cycle, next)
         }
         Regressor::Net => {
             let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, k| {
                 Joined(Net::fit(&config.net, &x, y, seed ^ k as u64))
             });
-            use_model(task, Some(&m), config.seed, cycle, next)
+            use_model(task, settings, Some(&m), config.seed, cycle, next)
         }
         Regressor::Lwr => {
-            let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
-            let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
+            let problem = Problem::of(task, settings);
+            let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
             let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
-            let index = GridIndex::new(&sk, &points, 1000f64.ln());
+            let index = GridIndex::new(&sk, &points, (1.0 / config.cutoff).ln());
             let fallback = pessimistic_value(data, gamma);
             let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, _| {
                 LwrQ::<S, A, SA> {
@@ -297,11 +219,12 @@ fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
                     data,
                     action_kernel: &ak,
                     ridge: config.ridge,
+                    cutoff: config.cutoff,
                     fallback,
                     y: y.to_vec(),
                 }
             });
-            use_model(task, Some(&m), config.seed, cycle, next)
+            use_model(task, settings, Some(&m), config.seed, cycle, next)
         }
     }
 }
@@ -311,15 +234,16 @@ fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
 /// fitted Q plus `N(0, 1)` noise.
 pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     task: &T,
+    settings: &TaskSettings<S, A>,
     config: &BaselineConfig,
     mut progress: impl FnMut(&CycleReport),
 ) -> BaselineOutcome<S, A> {
     let start = Instant::now();
-    let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
-    let iterations = config.iterations.unwrap_or(task.fqi_iterations()).max(1);
+    let sk = Problem::of(task, settings).state_kernel();
+    let iterations = config.iterations.unwrap_or(settings.fqi_iterations).max(1);
     let mut data = Dataset::new();
     let (_, _, first) =
-        use_model::<T, Joined<ExtraTrees<SA>>, S, A>(task, None, config.seed, 0, true);
+        use_model::<T, Joined<ExtraTrees<SA>>, S, A>(task, settings, None, config.seed, 0, true);
     data.extend(first);
     let mut outcome = BaselineOutcome {
         cycles: Vec::with_capacity(config.cycles),
@@ -333,7 +257,7 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
         data.forget(&sk, &config.forgetting);
         let transitions: Vec<Transition<S, A>> = data.transitions().copied().collect();
         let (ret, traj, next) =
-            fit_and_use::<T, S, A, SA>(task, config, &transitions, iterations, cycle);
+            fit_and_use::<T, S, A, SA>(task, settings, config, &transitions, iterations, cycle);
         let report = CycleReport {
             cycle,
             transitions: transitions.len(),
@@ -382,7 +306,7 @@ mod tests {
             let mut config = BaselineConfig::paper(regressor, 3, 2);
             config.iterations = Some(iterations);
             config.net.epochs = 100;
-            let a = train_baseline::<_, 2, 1, 3>(&task, &config, |_| {});
+            let a = train_baseline::<_, 2, 1, 3>(&task, &Pendulum::SETTINGS, &config, |_| {});
             assert_eq!(a.cycles.len(), 2);
             assert!(
                 a.best_return.is_finite() && a.trajectory.len() == 150,
@@ -395,7 +319,7 @@ mod tests {
                     a.best_return
                 );
             }
-            let b = train_baseline::<_, 2, 1, 3>(&task, &config, |_| {});
+            let b = train_baseline::<_, 2, 1, 3>(&task, &Pendulum::SETTINGS, &config, |_| {});
             assert_eq!(
                 a.best_return, b.best_return,
                 "{regressor:?} is deterministic"

@@ -18,6 +18,8 @@
 use core::fmt;
 use serde::{Deserialize, Serialize};
 
+mod decode;
+
 /// The four magic bytes at the start of every snapshot.
 pub const MAGIC: [u8; 4] = *b"LAWR";
 /// The format version this crate reads and writes.
@@ -224,6 +226,8 @@ impl fmt::Display for SnapshotError {
         }
     }
 }
+
+impl core::error::Error for SnapshotError {}
 
 /// Encodes `payload` into `out` as a framed snapshot; returns the number of bytes written.
 pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotError> {

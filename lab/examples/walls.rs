@@ -24,14 +24,15 @@
 //! (`RAYON_NUM_THREADS`); seeds are 1..=TRIALS, as the experiment's.
 
 use lawer_shared::puddle::{leaves_area, Puddle, GOAL, WALL_PENALTY};
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::task::{Step, TaskId};
 use lawer_shared::Task;
 use lawer_trainer::bandwidth::select_for_task;
-use lawer_trainer::data::{episode, Forgetting};
+use lawer_trainer::collect::episode;
 use lawer_trainer::experiment::succeeded;
-use lawer_trainer::lawer::LawerConfig;
+use lawer_trainer::params::{Export, Forgetting, LawerParams, TrainParams};
 use lawer_trainer::problem::Problem;
-use lawer_trainer::train::{train_on, Export, TrainConfig};
+use lawer_trainer::train::train_on;
 use rayon::prelude::*;
 
 /// How the counterfactual plant differs from the task.
@@ -57,12 +58,6 @@ impl<T: Task<S, A>, const S: usize, const A: usize> Task<S, A> for Variant<T> {
     fn angle_mask(&self) -> [bool; S] {
         self.task.angle_mask()
     }
-    fn state_bandwidth(&self) -> [f64; S] {
-        self.task.state_bandwidth()
-    }
-    fn action_bandwidth(&self) -> [f64; A] {
-        self.task.action_bandwidth()
-    }
     fn action_low(&self) -> [f64; A] {
         self.task.action_low()
     }
@@ -71,12 +66,6 @@ impl<T: Task<S, A>, const S: usize, const A: usize> Task<S, A> for Variant<T> {
     }
     fn episode_steps(&self) -> usize {
         self.task.episode_steps()
-    }
-    fn fqi_iterations(&self) -> usize {
-        self.task.fqi_iterations()
-    }
-    fn episodes_per_cycle(&self) -> (usize, usize) {
-        self.task.episodes_per_cycle()
     }
     fn fixed_start(&self) -> [f64; S] {
         self.task.fixed_start()
@@ -135,8 +124,12 @@ fn main() {
         },
     };
     match world {
-        "puddle-2d" => compare::<_, 4, 2, 6>(Puddle::<2>, change, trials, cycles),
-        "puddle-3d" => compare::<_, 6, 3, 9>(Puddle::<3>, change, trials, cycles),
+        "puddle-2d" => {
+            compare::<_, 4, 2, 6>(Puddle::<2>, &Puddle::<2>::SETTINGS, change, trials, cycles)
+        }
+        "puddle-3d" => {
+            compare::<_, 6, 3, 9>(Puddle::<3>, &Puddle::<3>::SETTINGS, change, trials, cycles)
+        }
         other => fail(&format!("unknown world '{other}' (puddle-2d or puddle-3d)")),
     }
 }
@@ -195,6 +188,7 @@ fn fail(message: &str) -> ! {
 
 fn compare<T, const S: usize, const A: usize, const SA: usize>(
     task: T,
+    settings: &TaskSettings<S, A>,
     change: Change,
     trials: usize,
     cycles: usize,
@@ -215,8 +209,8 @@ fn compare<T, const S: usize, const A: usize, const SA: usize>(
         .into_par_iter()
         .map(|seed| {
             (
-                trial::<_, _, S, A, SA>(&task, &same, seed, cycles),
-                trial::<_, _, S, A, SA>(&variant, &judge, seed, cycles),
+                trial::<_, _, S, A, SA>(&task, settings, &same, seed, cycles),
+                trial::<_, _, S, A, SA>(&variant, settings, &judge, seed, cycles),
             )
         })
         .collect();
@@ -257,6 +251,7 @@ fn compare<T, const S: usize, const A: usize, const SA: usize>(
 /// on `judge`.
 fn trial<P, T, const S: usize, const A: usize, const SA: usize>(
     plant: &P,
+    settings: &TaskSettings<S, A>,
     judge: &Variant<T>,
     seed: u64,
     cycles: usize,
@@ -265,19 +260,20 @@ where
     P: Task<S, A>,
     T: Task<S, A>,
 {
-    let config = TrainConfig {
+    let config = TrainParams {
         seed,
         cycles,
-        lawer: LawerConfig::default(),
-        forgetting: Forgetting::for_task(plant.id()),
+        lawer: LawerParams::default(),
+        forgetting: Forgetting::with_cap(settings.max_transitions),
         iterations: Some(50),
         export: Export::Best,
     };
-    let sel = select_for_task::<P, S, A, SA>(plant, &config.lawer, seed, &config.forgetting);
-    let mut problem = Problem::of(plant);
+    let sel =
+        select_for_task::<P, S, A, SA>(plant, settings, &config.lawer, seed, &config.forgetting);
+    let mut problem = Problem::of(plant, settings);
     problem.state_bandwidth = sel.state;
     problem.action_bandwidth = sel.action;
-    let out = train_on::<P, S, A, SA>(plant, &problem, &config, |_| {});
+    let out = train_on::<P, S, A, SA>(plant, settings, &problem, &config, |_| {});
     let ep = episode(
         judge,
         &out.policy,

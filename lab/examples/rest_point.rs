@@ -32,14 +32,18 @@
 use lawer_shared::kernel::Kernel;
 use lawer_shared::puddle::{leaves_area, Puddle, DT, GOAL, WALL_PENALTY};
 use lawer_shared::ridge::LocalRidge;
+use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
 use lawer_trainer::bandwidth::select_for_task;
-use lawer_trainer::data::{episode, Forgetting, Transition};
-use lawer_trainer::fqi::{fitted_q_iteration, QRegressor, Rewards};
-use lawer_trainer::lawer::{run_fqi, LawerConfig, Queries, SparseLawer};
+use lawer_trainer::collect::episode;
+use lawer_trainer::fqi::{fitted_q_iteration, FittedQ, Rewards};
+use lawer_trainer::history::Transition;
+use lawer_trainer::lawer::sparse::SparseLawer;
+use lawer_trainer::lawer::{run_fqi, Queries};
+use lawer_trainer::params::{Export, Forgetting, LawerParams, TrainParams};
 use lawer_trainer::policy::LawerPolicy;
 use lawer_trainer::problem::Problem;
-use lawer_trainer::train::{train_on, Export, TrainConfig};
+use lawer_trainer::train::train_on;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -55,8 +59,12 @@ fn main() {
     let cap: Option<usize> = arg(&args, 2, "CAP", |&n: &usize| n > 0);
     let dv: Option<f64> = arg(&args, 3, "DV", |&d: &f64| d.is_finite() && d > 0.0);
     match world {
-        "puddle-2d" => diagnose::<_, 2, 4, 2, 6>(&Puddle::<2>, seed, cap, dv),
-        "puddle-3d" => diagnose::<_, 3, 6, 3, 9>(&Puddle::<3>, seed, cap, dv),
+        "puddle-2d" => {
+            diagnose::<_, 2, 4, 2, 6>(&Puddle::<2>, &Puddle::<2>::SETTINGS, seed, cap, dv)
+        }
+        "puddle-3d" => {
+            diagnose::<_, 3, 6, 3, 9>(&Puddle::<3>, &Puddle::<3>::SETTINGS, seed, cap, dv)
+        }
         other => fail(&format!("unknown world '{other}' (puddle-2d or puddle-3d)")),
     }
 }
@@ -82,30 +90,31 @@ fn fail(message: &str) -> ! {
 
 fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const SA: usize>(
     task: &T,
+    settings: &TaskSettings<S, A>,
     seed: u64,
     cap: Option<usize>,
     dv: Option<f64>,
 ) {
-    let mut forgetting = Forgetting::for_task(task.id());
+    let mut forgetting = Forgetting::with_cap(settings.max_transitions);
     if let Some(n) = cap {
         forgetting.max_total = n;
     }
-    let config = TrainConfig {
+    let config = TrainParams {
         seed,
         cycles: 5,
-        lawer: LawerConfig::default(),
+        lawer: LawerParams::default(),
         forgetting,
         iterations: Some(50),
         export: Export::Best,
     };
-    let sel = select_for_task::<T, S, A, SA>(task, &config.lawer, seed, &forgetting);
-    let mut problem = Problem::of(task);
+    let sel = select_for_task::<T, S, A, SA>(task, settings, &config.lawer, seed, &forgetting);
+    let mut problem = Problem::of(task, settings);
     problem.state_bandwidth = sel.state;
     problem.action_bandwidth = sel.action;
     if let Some(d) = dv {
         problem.state_bandwidth[K..].fill(d);
     }
-    let out = train_on::<T, S, A, SA>(task, &problem, &config, |_| {});
+    let out = train_on::<T, S, A, SA>(task, settings, &problem, &config, |_| {});
     let ep = episode(
         task,
         &out.policy,
@@ -151,7 +160,7 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
     let data: Vec<Transition<S, A>> = out.exported_data.transitions().copied().collect();
     let sk = Kernel::from_bandwidth(&problem.state_bandwidth, problem.angle_mask);
     let ak = Kernel::from_bandwidth(&problem.action_bandwidth, [false; A]);
-    let (fqi, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &data, &sk, &ak, 50);
+    let (fqi, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &data, (&sk, &ak), 50);
     let local_reward = {
         let (mut sw, mut sr) = (0.0, 0.0);
         for t in &data {
@@ -230,24 +239,37 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
     ] {
         let refit = without_walls(within);
         let changed = refit.iter().zip(&data).filter(|(a, b)| a.r != b.r).count();
-        let (f, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &refit, &sk, &ak, 50);
+        let (f, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &refit, (&sk, &ak), 50);
         println!("   refitted with {what} ({changed} transitions):");
         profile(&refit, &f.q, &f.v);
     }
     {
         // Q_{k+1}(i) = r_i + gamma V_k(s'_i) itself, instead of eq. 13's smoother.
-        struct Targets;
-        impl QRegressor for Targets {
-            fn regress(&self, targets: &[f64]) -> Vec<f64> {
-                targets.to_vec()
+        struct Targets<const S: usize>(SparseLawer<S>);
+        impl<const S: usize> FittedQ for Targets<S> {
+            fn queries(&self) -> usize {
+                self.0.queries()
+            }
+            fn fit(&mut self, _iteration: usize, targets: &[f64]) {
+                self.0.set_q(targets.to_vec());
+            }
+            fn values(&mut self, iteration: usize, v: &[f64]) -> Vec<f64> {
+                self.0.values(iteration, v)
             }
         }
         let queries = Queries::of(&data);
-        let lawer =
-            SparseLawer::new::<A, SA>(config.lawer, task.gamma(), &data, &queries, &sk, &ak);
+        let mut lawer = Targets(SparseLawer::new::<A, SA>(
+            config.lawer,
+            task.gamma(),
+            &data,
+            &queries,
+            &sk,
+            &ak,
+        ));
         let rewards = Rewards::of(&data);
         let bellman = rewards.bellman(&queries.next, task.gamma());
-        let f = fitted_q_iteration(&bellman, &Targets, &lawer, 50, |_| {});
+        fitted_q_iteration(&bellman, &mut lawer, 50, true);
+        let f = lawer.0.outcome();
         println!(
             "   refitted with the Bellman targets as Q (eq. 13 not smoothing them), walls kept:"
         );
@@ -257,7 +279,7 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         "   V_L at the rest point after L iterations (the reward there is {local_reward:.4} a step):"
     );
     for l in [1, 2, 5, 10, 25, 50, 100] {
-        let (f, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &data, &sk, &ak, l);
+        let (f, _) = run_fqi::<S, A, SA>(&config.lawer, task.gamma(), &data, (&sk, &ak), l);
         let v = local_fits::<S, A, SA>(&data, &f.q, &f.v, &rest, &sk, &ak).v_intercept;
         let still = local_reward * (1.0 - task.gamma().powi(l as i32)) / (1.0 - task.gamma());
         println!("     L {l:3}: {v:.3} (sitting still: {still:.3})");

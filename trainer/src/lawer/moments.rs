@@ -8,14 +8,15 @@
 //! per-point products `u_j [1, y_j, y_j y_j^T, Q_j, y_j Q_j]`, formed once per FQI iteration
 //! ([`MomentFeatures::products`]); each (query, neighbour) pair then costs one multiply-add
 //! per product and no division ([`MomentFeatures::value`]), where
-//! [`crate::lawer::awr_value`] makes a Welford update with two divisions. The two agree to
+//! [`super::awr_value`] makes a Welford update with two divisions. The two agree to
 //! rounding (test below); angle tasks (pendulum, acrobot) keep `awr_value`, since a wrapped
 //! difference is not a difference of per-point coordinates.
 //!
 //! The coordinates `y` are centred on the data's mean, so the raw sums lose at most about
 //! one digit (the neighbourhoods are a few kernel widths across).
 
-use crate::lawer::BOUND_WEIGHT;
+use super::ValueBound;
+use crate::params::LawerParams;
 use lawer_shared::kernel::Kernel;
 use lawer_shared::ridge::RawMoments;
 
@@ -88,43 +89,42 @@ impl<const S: usize> MomentFeatures<S> {
 
     /// Eq. 14 at query `query` from its neighbour list (indices and kernel weights), the
     /// [`MomentFeatures::products`] of this iteration and the data's Q-values `q`: the same
-    /// value as [`crate::lawer::awr_value`] up to rounding. `None` without weight.
+    /// value as [`super::awr_value`] up to rounding. `None` without weight.
     pub fn value(
         &self,
-        ridge: f64,
+        params: &LawerParams,
         products: &[f64],
         q: &[f64],
         query: usize,
         (index, weight): (&[u32], &[f64]),
     ) -> Option<f64> {
         let pairs = index.iter().zip(weight);
+        let b = ValueBound::new(params.bound_weight);
         let (sums, bound) = match width(S) {
-            5 => unpack::<S, 5>(weighted_sums(products, q, pairs)),
-            9 => unpack::<S, 9>(weighted_sums(products, q, pairs)),
-            14 => unpack::<S, 14>(weighted_sums(products, q, pairs)),
-            20 => unpack::<S, 20>(weighted_sums(products, q, pairs)),
-            27 => unpack::<S, 27>(weighted_sums(products, q, pairs)),
-            _ => unpack::<S, 35>(weighted_sums(products, q, pairs)),
+            5 => unpack::<S, 5>(weighted_sums(products, q, pairs, b)),
+            9 => unpack::<S, 9>(weighted_sums(products, q, pairs, b)),
+            14 => unpack::<S, 14>(weighted_sums(products, q, pairs, b)),
+            20 => unpack::<S, 20>(weighted_sums(products, q, pairs, b)),
+            27 => unpack::<S, 27>(weighted_sums(products, q, pairs, b)),
+            _ => unpack::<S, 35>(weighted_sums(products, q, pairs, b)),
         };
-        let fit = sums.centred_at(self.queries.get(query)?).solve(ridge)?;
-        Some(if bound.is_finite() {
-            fit.intercept[0].min(bound)
-        } else {
-            fit.intercept[0]
-        })
+        let fit = sums
+            .centred_at(self.queries.get(query)?)
+            .solve(params.ridge_v)?;
+        Some(bound.apply(fit.intercept[0]))
     }
 }
 
-/// `sum_j w_j products_j` over the pairs, and eq. 14's bound `max q_j` over `w_j > 0.001`.
+/// `sum_j w_j products_j` over the pairs, and eq. 14's bound over them.
 /// `K` is a constant so that the sums stay in registers.
 #[inline]
 fn weighted_sums<'a, const K: usize>(
     products: &[f64],
     q: &[f64],
     pairs: impl Iterator<Item = (&'a u32, &'a f64)>,
-) -> ([f64; K], f64) {
+    mut bound: ValueBound,
+) -> ([f64; K], ValueBound) {
     let mut acc = [0.0; K];
-    let mut bound = f64::NEG_INFINITY;
     for (&j, &w) in pairs {
         let j = j as usize;
         let Some(row) = products.get(j * K..(j + 1) * K) else {
@@ -133,10 +133,8 @@ fn weighted_sums<'a, const K: usize>(
         for (a, p) in acc.iter_mut().zip(row) {
             *a += w * p;
         }
-        if w > BOUND_WEIGHT {
-            if let Some(&qj) = q.get(j) {
-                bound = bound.max(qj);
-            }
+        if let Some(&qj) = q.get(j) {
+            bound.see(w, qj);
         }
     }
     (acc, bound)
@@ -144,8 +142,8 @@ fn weighted_sums<'a, const K: usize>(
 
 /// The flat sums of [`MomentFeatures::products`]' layout as [`RawMoments`].
 fn unpack<const S: usize, const K: usize>(
-    (acc, bound): ([f64; K], f64),
-) -> (RawMoments<f64, S, 1>, f64) {
+    (acc, bound): ([f64; K], ValueBound),
+) -> (RawMoments<f64, S, 1>, ValueBound) {
     let mut m = RawMoments {
         w: acc[0],
         wx: [0.0; S],
@@ -178,6 +176,7 @@ fn unpack<const S: usize, const K: usize>(
 mod tests {
     use super::*;
     use crate::lawer::awr_value;
+    use crate::params::LawerParams;
 
     #[test]
     fn the_layout_width_matches_the_products() {
@@ -200,6 +199,7 @@ mod tests {
         let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-5.0..0.0)).collect();
         let kernel = Kernel::from_bandwidth(&[6.0; S], [false; S]);
         let features = MomentFeatures::new(&kernel, &points, &queries).unwrap();
+        let params = LawerParams::default();
         let products = features.products(&u, &q);
         for (z, query) in queries.iter().enumerate() {
             let (index, weight): (Vec<u32>, Vec<f64>) = (0..n as u32)
@@ -207,10 +207,10 @@ mod tests {
                 .filter(|&(_, w)| w >= 1e-3)
                 .unzip();
             let fast = features
-                .value(0.01, &products, &q, z, (&index, &weight))
+                .value(&params, &products, &q, z, (&index, &weight))
                 .unwrap();
             let reference = awr_value::<S>(
-                0.01,
+                &params,
                 index.iter().zip(&weight).map(|(&j, &w)| {
                     let j = j as usize;
                     (w, u[j], kernel.scaled_difference(&points[j], query), q[j])
@@ -222,7 +222,9 @@ mod tests {
                 "S {S}: {fast} against {reference}"
             );
         }
-        assert!(features.value(0.01, &products, &q, 0, (&[], &[])).is_none());
+        assert!(features
+            .value(&params, &products, &q, 0, (&[], &[]))
+            .is_none());
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Which upright states of the swing-up tasks a bounded action can hold at all, at the
 //! task's control rate: the unstable modes of the upright equilibrium, the slab each leaves
 //! recoverable, and how often saturated LQR holds rest starts near upright
-//! ([`lawer_trainer::upright`], docs/acrobot.md).
+//! ([`lawer_lab::upright`], docs/acrobot.md).
 //!
 //! Given experiment trial files of the acrobot (`lawer experiment acrobot`), it also counts
 //! the steps of each trial's final episode that lie in the goal box and in the slab that can
@@ -11,10 +11,10 @@
 //! cargo run --release -p lawer-trainer --example upright [-- TRIAL.json ...]
 //! ```
 
+use lawer_lab::upright::{action_bound, hold_fraction, holds, linearise};
 use lawer_shared::acrobot::Acrobot;
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::Task;
-use lawer_trainer::upright::{action_bound, hold_fraction, holds, linearise};
 
 /// LQR weightings `(q, r)` tried on the acrobot.
 const ACROBOT_WEIGHTINGS: [([f64; 4], f64); 4] = [

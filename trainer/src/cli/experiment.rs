@@ -1,12 +1,12 @@
 //! `lawer experiment`: the planned trials not yet on disk, run in parallel.
 
-use super::{write_atomic, CliError};
+use super::plumbing::{self, write_atomic, CliError};
 use crate::experiment::{plan, result_path, Algorithm, TrialJob, TrialResult, TrialSettings};
 use crate::tasks::dispatch;
 use indicatif::{ProgressBar, ProgressStyle};
 use lawer_shared::TaskId;
 use serde_json::json;
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -48,37 +48,73 @@ fn run_queue<T: Sync, R: Send>(
         .collect()
 }
 
-/// What `lawer experiment` was asked to run.
-pub(super) struct ExperimentArgs {
-    pub(super) task: TaskId,
-    pub(super) algorithms: Vec<Algorithm>,
-    pub(super) trials: usize,
-    pub(super) settings: TrialSettings,
-    pub(super) shard: (usize, usize),
-    pub(super) jobs: Option<usize>,
+/// `lawer experiment TASK`.
+#[derive(clap::Args, Debug)]
+pub struct ExperimentArgs {
+    /// pendulum, pendulum-c2-0.025, acrobot, puddle-2d or puddle-3d.
+    #[arg(value_parser = plumbing::task)]
+    pub task: TaskId,
+    /// Algorithms: lawer, lawer-tauX (LAWER with tau = X), lawer-auto[-tauX] (kernels
+    /// chosen from exploring data), ce-tree, ce-net, ce-lwr.
+    #[arg(long, value_delimiter = ',', default_value = "lawer,ce-tree,ce-net,ce-lwr",
+          value_parser = algorithm)]
+    pub algo: Vec<Algorithm>,
+    /// Trials per algorithm (trial K uses seed K).
+    #[arg(long, default_value_t = 10, value_parser = plumbing::at_least_one)]
+    pub trials: usize,
+    /// Data collections per trial.
+    #[arg(long, default_value_t = 20, value_parser = plumbing::at_least_one)]
+    pub cycles: usize,
+    /// FQI iterations per collection (default: the task's L).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub iterations: Option<usize>,
+    /// Rprop epochs of CE-Net (default: the paper's 600).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub net_epochs: Option<usize>,
+    /// Local forgetting: transitions kept in all, for every algorithm (default: the task's,
+    /// 12000; puddle-2d 5000, puddle-3d 3000).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub max_transitions: Option<usize>,
+    /// Trials run at once, each on its share of the threads (default: one per thread of
+    /// RAYON_NUM_THREADS or the cores; 1 gives each trial all of them, for timings).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub jobs: Option<usize>,
+    /// Run only shard I of N (0 <= I < N) of the trial list, e.g. --shard
+    /// $SLURM_ARRAY_TASK_ID/8 in a job array of 8.
+    #[arg(long, default_value = "0/1", value_parser = plumbing::shard)]
+    pub shard: (usize, usize),
+    /// Results folder.
+    #[arg(long, default_value = "out/experiments")]
+    pub out: PathBuf,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
-/// Runs, `jobs` at a time, the trials of `algorithms` x `1..=trials` in `shard` that have no
-/// result file yet.
-pub(super) fn run(args: ExperimentArgs, out: &Path, json: bool) -> Result<(), CliError> {
-    let ExperimentArgs {
-        task,
-        algorithms,
-        trials,
-        settings,
-        shard,
-        jobs,
-    } = args;
-    let planned = plan(&algorithms, trials, shard);
+/// Value parser: an algorithm name ([`Algorithm::parse`]).
+fn algorithm(name: &str) -> Result<Algorithm, String> {
+    Algorithm::parse(name).ok_or_else(|| {
+        format!(
+            "unknown algorithm '{name}' (known: lawer, lawer-tauX, lawer-auto, lawer-auto-tauX, ce-tree, ce-net, ce-lwr)"
+        )
+    })
+}
+
+/// The planned trials without a result file; a file run with other settings is an error.
+fn pending(
+    args: &ExperimentArgs,
+    planned: &[(Algorithm, usize)],
+    settings: &TrialSettings,
+) -> Result<Vec<(Algorithm, usize, PathBuf)>, CliError> {
     let mut pending = Vec::new();
-    for (algo, trial) in &planned {
-        let path = result_path(out, task, algo, *trial);
+    for (algo, trial) in planned {
+        let path = result_path(&args.out, args.task, algo, *trial);
         match std::fs::read_to_string(&path) {
             Ok(text) => {
                 let done: TrialResult = serde_json::from_str(&text).map_err(|e| {
                     CliError::input(format!("{}: not a trial result: {e}", path.display()))
                 })?;
-                if done.settings != settings {
+                if done.settings != *settings {
                     return Err(CliError::input(format!(
                         "{} was run with other settings ({:?}); use another --out",
                         path.display(),
@@ -89,6 +125,30 @@ pub(super) fn run(args: ExperimentArgs, out: &Path, json: bool) -> Result<(), Cl
             Err(_) => pending.push((*algo, *trial, path)),
         }
     }
+    Ok(pending)
+}
+
+/// Runs, `jobs` at a time, the trials of `algorithms` x `1..=trials` in `shard` that have no
+/// result file yet.
+pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
+    if args
+        .max_transitions
+        .is_some_and(|n| n > crate::flight::HOST_CAPACITY)
+    {
+        return Err(CliError::input(format!(
+            "--max-transitions must be in 1..={}",
+            crate::flight::HOST_CAPACITY
+        )));
+    }
+    let (task, shard, json) = (args.task, args.shard, args.json);
+    let settings = TrialSettings {
+        cycles: args.cycles,
+        iterations: args.iterations,
+        net_epochs: args.net_epochs,
+        max_transitions: args.max_transitions,
+    };
+    let planned = plan(&args.algo, args.trials, shard);
+    let pending = pending(&args, &planned, &settings)?;
     let skipped = planned.len() - pending.len();
     let bar = if json {
         ProgressBar::hidden()
@@ -100,8 +160,8 @@ pub(super) fn run(args: ExperimentArgs, out: &Path, json: bool) -> Result<(), Cl
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_prefix(task.name());
-    let jobs = jobs.unwrap_or_else(rayon::current_num_threads).max(1);
-    let run_one = |(algo, trial, path): &(Algorithm, usize, std::path::PathBuf)| {
+    let jobs = args.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
+    let run_one = |(algo, trial, path): &(Algorithm, usize, PathBuf)| {
         let job = TrialJob {
             algorithm: *algo,
             trial: *trial,
@@ -117,11 +177,12 @@ pub(super) fn run(args: ExperimentArgs, out: &Path, json: bool) -> Result<(), Cl
         write_atomic(path, text.as_bytes())?;
         bar.set_message(format!("{algo} trial {trial}: {:.2}", result.final_return));
         bar.inc(1);
-        Ok(())
+        Ok::<(), CliError>(())
     };
     let results = run_queue(&pending, jobs, rayon::current_num_threads(), run_one)?;
     bar.finish_and_clear();
     results.into_iter().collect::<Result<Vec<()>, _>>()?;
+    let out = &args.out;
     let summary = json!({
         "task": task.name(),
         "planned": planned.len(),

@@ -1,31 +1,35 @@
-//! The plain dense reference of LAWER: the same equations ([`crate::lawer`]'s
+//! The plain dense reference of LAWER: the same equations ([`super`]'s
 //! [`log_advantage_weight`], [`awr_value`], [`q_smoother_row`]) over all pairs, with no
-//! cut-off and nothing reused between iterations. Used to check the fast path and to measure
-//! its speed-up (`lawer bench`).
+//! cut-off and nothing reused between iterations. Used to check the fast path
+//! ([`super::sparse`]) and to measure its speed-up (`lawer bench`).
 
-use crate::data::Transition;
-use crate::fqi::{QRegressor, VEstimate, VEstimator};
-use crate::lawer::{
-    awr_value, join, log_advantage_weight, pessimistic_value, q_smoother_row, relative_weights,
-    LawerConfig, Queries,
+use super::{
+    awr_value, joint_input, log_advantage_weight, pessimistic_value, q_smoother_row,
+    relative_weights, FqiOutcome, Queries,
 };
+use crate::fqi::FittedQ;
+use crate::history::Transition;
+use crate::params::LawerParams;
 use lawer_shared::kernel::Kernel;
 use rayon::prelude::*;
 
 /// Dense LAWER regressors over `S` state and `A` action dims (`SA = S + A`).
 pub struct DenseLawer<'a, const S: usize, const A: usize, const SA: usize> {
-    config: LawerConfig,
+    params: LawerParams,
     data: &'a [Transition<S, A>],
     queries: &'a Queries<S>,
     state_kernel: Kernel<f64, S>,
     action_kernel: Kernel<f64, A>,
     fallback: f64,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    log_weights: Vec<f64>,
 }
 
 impl<'a, const S: usize, const A: usize, const SA: usize> DenseLawer<'a, S, A, SA> {
     /// The dense regressors of `data`.
     pub fn new(
-        config: LawerConfig,
+        params: LawerParams,
         gamma: f64,
         data: &'a [Transition<S, A>],
         queries: &'a Queries<S>,
@@ -33,12 +37,24 @@ impl<'a, const S: usize, const A: usize, const SA: usize> DenseLawer<'a, S, A, S
         action_kernel: Kernel<f64, A>,
     ) -> Self {
         DenseLawer {
-            config,
+            params,
             data,
             queries,
             state_kernel,
             action_kernel,
             fallback: pessimistic_value(data, gamma),
+            q: vec![0.0; data.len()],
+            v: vec![0.0; queries.states.len()],
+            log_weights: vec![0.0; data.len()],
+        }
+    }
+
+    /// The last iteration's `V`, `Q` and `ln u`.
+    pub fn outcome(self) -> FqiOutcome {
+        FqiOutcome {
+            v: self.v,
+            q: self.q,
+            log_weights: self.log_weights,
         }
     }
 
@@ -55,37 +71,33 @@ impl<'a, const S: usize, const A: usize, const SA: usize> DenseLawer<'a, S, A, S
     }
 }
 
-impl<const S: usize, const A: usize, const SA: usize> QRegressor for DenseLawer<'_, S, A, SA> {
-    fn regress(&self, targets: &[f64]) -> Vec<f64> {
-        (0..self.data.len())
-            .into_par_iter()
-            .map(|i| {
-                let a_i = self.data[i].a;
-                let ak = self.action_kernel;
-                let nb = self.all_state_pairs(&self.data[i].s).map(move |(j, w, z)| {
-                    let za = ak.scaled_difference(&self.data[j].a, &a_i);
-                    (
-                        j as u32,
-                        w * (-ak.distance2(&za)).exp(),
-                        join::<S, A, SA>(&z, &za),
-                    )
-                });
-                q_smoother_row::<SA>(self.config.ridge_q, 0.0, nb)
-                    .into_iter()
-                    .map(|(j, h)| h * targets[j as usize])
-                    .sum()
-            })
-            .collect()
-    }
-}
-
-impl<const S: usize, const A: usize, const SA: usize> VEstimator for DenseLawer<'_, S, A, SA> {
+impl<const S: usize, const A: usize, const SA: usize> FittedQ for DenseLawer<'_, S, A, SA> {
     fn queries(&self) -> usize {
         self.queries.states.len()
     }
 
-    fn estimate(&self, q: &[f64], v: &[f64]) -> VEstimate {
-        let n = self.data.len();
+    fn fit(&mut self, _iteration: usize, targets: &[f64]) {
+        let this = &*self;
+        let q = (0..this.data.len())
+            .into_par_iter()
+            .map(|i| {
+                let a_i = this.data[i].a;
+                let nb = this.all_state_pairs(&this.data[i].s).map(move |(j, w, z)| {
+                    let (w, d) =
+                        joint_input::<S, A, SA>(&this.action_kernel, w, &z, &this.data[j].a, &a_i);
+                    (j as u32, w, d)
+                });
+                q_smoother_row::<SA>(this.params.ridge_q, 0.0, nb)
+                    .into_iter()
+                    .map(|(j, h)| h * targets[j as usize])
+                    .sum()
+            })
+            .collect();
+        self.q = q;
+    }
+
+    fn values(&mut self, _iteration: usize, v: &[f64]) -> Vec<f64> {
+        let (n, q) = (self.data.len(), &self.q);
         let adv: Vec<f64> = (0..n).map(|i| q[i] - v[i]).collect();
         let log_weights: Vec<f64> = (0..n)
             .into_par_iter()
@@ -93,23 +105,22 @@ impl<const S: usize, const A: usize, const SA: usize> VEstimator for DenseLawer<
                 let nb = self
                     .all_state_pairs(&self.data[i].s)
                     .map(|(j, w, _)| (w, adv[j]));
-                log_advantage_weight(&self.config, adv[i], nb)
+                log_advantage_weight(&self.params, adv[i], nb)
             })
             .collect();
         let u = relative_weights(&log_weights);
-        let v_new = self
+        let v_new: Vec<f64> = self
             .queries
             .states
             .par_iter()
             .map(|s| {
                 let nb = self.all_state_pairs(s).map(|(j, w, z)| (w, u[j], z, q[j]));
-                awr_value::<S>(self.config.ridge_v, nb).unwrap_or(self.fallback)
+                awr_value::<S>(&self.params, nb).unwrap_or(self.fallback)
             })
             .collect();
-        VEstimate {
-            v: v_new,
-            log_weights,
-        }
+        self.log_weights = log_weights;
+        self.v = v_new.clone();
+        v_new
     }
 }
 
@@ -117,37 +128,42 @@ impl<const S: usize, const A: usize, const SA: usize> VEstimator for DenseLawer<
 mod tests {
     use super::*;
     use crate::bench::pendulum_data;
-    use crate::fqi::{fitted_q_iteration, FqiOutcome, Rewards};
-    use crate::lawer::SparseLawer;
+    use crate::fqi::{fitted_q_iteration, Rewards};
+    use crate::lawer::sparse::SparseLawer;
+    use crate::problem::Problem;
     use lawer_shared::pendulum::Pendulum;
+    use lawer_shared::settings::TaskSettings;
     use lawer_shared::Task;
 
     /// The default settings with a cut-off that no kernel weight of these tests falls below.
-    fn negligible_cutoff() -> LawerConfig {
-        LawerConfig {
+    fn negligible_cutoff() -> LawerParams {
+        LawerParams {
             cutoff: 1e-14,
-            ..LawerConfig::default()
+            ..LawerParams::default()
         }
     }
 
     /// 8 FQI iterations on `data` under `config`, with the sparse path or the dense reference.
     fn fqi<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         task: &T,
+        settings: &TaskSettings<S, A>,
         data: &[Transition<S, A>],
-        config: LawerConfig,
+        params: LawerParams,
         dense: bool,
     ) -> FqiOutcome {
         let queries = Queries::of(data);
-        let sk = Kernel::from_bandwidth(&task.state_bandwidth(), task.angle_mask());
-        let ak = Kernel::from_bandwidth(&task.action_bandwidth(), [false; A]);
+        let problem = Problem::of(task, settings);
+        let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
         let rewards = Rewards::of(data);
         let bellman = rewards.bellman(&queries.next, task.gamma());
         if dense {
-            let d = DenseLawer::<S, A, SA>::new(config, task.gamma(), data, &queries, sk, ak);
-            fitted_q_iteration(&bellman, &d, &d, 8, |_| {})
+            let mut d = DenseLawer::<S, A, SA>::new(params, task.gamma(), data, &queries, sk, ak);
+            fitted_q_iteration(&bellman, &mut d, 8, true);
+            d.outcome()
         } else {
-            let s = SparseLawer::new::<A, SA>(config, task.gamma(), data, &queries, &sk, &ak);
-            fitted_q_iteration(&bellman, &s, &s, 8, |_| {})
+            let mut s = SparseLawer::new::<A, SA>(params, task.gamma(), data, &queries, &sk, &ak);
+            fitted_q_iteration(&bellman, &mut s, 8, true);
+            s.outcome()
         }
     }
 
@@ -163,8 +179,9 @@ mod tests {
     fn sparse_path_equals_the_dense_reference() {
         let task = Pendulum::STANDARD;
         let data: Vec<_> = pendulum_data(900, 5).transitions().copied().collect();
-        let a = fqi::<_, 2, 1, 3>(&task, &data, negligible_cutoff(), false);
-        let b = fqi::<_, 2, 1, 3>(&task, &data, negligible_cutoff(), true);
+        let settings = Pendulum::SETTINGS;
+        let a = fqi::<_, 2, 1, 3>(&task, &settings, &data, negligible_cutoff(), false);
+        let b = fqi::<_, 2, 1, 3>(&task, &settings, &data, negligible_cutoff(), true);
         let range = range(&b);
         for (x, y) in a.v.iter().zip(&b.v) {
             assert!((x - y).abs() < 1e-6 * range, "{x} vs {y}");
@@ -173,7 +190,7 @@ mod tests {
             assert!((x - y).abs() < 1e-6, "{x} vs {y}");
         }
         // The default cut-off changes V only a little.
-        let c = fqi::<_, 2, 1, 3>(&task, &data, LawerConfig::default(), false);
+        let c = fqi::<_, 2, 1, 3>(&task, &settings, &data, LawerParams::default(), false);
         let mean: f64 =
             c.v.iter()
                 .zip(&b.v)
@@ -187,16 +204,16 @@ mod tests {
     /// ([`crate::moments`]); it still gives the dense reference's V.
     #[test]
     fn sparse_path_without_angles_equals_the_dense_reference() {
-        use crate::data::collect;
+        use crate::collect::collect;
         use crate::policy::LawerPolicy;
-        use crate::problem::Problem;
         use lawer_shared::puddle::Puddle;
-        let task = Puddle::<2>;
-        let policy = LawerPolicy::initial(&Problem::of(&task), LawerConfig::default().ridge_policy);
-        let mut data = collect(&task, &policy, 3, 1);
+        let (task, settings) = (Puddle::<2>, Puddle::<2>::SETTINGS);
+        let problem = Problem::of(&task, &settings);
+        let policy = LawerPolicy::initial(&problem, &LawerParams::default());
+        let mut data = collect(&task, &settings, &policy, 3, 1);
         data.truncate(800);
-        let a = fqi::<_, 4, 2, 6>(&task, &data, negligible_cutoff(), false);
-        let b = fqi::<_, 4, 2, 6>(&task, &data, negligible_cutoff(), true);
+        let a = fqi::<_, 4, 2, 6>(&task, &settings, &data, negligible_cutoff(), false);
+        let b = fqi::<_, 4, 2, 6>(&task, &settings, &data, negligible_cutoff(), true);
         let range = range(&b);
         for (x, y) in a.v.iter().zip(&b.v) {
             assert!((x - y).abs() < 1e-9 * range, "{x} vs {y}");

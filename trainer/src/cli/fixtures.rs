@@ -1,0 +1,52 @@
+//! `lawer fixtures`: regenerates fixtures/ ([`crate::fixtures`]).
+
+use super::plumbing::{create_dir, write_atomic, write_json, CliError};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// `lawer fixtures`.
+#[derive(clap::Args, Debug)]
+pub struct FixturesArgs {
+    /// Folder to write into.
+    #[arg(long, default_value = "fixtures")]
+    pub dir: PathBuf,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `lawer fixtures`.
+pub fn run(args: FixturesArgs) -> Result<(), CliError> {
+    let dir = &args.dir;
+    create_dir(dir)?;
+    let f = crate::fixtures::pendulum().map_err(|e| CliError::other(e.to_string()))?;
+    write_atomic(&dir.join("pendulum.lawer"), &f.snapshot)?;
+    write_json(&dir.join("pendulum.golden.json"), &f.golden)?;
+    // The firmware compares against this number; a plain text file keeps it free of JSON.
+    write_atomic(
+        &dir.join("pendulum.return.txt"),
+        format!("{:.9}\n", f.runtime_return).as_bytes(),
+    )?;
+    if args.json {
+        let summary = json!({
+            "fixture": dir.join("pendulum.lawer").display().to_string(),
+            "bytes": f.snapshot.len(),
+            "support_points": f.support_points,
+            "full_return": f.full_return,
+            "runtime_return": f.runtime_return,
+            "golden_states": f.golden_states,
+        });
+        println!("{summary}");
+    } else {
+        println!(
+            "{}: {} bytes, {} support points, return {:.3} (full policy {:.3}); {} golden states",
+            dir.join("pendulum.lawer").display(),
+            f.snapshot.len(),
+            f.support_points,
+            f.runtime_return,
+            f.full_return,
+            f.golden_states
+        );
+    }
+    Ok(())
+}

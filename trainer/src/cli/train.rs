@@ -1,0 +1,253 @@
+//! `lawer train`: train LAWER on a task, export the snapshot (optionally compacted), fly it
+//! with the runtime, write the report.
+
+use super::kernels::{self, Bandwidth};
+use super::plumbing::{self, builtin, create_dir, write_atomic, write_json, CliError};
+use crate::bandwidth::select_for_task;
+use crate::compact::compact;
+use crate::flight::{fly, HOST_CAPACITY};
+use crate::params::{Export, Forgetting, LawerParams, TrainParams};
+use crate::problem::Problem;
+use crate::tasks::TaskJob;
+use crate::train::{evaluate, train_on};
+use lawer_shared::settings::TaskSettings;
+use lawer_shared::{Task, TaskId};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// `lawer train TASK`.
+#[derive(clap::Args, Debug)]
+pub struct TrainArgs {
+    /// pendulum, pendulum-c2-0.025, acrobot, puddle-2d or puddle-3d.
+    #[arg(value_parser = plumbing::task)]
+    pub task: TaskId,
+    /// Seed of every random stream.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Data collections.
+    #[arg(long, default_value_t = 20, value_parser = plumbing::at_least_one)]
+    pub cycles: usize,
+    /// Greediness tau of the soft-max policy.
+    #[arg(long, default_value_t = LawerParams::default().tau, value_parser = plumbing::positive)]
+    pub tau: f64,
+    /// FQI iterations per collection (default: the task's L).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub iterations: Option<usize>,
+    /// Local forgetting: transitions kept per half-kernel-width state cell.
+    #[arg(long, default_value_t = Forgetting::default().per_cell, value_parser = plumbing::at_least_one)]
+    pub per_cell: usize,
+    /// Local forgetting: transitions kept in all (default: the task's, 12000; puddle-2d 5000,
+    /// puddle-3d 3000).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub max_transitions: Option<usize>,
+    /// Ridge of the V regression (eq. 14), relative to the local weight mass.
+    #[arg(long, default_value_t = LawerParams::default().ridge_v, value_parser = plumbing::positive)]
+    pub ridge_v: f64,
+    /// Ridge of the Q smoother (eq. 13), relative to the local weight mass.
+    #[arg(long, default_value_t = LawerParams::default().ridge_q, value_parser = plumbing::positive)]
+    pub ridge_q: f64,
+    /// Ridge of the policy mean (eq. 15), relative to the local weight mass.
+    #[arg(long, default_value_t = LawerParams::default().ridge_policy, value_parser = plumbing::positive)]
+    pub ridge_policy: f64,
+    /// Which collection's policy to export: the best evaluated one, or the last.
+    #[arg(long, value_enum, default_value_t = ExportArg::Best)]
+    pub export: ExportArg,
+    /// Kernels: `paper` (the task's D and D_A, default), `auto` (chosen by leave-one-out
+    /// error on exploring data of the task before training, see `lawer fit`) or the
+    /// diagonals `D1,..,DA1,..` (state then action).
+    #[arg(long, default_value = "paper", value_parser = kernels::parse)]
+    pub bandwidth: Bandwidth,
+    /// Export at most this many support points (see `lawer compact`).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub budget: Option<usize>,
+    /// Also write the transitions the exported policy was fitted on (CSV, for `lawer fit`).
+    #[arg(long)]
+    pub save_data: Option<PathBuf>,
+    /// Output folder (default: out/TASK-seedN).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object (the report) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--export` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportArg {
+    /// The policy with the best exploration-free return over the collections.
+    Best,
+    /// The policy after the last collection.
+    Last,
+}
+
+/// Runs `lawer train`.
+pub fn run(args: TrainArgs) -> Result<(), CliError> {
+    let id = args.task;
+    let max_transitions = args.max_transitions.unwrap_or_else(|| {
+        crate::tasks::dispatch(id, TaskCap)
+            .unwrap_or(lawer_shared::settings::DEFAULT_MAX_TRANSITIONS)
+    });
+    if max_transitions > HOST_CAPACITY {
+        return Err(CliError::input(format!(
+            "--max-transitions must be in 1..={HOST_CAPACITY}"
+        )));
+    }
+    let mut config = TrainParams::new(args.seed, args.cycles, max_transitions);
+    config.lawer = LawerParams {
+        tau: args.tau,
+        ridge_v: args.ridge_v,
+        ridge_q: args.ridge_q,
+        ridge_policy: args.ridge_policy,
+        ..LawerParams::default()
+    };
+    config.forgetting.per_cell = args.per_cell;
+    config.iterations = args.iterations;
+    config.export = match args.export {
+        ExportArg::Best => Export::Best,
+        ExportArg::Last => Export::Last,
+    };
+    config.check()?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("out/{}-seed{}", id.name(), args.seed)));
+    create_dir(&out)?;
+    let job = TrainJob {
+        config,
+        bandwidth: args.bandwidth,
+        budget: args.budget,
+        save_data: args.save_data,
+        out,
+        json: args.json,
+    };
+    builtin(id, job)
+}
+
+/// A built-in task's history cap.
+struct TaskCap;
+
+impl TaskJob for TaskCap {
+    type Output = usize;
+    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        self,
+        _task: &T,
+        settings: &TaskSettings<S, A>,
+    ) -> usize {
+        settings.max_transitions
+    }
+}
+
+struct TrainJob {
+    config: TrainParams,
+    bandwidth: Bandwidth,
+    budget: Option<usize>,
+    save_data: Option<PathBuf>,
+    out: PathBuf,
+    json: bool,
+}
+
+impl TaskJob for TrainJob {
+    type Output = Result<(), CliError>;
+    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        self,
+        task: &T,
+        settings: &TaskSettings<S, A>,
+    ) -> Self::Output {
+        let mut problem = Problem::of(task, settings);
+        let bandwidth_report = self.bandwidth.apply(&mut problem, || {
+            let spinner = indicatif::ProgressBar::new_spinner();
+            spinner.set_message(format!(
+                "{}: choosing the kernels on exploring data",
+                task.id().name()
+            ));
+            spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+            let sel = select_for_task::<T, S, A, SA>(
+                task,
+                settings,
+                &self.config.lawer,
+                self.config.seed,
+                &self.config.forgetting,
+            );
+            spinner.finish_and_clear();
+            sel
+        })?;
+        let bar = indicatif::ProgressBar::new(self.config.cycles as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {prefix} [{bar:30}] {pos}/{len} collections {msg} ({elapsed})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar.set_prefix(task.id().name());
+        let outcome = train_on::<T, S, A, SA>(task, settings, &problem, &self.config, |c| {
+            bar.set_message(format!(
+                "return {:.1}, {} transitions",
+                c.return_, c.transitions
+            ));
+            bar.inc(1);
+        });
+        bar.finish_and_clear();
+        let exported = match self.budget {
+            Some(m) => compact(&outcome.policy, m),
+            None => outcome.policy.clone(),
+        };
+        let final_return = evaluate(task, &exported);
+        let bytes = exported.to_snapshot();
+        if let Some(path) = &self.save_data {
+            let data: Vec<_> = outcome.exported_data.transitions().copied().collect();
+            let mut buf = Vec::new();
+            crate::transitions_file::write(&mut buf, &data)
+                .map_err(|e| CliError::other(e.to_string()))?;
+            write_atomic(path, &buf)?;
+        }
+        let policy_path = self.out.join("policy.lawer");
+        write_atomic(&policy_path, &bytes)?;
+        // The main job: the exported snapshot, loaded and flown by the f32 runtime.
+        let ep = fly(&bytes, task, None, None).map_err(|e| CliError::other(e.to_string()))?;
+        let last_return = outcome.cycles.last().map(|c| c.return_).unwrap_or(f64::NAN);
+        let report = json!({
+            "task": task.id().name(),
+            "algorithm": "lawer",
+            "seed": self.config.seed,
+            "tau": self.config.lawer.tau,
+            "bandwidth": bandwidth_report,
+            "cycles": outcome.cycles,
+            "final_return": final_return,
+            "exported_cycle": outcome.exported_cycle,
+            "export": self.config.export.name(),
+            "exported_full_return": outcome.exported_return,
+            "last_cycle_return": last_return,
+            "budget": self.budget,
+            "runtime_return": ep.total_return,
+            "train_seconds": outcome.seconds,
+            "snapshot_bytes": bytes.len(),
+            "support_points": exported.support.len(),
+        });
+        write_json(&self.out.join("report.json"), &report)?;
+        if self.json {
+            println!(
+                "{}",
+                serde_json::to_string(&report).map_err(|e| CliError::other(e.to_string()))?
+            );
+        } else {
+            for c in &outcome.cycles {
+                println!(
+                    "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s",
+                    c.cycle, c.return_, c.transitions, c.seconds
+                );
+            }
+            println!(
+                "{}: exported the policy of collection {} ({}): return {:.2} (trainer, f64), {:.2} (runtime, f32); {} support points, {} bytes -> {}",
+                task.id().name(),
+                outcome.exported_cycle,
+                self.config.export.name(),
+                final_return,
+                ep.total_return,
+                exported.support.len(),
+                bytes.len(),
+                policy_path.display()
+            );
+        }
+        Ok(())
+    }
+}

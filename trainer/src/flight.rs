@@ -1,0 +1,60 @@
+//! A snapshot flown by the `f32` runtime on the host: what `lawer train`, `lawer run` and the
+//! fixtures check a policy with, exactly as firmware would run it.
+
+use lawer_runtime::controller::{run_episode, Episode, DEFAULT_SUPPORT_THRESHOLD};
+use lawer_runtime::{EvalError, Policy};
+use lawer_shared::snapshot::SnapshotError;
+use lawer_shared::Task;
+use std::fmt;
+
+/// Support capacity of the runtime policies the host loads.
+pub const HOST_CAPACITY: usize = 16_384;
+
+/// Loads snapshot bytes into a boxed host-capacity runtime policy.
+pub fn load_runtime<const S: usize, const A: usize>(
+    bytes: &[u8],
+) -> Result<Box<Policy<S, A, HOST_CAPACITY>>, SnapshotError> {
+    let mut p = Box::new(Policy::<S, A, HOST_CAPACITY>::empty());
+    p.load_into(bytes)?;
+    Ok(p)
+}
+
+/// Why a snapshot could not be flown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum FlightError {
+    /// The runtime rejected the snapshot.
+    Load(SnapshotError),
+    /// The runtime could not evaluate a state of the episode.
+    Evaluate(EvalError),
+}
+
+impl fmt::Display for FlightError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FlightError::Load(e) => write!(f, "the snapshot does not load: {e}"),
+            FlightError::Evaluate(e) => write!(f, "runtime evaluation failed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for FlightError {}
+
+/// Flies `bytes` with the runtime over `task` for `steps` steps (default: the task's episode)
+/// from `start` (default: the task's fixed start).
+pub fn fly<T: Task<S, A>, const S: usize, const A: usize>(
+    bytes: &[u8],
+    task: &T,
+    start: Option<[f64; S]>,
+    steps: Option<usize>,
+) -> Result<Episode<S>, FlightError> {
+    let rt = load_runtime::<S, A>(bytes).map_err(FlightError::Load)?;
+    run_episode(
+        &*rt,
+        task,
+        start.unwrap_or_else(|| task.fixed_start()),
+        steps.unwrap_or_else(|| task.episode_steps()),
+        DEFAULT_SUPPORT_THRESHOLD,
+    )
+    .map_err(FlightError::Evaluate)
+}
