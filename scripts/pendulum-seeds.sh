@@ -22,7 +22,7 @@ for s in range(1, 6):
     rows.append((s, t, r))
 print("# Pendulum swing-up: LAWER, 20 collections, seeds 1-5\n")
 print("`bash scripts/pendulum-seeds.sh` regenerates this page (`lawer train pendulum --seed S")
-print("--cycles 20`, defaults: tau = 4, L = 150, export best). Optimum (grid DP, design.md): about -169.5.\n")
+print("--cycles 20`, defaults: tau = 4, L = 150, export best). Optimum (grid DP, docs/design.md): about -169.5.\n")
 print("| seed | exported return (trainer f64) | runtime f32 (`lawer run`) | final (theta, omega) | exported collection | last collection's return | train seconds | snapshot bytes |")
 print("| ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |")
 for s, t, r in rows:

@@ -7,7 +7,7 @@
 //! function checks its pointers, sizes and alignment and returns a negative code instead of
 //! misbehaving; nothing allocates and nothing panics.
 #![cfg_attr(target_os = "none", no_std)]
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 use core::mem::{align_of, size_of};
 use lawer_runtime::{Policy, SnapshotError};

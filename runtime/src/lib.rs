@@ -17,7 +17,7 @@
 #![forbid(unsafe_code)]
 // Index loops read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 pub mod controller;
 mod policy;

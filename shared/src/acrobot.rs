@@ -1,4 +1,4 @@
-//! Acrobot swing-up (paper 5.2, design.md "acrobot"): Sutton & Barto's book dynamics (the
+//! Acrobot swing-up (paper 5.2, docs/design.md "acrobot"): Sutton & Barto's book dynamics (the
 //! version with the `theta1_dot^2` term), torque at the second joint.
 //!
 //! The book angle `theta1 = 0` hangs down; the task's state is

@@ -2,7 +2,7 @@
 //! firmware agree on.
 //!
 //! - [`task`] and its implementations ([`pendulum`], [`acrobot`], [`puddle`]): the paper's
-//!   benchmark plants exactly as `design.md` defines them (dynamics, rewards, bounds, starts).
+//!   benchmark plants exactly as docs/design.md defines them (dynamics, rewards, bounds, starts).
 //! - [`kernel`]: the Gaussian kernels `w_i(s) = exp(-(s_i - s)^T D (s_i - s))` with wrapped
 //!   angle differences (paper section 4).
 //! - [`ridge`]: the locally weighted ridge regression behind eqs. 13, 14 and 15.
@@ -14,7 +14,7 @@
 #![forbid(unsafe_code)]
 // Index loops read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 pub mod acrobot;
 pub mod angle;

@@ -1,4 +1,4 @@
-//! Pendulum swing-up (paper 5.1, design.md "pendulum").
+//! Pendulum swing-up (paper 5.1, docs/design.md "pendulum").
 //!
 //! `0.5 m l^2 theta'' = m g sin(theta) + u` with `theta` the deviation from upright,
 //! one RK4 step of `dt = 0.05` with `u` held, `r = -c1 theta^2 - c2 u^2`.

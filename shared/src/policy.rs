@@ -74,6 +74,8 @@ impl core::fmt::Display for EvalError {
     }
 }
 
+impl core::error::Error for EvalError {}
+
 impl<T: Real, const S: usize, const A: usize> PolicyParams<T, S, A> {
     /// Evaluates eq. 15 at `state` over `support`.
     pub fn evaluate(

@@ -1,4 +1,4 @@
-//! Dynamic puddle-world in `K = 2` or `3` dimensions (paper 5.3, design.md "puddle-2d,
+//! Dynamic puddle-world in `K = 2` or `3` dimensions (paper 5.3, docs/design.md "puddle-2d,
 //! puddle-3d").
 //!
 //! State `(p in [0,1]^K, v in [-1,1]^K)`, force `f in [-2,2]^K`, `m = 1`, `dt = 0.1`:
@@ -60,7 +60,7 @@ fn axis_step(p: f64, v: f64, f: f64) -> (f64, f64) {
 }
 
 /// Whether one step from positions `p` and velocities `v` under force `f` (slices of length
-/// `K`, the force already clipped) tries to leave `[0, 1]^K`: the wall event of design.md
+/// `K`, the force already clipped) tries to leave `[0, 1]^K`: the wall event of docs/design.md
 /// (`p'` clipped, `v' = 0`, an extra reward of [`WALL_PENALTY`]).
 pub fn leaves_area(p: &[f64], v: &[f64], f: &[f64]) -> bool {
     p.iter()

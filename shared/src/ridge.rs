@@ -5,7 +5,7 @@
 //! (so the prediction at the query is the intercept `b0`). The ridge penalises the slopes only
 //! (not the intercept) and is proportional to the local weight mass: minimising
 //! `sum_j w_j |y_j - b0 - B^T d_j|^2 + kappa (sum_j w_j) |B|^2`. This is the paper's
-//! footnote-1 ridge, made invariant to the overall scale of the weights (design.md, prototype
+//! footnote-1 ridge, made invariant to the overall scale of the weights (docs/design.md, prototype
 //! findings: an absolute ridge pulls V towards 0 where weights are small).
 //!
 //! Sums are accumulated with a weighted Welford update (means and centred co-moments), which

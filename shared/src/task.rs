@@ -1,6 +1,6 @@
 //! The task interface every plant implements, and the ids of the built-in tasks.
 //!
-//! Conventions (design.md): `r_t = r(s_t, a_t)` plus any event penalty of that step; actions
+//! Conventions (docs/design.md): `r_t = r(s_t, a_t)` plus any event penalty of that step; actions
 //! are clipped to their bounds before use; angles are wrapped to `[-pi, pi)`; `gamma = 0.99`.
 
 /// The tasks a snapshot can name: the built-in tasks of the paper (section 5), as named on

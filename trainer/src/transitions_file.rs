@@ -31,6 +31,8 @@ impl fmt::Display for FileError {
     }
 }
 
+impl std::error::Error for FileError {}
+
 /// The header `lawer` writes for `S` state and `A` action dims.
 pub fn header(s: usize, a: usize) -> String {
     let mut cols: Vec<String> = (0..s).map(|k| format!("s{k}")).collect();
@@ -113,57 +115,7 @@ pub fn read<const S: usize, const A: usize>(
             }
             continue;
         }
-        let mut v = vec![0.0; width];
-        for (c, text) in cols.iter().enumerate() {
-            let x: f64 = text.parse().map_err(|_| FileError {
-                line: n,
-                column: c + 1,
-                message: format!("'{text}' is not a number"),
-            })?;
-            if !x.is_finite() {
-                return Err(FileError {
-                    line: n,
-                    column: c + 1,
-                    message: format!("'{text}' is not finite"),
-                });
-            }
-            v[c] = x;
-        }
-        let mut t = Transition {
-            s: [0.0; S],
-            a: [0.0; A],
-            r: v[S + A],
-            next: [0.0; S],
-            terminal: false,
-        };
-        t.s.copy_from_slice(&v[..S]);
-        t.a.copy_from_slice(&v[S..S + A]);
-        t.next.copy_from_slice(&v[S + A + 1..2 * S + A + 1]);
-        for k in 0..A {
-            if t.a[k] < low[k] || t.a[k] > high[k] {
-                return Err(FileError {
-                    line: n,
-                    column: S + k + 1,
-                    message: format!(
-                        "action {} outside the bounds [{}, {}]",
-                        t.a[k], low[k], high[k]
-                    ),
-                });
-            }
-        }
-        let term = v[width - 1];
-        t.terminal = if term == 0.0 {
-            false
-        } else if term == 1.0 {
-            true
-        } else {
-            return Err(FileError {
-                line: n,
-                column: width,
-                message: format!("terminal must be 0 or 1, got {term}"),
-            });
-        };
-        out.push(t);
+        out.push(row::<S, A>(&cols, n, low, high)?);
     }
     if out.is_empty() {
         return Err(FileError {
@@ -173,6 +125,67 @@ pub fn read<const S: usize, const A: usize>(
         });
     }
     Ok(out)
+}
+
+/// One data line `n` of `width = 2 S + A + 2` columns as a transition, every value checked.
+fn row<const S: usize, const A: usize>(
+    cols: &[&str],
+    n: usize,
+    low: &[f64; A],
+    high: &[f64; A],
+) -> Result<Transition<S, A>, FileError> {
+    let width = 2 * S + A + 2;
+    let mut v = vec![0.0; width];
+    for (c, text) in cols.iter().enumerate() {
+        let x: f64 = text.parse().map_err(|_| FileError {
+            line: n,
+            column: c + 1,
+            message: format!("'{text}' is not a number"),
+        })?;
+        if !x.is_finite() {
+            return Err(FileError {
+                line: n,
+                column: c + 1,
+                message: format!("'{text}' is not finite"),
+            });
+        }
+        v[c] = x;
+    }
+    let mut t = Transition {
+        s: [0.0; S],
+        a: [0.0; A],
+        r: v[S + A],
+        next: [0.0; S],
+        terminal: false,
+    };
+    t.s.copy_from_slice(&v[..S]);
+    t.a.copy_from_slice(&v[S..S + A]);
+    t.next.copy_from_slice(&v[S + A + 1..2 * S + A + 1]);
+    for k in 0..A {
+        if t.a[k] < low[k] || t.a[k] > high[k] {
+            return Err(FileError {
+                line: n,
+                column: S + k + 1,
+                message: format!(
+                    "action {} outside the bounds [{}, {}]",
+                    t.a[k], low[k], high[k]
+                ),
+            });
+        }
+    }
+    let term = v[width - 1];
+    t.terminal = if term == 0.0 {
+        false
+    } else if term == 1.0 {
+        true
+    } else {
+        return Err(FileError {
+            line: n,
+            column: width,
+            message: format!("terminal must be 0 or 1, got {term}"),
+        });
+    };
+    Ok(t)
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! The snapshot format: the bytes a trained policy travels in (design.md, snapshot contract).
+//! The snapshot format: the bytes a trained policy travels in (docs/design.md, snapshot contract).
 //!
 //! ```text
 //! offset  size  field

@@ -9,11 +9,12 @@ use crate::flight::{fly, HOST_CAPACITY};
 use crate::params::{Export, Forgetting, LawerParams, TrainParams};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
+use crate::train::CycleReport;
 use crate::train::{evaluate, train_on};
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
-use serde_json::json;
-use std::path::PathBuf;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
 
 /// `lawer train TASK`.
 #[derive(clap::Args, Debug)]
@@ -170,14 +171,7 @@ impl TaskJob for TrainJob {
             spinner.finish_and_clear();
             sel
         })?;
-        let bar = indicatif::ProgressBar::new(self.config.cycles as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} {prefix} [{bar:30}] {pos}/{len} collections {msg} ({elapsed})",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
+        let bar = progress_bar(self.config.cycles);
         bar.set_prefix(task.id().name());
         let outcome = train_on::<T, S, A, SA>(task, settings, &problem, &self.config, |c| {
             bar.set_message(format!(
@@ -230,24 +224,43 @@ impl TaskJob for TrainJob {
                 serde_json::to_string(&report).map_err(|e| CliError::other(e.to_string()))?
             );
         } else {
-            for c in &outcome.cycles {
-                println!(
-                    "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s",
-                    c.cycle, c.return_, c.transitions, c.seconds
-                );
-            }
-            println!(
-                "{}: exported the policy of collection {} ({}): return {:.2} (trainer, f64), {:.2} (runtime, f32); {} support points, {} bytes -> {}",
-                task.id().name(),
-                outcome.exported_cycle,
-                self.config.export.name(),
-                final_return,
-                ep.total_return,
-                exported.support.len(),
-                bytes.len(),
-                policy_path.display()
-            );
+            print_summary(&report, &outcome.cycles, &policy_path);
         }
         Ok(())
     }
+}
+
+/// The learning curve and what was exported, for a person.
+fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
+    for c in cycles {
+        println!(
+            "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s",
+            c.cycle, c.return_, c.transitions, c.seconds
+        );
+    }
+    let num = |k: &str| report[k].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "{}: exported the policy of collection {} ({}): return {:.2} (trainer, f64), {:.2} (runtime, f32); {} support points, {} bytes -> {}",
+        report["task"].as_str().unwrap_or("?"),
+        report["exported_cycle"],
+        report["export"].as_str().unwrap_or("?"),
+        num("final_return"),
+        num("runtime_return"),
+        report["support_points"],
+        report["snapshot_bytes"],
+        policy_path.display()
+    );
+}
+
+/// The collections' progress bar.
+fn progress_bar(cycles: usize) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(cycles as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} {prefix} [{bar:30}] {pos}/{len} collections {msg} ({elapsed})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
 }

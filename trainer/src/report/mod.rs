@@ -234,7 +234,14 @@ fn task_figures(
         categories: Vec::new(),
     };
     figures.extend(save(&traj, &out.join(format!("actions-{task}")), png)?);
-    // The tau sweep, when several LAWER greedinesses ran.
+    if let Some(fig) = tau_sweep(task, algos) {
+        figures.extend(save(&fig, &out.join(format!("tau-{task}")), png)?);
+    }
+    Ok(figures)
+}
+
+/// The tau sweep (paper Fig. 2a), when several LAWER greedinesses ran on `task`.
+fn tau_sweep(task: &str, algos: &BTreeMap<&str, Vec<&TrialResult>>) -> Option<Lines> {
     let mut taus: Vec<Band> = algos
         .iter()
         .filter_map(|(algo, trials)| {
@@ -246,9 +253,12 @@ fn task_figures(
             Some((tau, m, m - h, m + h))
         })
         .collect();
-    if taus.len() > 1 {
+    if taus.len() < 2 {
+        return None;
+    }
+    {
         taus.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let fig = Lines {
+        Some(Lines {
             title: format!("{task}: final return vs tau (mean, 95% CI)"),
             x_label: "tau".into(),
             y_label: "final return".into(),
@@ -257,10 +267,8 @@ fn task_figures(
             joined: true,
             integer_x: false,
             categories: Vec::new(),
-        };
-        figures.extend(save(&fig, &out.join(format!("tau-{task}")), png)?);
+        })
     }
-    Ok(figures)
 }
 
 /// Smoothness: one series per task over the algorithms (x = algorithm index).
