@@ -35,7 +35,7 @@ use lawer_shared::ridge::LocalRidge;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
 use lawer_trainer::bandwidth::select_for_task;
-use lawer_trainer::collect::episode;
+use lawer_trainer::collect::evaluation_episode;
 use lawer_trainer::fqi::{fitted_q_iteration, FittedQ, Rewards};
 use lawer_trainer::history::Transition;
 use lawer_trainer::lawer::sparse::SparseLawer;
@@ -115,13 +115,7 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         problem.state_bandwidth[K..].fill(d);
     }
     let out = train_on::<T, S, A, SA>(task, settings, &problem, &config, |_| {});
-    let ep = episode(
-        task,
-        &out.policy,
-        task.fixed_start(),
-        task.episode_steps(),
-        None,
-    );
+    let ep = evaluation_episode(task, &out.policy);
     let Some(end) = ep.last().map(|t| t.next) else {
         return;
     };

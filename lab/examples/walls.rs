@@ -28,7 +28,7 @@ use lawer_shared::settings::TaskSettings;
 use lawer_shared::task::{Step, TaskId};
 use lawer_shared::Task;
 use lawer_trainer::bandwidth::select_for_task;
-use lawer_trainer::collect::episode;
+use lawer_trainer::collect::evaluation_episode;
 use lawer_trainer::experiment::succeeded;
 use lawer_trainer::params::{Export, Forgetting, LawerParams, TrainParams};
 use lawer_trainer::problem::Problem;
@@ -274,13 +274,7 @@ where
     problem.state_bandwidth = sel.state;
     problem.action_bandwidth = sel.action;
     let out = train_on::<P, S, A, SA>(plant, settings, &problem, &config, |_| {});
-    let ep = episode(
-        judge,
-        &out.policy,
-        judge.fixed_start(),
-        judge.episode_steps(),
-        None,
-    );
+    let ep = evaluation_episode(judge, &out.policy);
     let after: Vec<[f64; S]> = ep.iter().map(|t| t.next).collect();
     let k = S / 2;
     let end = after.last().copied().unwrap_or(judge.fixed_start());

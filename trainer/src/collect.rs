@@ -28,6 +28,15 @@ pub fn episode<T: Task<S, A>, const S: usize, const A: usize>(
     })
 }
 
+/// The exploration-free episode (mean action) from the task's fixed start, the whole episode
+/// long: the one a policy's return is judged on.
+pub fn evaluation_episode<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    policy: &LawerPolicy<S, A>,
+) -> Vec<Transition<S, A>> {
+    episode(task, policy, task.fixed_start(), task.episode_steps(), None)
+}
+
 /// Runs one episode of `steps` steps from `start` with the controller `act`; actions are
 /// clipped to the bounds before they are applied and recorded ([`episode::run`]).
 pub fn rollout<T: Task<S, A>, const S: usize, const A: usize>(

@@ -9,7 +9,7 @@
 
 use crate::bandwidth::select_for_task;
 use crate::baselines::{train_baseline, BaselineConfig, Regressor};
-use crate::collect::episode;
+use crate::collect::evaluation_episode;
 use crate::params::{Forgetting, LawerParams, TrainParams};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
@@ -230,13 +230,7 @@ impl TrialJob {
             .copied()
             .collect();
         let out = train_on::<T, S, A, SA>(task, settings, &problem, &params, |_| {});
-        let ep = episode(
-            task,
-            &out.policy,
-            task.fixed_start(),
-            task.episode_steps(),
-            None,
-        );
+        let ep = evaluation_episode(task, &out.policy);
         Run {
             curve: out.cycles.iter().map(|c| c.return_).collect(),
             cycle_seconds: out.cycles.iter().map(|c| c.seconds).collect(),

@@ -2,7 +2,7 @@
 //! stochastic policy, forget locally, run FQI by AWR on the history, rebuild the policy,
 //! evaluate it exploration-free from the fixed start; repeat.
 
-use crate::collect::{collect, episode};
+use crate::collect::{collect, evaluation_episode};
 use crate::history::Dataset;
 use crate::lawer;
 use crate::params::{Export, TrainParams};
@@ -50,10 +50,7 @@ pub fn evaluate<T: Task<S, A>, const S: usize, const A: usize>(
     task: &T,
     policy: &LawerPolicy<S, A>,
 ) -> f64 {
-    episode(task, policy, task.fixed_start(), task.episode_steps(), None)
-        .iter()
-        .map(|t| t.r)
-        .sum()
+    evaluation_episode(task, policy).iter().map(|t| t.r).sum()
 }
 
 /// Trains LAWER on `task` with the kernels of its `settings` (the paper's `D`, `D_A`); `progress`

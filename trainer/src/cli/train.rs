@@ -11,7 +11,7 @@ use crate::problem::Problem;
 use crate::tasks::TaskJob;
 use crate::train::CycleReport;
 use crate::train::{evaluate, train_on};
-use lawer_shared::settings::TaskSettings;
+use lawer_shared::settings::{TaskSettings, DEFAULT_MAX_TRANSITIONS};
 use lawer_shared::{Task, TaskId};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -84,16 +84,15 @@ pub enum ExportArg {
 /// Runs `lawer train`.
 pub fn run(args: TrainArgs) -> Result<(), CliError> {
     let id = args.task;
-    let max_transitions = args.max_transitions.unwrap_or_else(|| {
-        crate::tasks::dispatch(id, TaskCap)
-            .unwrap_or(lawer_shared::settings::DEFAULT_MAX_TRANSITIONS)
-    });
-    if max_transitions > HOST_CAPACITY {
+    if args.max_transitions.is_some_and(|n| n > HOST_CAPACITY) {
         return Err(CliError::input(format!(
             "--max-transitions must be in 1..={HOST_CAPACITY}"
         )));
     }
-    let mut config = TrainParams::new(args.seed, args.cycles, max_transitions);
+    // The history cap is the task's unless given; it is set once the task's settings are at
+    // hand (TrainJob::run).
+    let cap = args.max_transitions.unwrap_or(DEFAULT_MAX_TRANSITIONS);
+    let mut config = TrainParams::new(args.seed, args.cycles, cap);
     config.lawer = LawerParams {
         tau: args.tau,
         ridge_v: args.ridge_v,
@@ -114,6 +113,7 @@ pub fn run(args: TrainArgs) -> Result<(), CliError> {
     create_dir(&out)?;
     let job = TrainJob {
         config,
+        max_transitions: args.max_transitions,
         bandwidth: args.bandwidth,
         budget: args.budget,
         save_data: args.save_data,
@@ -123,22 +123,9 @@ pub fn run(args: TrainArgs) -> Result<(), CliError> {
     builtin(id, job)
 }
 
-/// A built-in task's history cap.
-struct TaskCap;
-
-impl TaskJob for TaskCap {
-    type Output = usize;
-    fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
-        self,
-        _task: &T,
-        settings: &TaskSettings<S, A>,
-    ) -> usize {
-        settings.max_transitions
-    }
-}
-
 struct TrainJob {
     config: TrainParams,
+    max_transitions: Option<usize>,
     bandwidth: Bandwidth,
     budget: Option<usize>,
     save_data: Option<PathBuf>,
@@ -149,10 +136,11 @@ struct TrainJob {
 impl TaskJob for TrainJob {
     type Output = Result<(), CliError>;
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
-        self,
+        mut self,
         task: &T,
         settings: &TaskSettings<S, A>,
     ) -> Self::Output {
+        self.config.forgetting.max_total = self.max_transitions.unwrap_or(settings.max_transitions);
         let mut problem = Problem::of(task, settings);
         let bandwidth_report = self.bandwidth.apply(&mut problem, || {
             let spinner = indicatif::ProgressBar::new_spinner();
