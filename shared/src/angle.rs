@@ -1,7 +1,15 @@
-//! Angle wrapping: every angle in a state lives in `[-pi, pi)`, and kernel distances on angles
-//! use the wrapped difference.
+//! Angle wrapping, all of it: every angle in a state lives in `[-pi, pi)` ([`wrap`]), and
+//! kernel distances on angles use the wrapped difference ([`wrap_difference`]).
+//!
+//! Two functions on purpose. [`wrap`] is part of the plants' definition (docs/design.md: the
+//! angle is wrapped after each step, by `fmod`), so every recorded trajectory and result
+//! depends on its rounding; [`wrap_difference`] is generic over `f32`/`f64` for the kernels and
+//! leaves an in-range difference exactly as it is. Either one in both places moves results by
+//! an ulp, and online learning amplifies that: measured, the pendulum's seed 1 exported
+//! -188.54 (floor form in the plant) or -180.73 (fmod form in the kernels) instead of -182.43.
 
 use core::f64::consts::PI;
+use nalgebra::RealField;
 
 /// Wraps an angle into `[-pi, pi)`.
 pub fn wrap(x: f64) -> f64 {
@@ -17,6 +25,13 @@ pub fn wrap(x: f64) -> f64 {
     } else {
         w
     }
+}
+
+/// Wraps an angle difference into `[-pi, pi)` in any real type.
+pub fn wrap_difference<T: RealField + Copy>(d: T) -> T {
+    let pi = T::pi();
+    let two_pi = T::two_pi();
+    d - two_pi * ((d + pi) / two_pi).floor()
 }
 
 #[cfg(test)]

@@ -5,8 +5,8 @@
 //! their wrapped difference), so that `w = exp(-|z|^2)`. The regressions of [`crate::ridge`]
 //! work in these coordinates too, which makes their ridge dimensionless.
 
+use crate::angle::wrap_difference;
 use crate::real::Real;
-use nalgebra::RealField;
 
 /// A diagonal Gaussian kernel over `N`-dimensional points, some of whose components are angles.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -15,13 +15,6 @@ pub struct Kernel<T, const N: usize> {
     pub scale: [T; N],
     /// Which components are angles (compared by wrapped difference).
     pub angle: [bool; N],
-}
-
-/// Wraps an angle difference into `[-pi, pi)` in any real type.
-pub fn wrap_difference<T: RealField + Copy>(d: T) -> T {
-    let pi = T::pi();
-    let two_pi = T::two_pi();
-    d - two_pi * ((d + pi) / two_pi).floor()
 }
 
 impl<T: Real, const N: usize> Kernel<T, N> {
