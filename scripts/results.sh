@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Regenerates docs/results/ (summary.csv, curves.csv, report.md, PNG + SVG figures): trials of
-# LAWER (the paper's kernels, tau 2 / 4 / 8, and kernels chosen from data) and the CE
-# baselines on each task, then `lawer report`.
+# Regenerates the figures docs/results.md shows (docs/results/*.png): trials of LAWER (the
+# paper's kernels, tau 2 / 4 / 8, and kernels chosen from data) and the CE baselines on each
+# task, then `lawer report` into $OUT-report/ (summary.csv, curves.csv, report.md, PNG + SVG
+# figures; not kept in the repository), and only the figures the page shows are copied.
 #
 #   bash scripts/results.sh                     # the paper's protocol: 20 collections, the
 #                                               # task's L, 600 Rprop epochs, 10 trials of all
@@ -74,9 +75,15 @@ plan() {
 if [ -z "${REPORT_ONLY:-}" ]; then
   for task in $TASKS; do plan "$task"; done
 fi
-$L report "$OUT" --out docs/results
-if [ -d "$OUT-long" ]; then $L report "$OUT-long" --out docs/results/long; fi
-if [ -d "$OUT-20" ]; then $L report "$OUT-20" --out docs/results/twenty; fi
-if [ -d "$OUT-keep" ]; then $L report "$OUT-keep" --out docs/results/keep; fi
-if [ -d "$OUT-cap2000" ]; then $L report "$OUT-cap2000" --out docs/results/cap2000; fi
-if [ -d "$OUT-first" ]; then $L report "$OUT-first" --out docs/results/puddle3d-first; fi
+R="$OUT-report"
+$L report "$OUT" --out "$R"
+if [ -d "$OUT-long" ]; then $L report "$OUT-long" --out "$R/long"; fi
+if [ -d "$OUT-20" ]; then $L report "$OUT-20" --out "$R/twenty"; fi
+if [ -d "$OUT-keep" ]; then $L report "$OUT-keep" --out "$R/keep"; fi
+if [ -d "$OUT-cap2000" ]; then $L report "$OUT-cap2000" --out "$R/cap2000"; fi
+if [ -d "$OUT-first" ]; then $L report "$OUT-first" --out "$R/puddle3d-first"; fi
+# The repository keeps the figures docs/results.md shows, nothing else.
+grep -o '](results/[^)]*\.png)' docs/results.md | sed 's/^](results\///; s/)$//' | sort -u |
+  while read -r f; do
+    if [ -f "$R/$f" ]; then mkdir -p "docs/results/$(dirname "$f")"; cp "$R/$f" "docs/results/$f"; fi
+  done
