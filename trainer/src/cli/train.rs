@@ -159,8 +159,7 @@ impl TaskJob for TrainJob {
             spinner.finish_and_clear();
             sel
         })?;
-        let bar = progress_bar(self.config.cycles);
-        bar.set_prefix(task.id().name());
+        let bar = progress_bar(self.config.cycles, task.id().name());
         let outcome = train_on::<T, S, A, SA>(task, settings, &problem, &self.config, |c| {
             bar.set_message(format!(
                 "return {:.1}, {} transitions",
@@ -240,8 +239,8 @@ fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
     );
 }
 
-/// The collections' progress bar.
-fn progress_bar(cycles: usize) -> indicatif::ProgressBar {
+/// The collections' progress bar of task `name`.
+fn progress_bar(cycles: usize, name: &'static str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(cycles as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -250,5 +249,6 @@ fn progress_bar(cycles: usize) -> indicatif::ProgressBar {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
         .progress_chars("=> "),
     );
+    bar.set_prefix(name);
     bar
 }

@@ -18,7 +18,6 @@ pub(super) trait Figure {
         DB::ErrorType: 'static;
 }
 
-/// Draws `fig` into `stem.svg` and, when a font is available, `stem.png`.
 /// `stem` plus `.ext`; not `with_extension`, which would cut a task name such as
 /// `pendulum-c2-0.025` at its dot.
 pub(super) fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
@@ -28,6 +27,7 @@ pub(super) fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
     PathBuf::from(name)
 }
 
+/// Draws `fig` into `stem.svg` and, when a font is available, `stem.png`.
 pub(super) fn save(fig: &impl Figure, stem: &Path, png: bool) -> Result<Vec<PathBuf>, String> {
     let size = (900, 560);
     let svg = with_suffix(stem, "svg");
@@ -81,6 +81,25 @@ pub(super) fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+impl Lines {
+    /// The label of an x tick on a whole-number axis: only whole ticks get one (plotters may
+    /// place ticks at halves), a category's name where the axis has categories.
+    fn whole_tick(&self, x: f64) -> String {
+        if (x - x.round()).abs() > 1e-9 {
+            return String::new();
+        }
+        if self.categories.is_empty() {
+            return format!("{x:.0}");
+        }
+        let k = x.round();
+        if k >= 0.0 {
+            self.categories.get(k as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    }
+}
+
 impl Figure for Lines {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
     where
@@ -97,21 +116,7 @@ impl Figure for Lines {
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
-        // Only whole ticks get a label (plotters may place ticks at halves).
-        let whole = |x: &f64| {
-            if (x - x.round()).abs() > 1e-9 {
-                return String::new();
-            }
-            if self.categories.is_empty() {
-                return format!("{x:.0}");
-            }
-            let k = x.round();
-            if k >= 0.0 {
-                self.categories.get(k as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        };
+        let whole = |x: &f64| self.whole_tick(*x);
         let plain = |x: &f64| format!("{x}");
         chart
             .configure_mesh()

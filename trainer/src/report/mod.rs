@@ -176,39 +176,11 @@ fn task_figures(
         }
         series.push((algo.to_string(), c));
         let first = trials[0];
-        let a: Vec<Band> = first
-            .trajectory
-            .actions
-            .iter()
-            .enumerate()
-            .filter_map(|(t, a)| a.first().map(|&u| (t as f64, u, u, u)))
-            .collect();
-        actions.push((format!("{algo} (trial {})", first.trial), a));
-        // Every action dim of that trial (paper Fig. 3c/3d), where there are several.
-        let dims = first.trajectory.actions.first().map_or(0, Vec::len);
-        if dims > 1 {
-            let per_dim = (0..dims)
-                .map(|k| {
-                    let band = first
-                        .trajectory
-                        .actions
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(t, a)| a.get(k).map(|&u| (t as f64, u, u, u)))
-                        .collect();
-                    (format!("u{}", k + 1), band)
-                })
-                .collect();
-            let fig = Lines {
-                title: format!("{task}: {algo} trial {}, every action dim", first.trial),
-                x_label: "time step".into(),
-                y_label: "u".into(),
-                series: per_dim,
-                error_bars: false,
-                joined: true,
-                integer_x: true,
-                categories: Vec::new(),
-            };
+        actions.push((
+            format!("{algo} (trial {})", first.trial),
+            action_band(first, 0),
+        ));
+        if let Some(fig) = action_dims_figure(task, algo, first) {
             figures.extend(save(&fig, &out.join(format!("forces-{task}-{algo}")), png)?);
         }
     }
@@ -238,6 +210,37 @@ fn task_figures(
         figures.extend(save(&fig, &out.join(format!("tau-{task}")), png)?);
     }
     Ok(figures)
+}
+
+/// Action dim `k` of a trial's final episode, as a band of zero width.
+fn action_band(trial: &TrialResult, k: usize) -> Vec<Band> {
+    trial
+        .trajectory
+        .actions
+        .iter()
+        .enumerate()
+        .filter_map(|(t, a)| a.get(k).map(|&u| (t as f64, u, u, u)))
+        .collect()
+}
+
+/// Every action dim of a trial (paper Fig. 3c/3d), where there are several.
+fn action_dims_figure(task: &str, algo: &str, first: &TrialResult) -> Option<Lines> {
+    let dims = first.trajectory.actions.first().map_or(0, Vec::len);
+    if dims < 2 {
+        return None;
+    }
+    Some(Lines {
+        title: format!("{task}: {algo} trial {}, every action dim", first.trial),
+        x_label: "time step".into(),
+        y_label: "u".into(),
+        series: (0..dims)
+            .map(|k| (format!("u{}", k + 1), action_band(first, k)))
+            .collect(),
+        error_bars: false,
+        joined: true,
+        integer_x: true,
+        categories: Vec::new(),
+    })
 }
 
 /// The tau sweep (paper Fig. 2a), when several LAWER greedinesses ran on `task`.
