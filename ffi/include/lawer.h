@@ -3,8 +3,9 @@
  * The caller provides the storage of a policy: ask lawer_<dims>_storage_size() and
  * lawer_<dims>_storage_align(), hand such a buffer to lawer_<dims>_load() together with the
  * snapshot bytes, then call lawer_<dims>_evaluate(). <dims> is state x action dims:
- * p2x1 (pendulum), p4x1 (acrobot), p4x2 (puddle-2d), p6x3 (puddle-3d); each storage holds up
- * to LAWER_CAPACITY support points. Nothing allocates. Every function returns LAWER_OK (0)
+ * p2x1 (pendulum), p4x1 (acrobot), p4x2 (puddle-2d), p6x3 (puddle-3d). The policy evaluates
+ * straight from the snapshot bytes (in flash, say): they must stay valid and unchanged for as
+ * long as the storage is used. Nothing allocates. Every function returns LAWER_OK (0)
  * or a negative code; lawer_error_message() describes a code.
  */
 #ifndef LAWER_H
@@ -16,8 +17,6 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-#define LAWER_CAPACITY 1024
 
 #define LAWER_OK 0
 #define LAWER_E_ARGUMENT (-1)      /* null pointer, storage too small or misaligned */
@@ -37,6 +36,14 @@ extern "C" {
 #define LAWER_E_BOUNDS (-21)
 #define LAWER_E_DIMS_MISMATCH (-22)
 #define LAWER_E_CAPACITY (-23)
+#define LAWER_E_FLAGS (-24)           /* header flags this build does not support */
+#define LAWER_E_TOO_LARGE (-25)       /* more bytes than the format's maximum (16 MiB) */
+#define LAWER_E_GRID (-26)            /* malformed index grid */
+#define LAWER_E_CELL_BOUNDS (-27)     /* index cell table does not run from 0 to M */
+#define LAWER_E_CELL_ORDER (-28)      /* index cell table decreases */
+#define LAWER_E_UNKNOWN (-29)         /* an error this header does not name */
+#define LAWER_E_POINT_CELL (-30)      /* a support point outside its index cell */
+#define LAWER_E_IDENTITY (-31)        /* identity string too long */
 
 /* A NUL-terminated description of an error code; never NULL. */
 const char *lawer_error_message(int32_t code);

@@ -3,7 +3,8 @@
 //! The caller owns the storage: it asks for its size and alignment, hands a buffer to
 //! `lawer_<dims>_load`, then evaluates with `lawer_<dims>_evaluate`. Functions exist per
 //! state x action dims of the built-in tasks (`p2x1` pendulum, `p4x1` acrobot, `p4x2`
-//! puddle-2d, `p6x3` puddle-3d), each with room for [`CAPACITY`] support points. Every
+//! puddle-2d, `p6x3` puddle-3d). The policy reads the snapshot bytes in place (any number of
+//! support points, no copy), so they must stay valid while the storage is used. Every
 //! function checks its pointers, sizes and alignment and returns a negative code instead of
 //! misbehaving; nothing allocates and nothing panics.
 #![cfg_attr(target_os = "none", no_std)]
@@ -11,9 +12,6 @@
 
 use core::mem::{align_of, size_of};
 use lawer_runtime::{Policy, SnapshotError};
-
-/// Support points each storage holds.
-pub const CAPACITY: usize = 1024;
 
 /// Tag written in front of a loaded policy, so `evaluate` refuses storage never loaded.
 const TAG: u32 = 0x4C41_5752; // "LAWR"
@@ -44,6 +42,13 @@ fn code(e: SnapshotError) -> i32 {
         SnapshotError::InvalidBounds => -21,
         SnapshotError::DimensionMismatch { .. } => -22,
         SnapshotError::CapacityExceeded { .. } => -23,
+        SnapshotError::UnsupportedFlags(_) => -24,
+        SnapshotError::TooLarge { .. } => -25,
+        SnapshotError::BadGrid { .. } => -26,
+        SnapshotError::CellTableBounds => -27,
+        SnapshotError::CellTableUnordered { .. } => -28,
+        SnapshotError::PointInWrongCell { .. } => -30,
+        SnapshotError::IdentityTooLong => -31,
         _ => -29,
     }
 }
@@ -70,6 +75,13 @@ pub extern "C" fn lawer_error_message(code: i32) -> *const u8 {
         -21 => b"action bounds not ordered\0",
         -22 => b"snapshot dims differ from the storage's\0",
         -23 => b"more support points than the storage holds\0",
+        -24 => b"unsupported snapshot header flags\0",
+        -25 => b"snapshot larger than the format's maximum\0",
+        -26 => b"malformed index grid\0",
+        -27 => b"index cell table does not span the points\0",
+        -28 => b"index cell table out of order\0",
+        -30 => b"support point outside its index cell\0",
+        -31 => b"snapshot identity too long\0",
         _ => b"unknown error\0",
     };
     s.as_ptr()
@@ -80,7 +92,9 @@ macro_rules! c_api {
         #[repr(C)]
         struct $slot {
             tag: u32,
-            policy: Policy<$s, $a, CAPACITY>,
+            // The snapshot bytes stay the caller's: the policy reads them in place, so they
+            // must outlive every use of the storage (see lawer.h).
+            policy: Policy<'static, $s, $a>,
         }
 
         /// Bytes of storage the policy of these dims needs.
@@ -116,20 +130,16 @@ macro_rules! c_api {
                 return LAWER_E_ARGUMENT;
             }
             let slot = storage as *mut $slot;
-            // SAFETY: checked non-null, large and aligned enough; `empty()` is a valid value.
-            unsafe {
-                slot.write($slot {
-                    tag: 0,
-                    policy: Policy::empty(),
-                });
-            }
-            // SAFETY: the caller guarantees `len` readable bytes at `snapshot`.
-            let bytes = unsafe { core::slice::from_raw_parts(snapshot, len) };
-            // SAFETY: initialised just above.
-            let slot = unsafe { &mut *slot };
-            match slot.policy.load_into(bytes) {
-                Ok(()) => {
-                    slot.tag = TAG;
+            // SAFETY: the caller guarantees `len` readable bytes at `snapshot` that stay valid
+            // and unchanged while the storage is used (lawer.h).
+            let bytes: &'static [u8] = unsafe { core::slice::from_raw_parts(snapshot, len) };
+            // SAFETY: the storage is checked non-null, large and aligned enough; the tag is
+            // written first so that a failed load leaves it unloaded.
+            unsafe { core::ptr::addr_of_mut!((*slot).tag).write(0) };
+            match Policy::<$s, $a>::load(bytes) {
+                Ok(policy) => {
+                    // SAFETY: as above.
+                    unsafe { slot.write($slot { tag: TAG, policy }) };
                     LAWER_OK
                 }
                 Err(e) => code(e),

@@ -61,8 +61,7 @@ fn a_c_program_flies_the_fixture_like_the_rust_runtime() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), states.len());
 
-    let mut rust = Box::new(Policy::<2, 1, 1024>::empty());
-    rust.load_into(&bytes).unwrap();
+    let rust = Policy::<2, 1>::load(&bytes).unwrap();
     for (s, line) in states.iter().zip(lines) {
         let v: Vec<f32> = line.split(' ').map(|x| x.parse().unwrap()).collect();
         let r = rust.evaluate(s).unwrap();

@@ -1,92 +1,61 @@
-//! `cargo bench -p lawer-runtime`: one f32 policy evaluation at M = 256, 1024 and 4096
-//! support points (pendulum dims), as time per evaluation and its ratio to M = 256 measured
-//! in the same run, plus the RAM each policy type needs.
+//! `cargo bench -p lawer-runtime`: one f32 policy evaluation of the pendulum fixtures at
+//! M = 256, 1024 and 4096 support points (`fixtures/pendulum-mM.lawer`, written by `lawer
+//! fixtures`), the indexed evaluation beside the exhaustive one (every support point, libm
+//! `exp`: the format-1 runtime's algorithm) in the same run, with their ratio. The states are
+//! the snapshot's own support states, where a controller spends its time.
 
 use lawer_runtime::Policy;
-use lawer_shared::snapshot::{encode, encoded_len, F32s, Payload};
 use std::hint::black_box;
 use std::time::Instant;
 
-fn snapshot(m: usize) -> Vec<u8> {
-    let f = |v: Vec<f32>| -> Vec<u8> { v.into_iter().flat_map(f32::to_le_bytes).collect() };
-    let pi = std::f32::consts::PI;
-    let states = f((0..m)
-        .flat_map(|j| {
-            let t = j as f32 / m as f32;
-            [-pi + 2.0 * pi * t, 6.0 * (17.0 * t).sin()]
-        })
-        .collect());
-    let actions = f((0..m).map(|j| 4.0 * ((j as f32) * 0.37).sin()).collect());
-    let logw = f((0..m).map(|j| ((j % 13) as f32) - 6.0).collect());
-    let res = f(vec![0.1; m]);
-    let (bw, lo, hi, sig) = (
-        f(vec![30.0, 3.0]),
-        f(vec![-5.0]),
-        f(vec![5.0]),
-        f(vec![5.0]),
-    );
-    let p = Payload {
-        task: 1,
-        state_dim: 2,
-        action_dim: 1,
-        angle_mask: 1,
-        ridge: 0.01,
-        alpha0: 3.0,
-        bandwidth: F32s(&bw),
-        action_low: F32s(&lo),
-        action_high: F32s(&hi),
-        sigma_init: F32s(&sig),
-        states: F32s(&states),
-        actions: F32s(&actions),
-        log_weights: F32s(&logw),
-        residuals: F32s(&res),
-    };
-    let mut out = vec![0; encoded_len(&p)];
-    encode(&p, &mut out).unwrap();
-    out
-}
-
-fn time<const M: usize>() -> (f64, usize) {
-    let bytes = snapshot(M);
-    let mut p = Box::new(Policy::<2, 1, M>::empty());
-    p.load_into(&bytes).unwrap();
-    let states: Vec<[f32; 2]> = (0..64)
-        .map(|i| [i as f32 * 0.1 - 3.0, (i as f32 * 0.7).sin() * 5.0])
-        .collect();
-    let evals = (2_000_000 / M).max(200);
-    // Warm up, then take the best of five runs.
-    for s in &states {
-        black_box(p.evaluate(black_box(s)).unwrap());
+fn best_of_five(evals: usize, mut f: impl FnMut(usize)) -> f64 {
+    for i in 0..evals.min(64) {
+        f(i);
     }
     let mut best = f64::INFINITY;
     for _ in 0..5 {
         let t = Instant::now();
         for i in 0..evals {
-            black_box(p.evaluate(black_box(&states[i % states.len()])).unwrap());
+            f(i);
         }
         best = best.min(t.elapsed().as_secs_f64() / evals as f64);
     }
-    (best, Policy::<2, 1, M>::ram_bytes())
+    best
 }
 
 fn main() {
-    let results = [
-        (256, time::<256>()),
-        (1024, time::<1024>()),
-        (4096, time::<4096>()),
-    ];
-    let base = results[0].1 .0;
-    println!("policy evaluation (f32, S = 2, A = 1), best of 5 runs");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures");
+    println!("policy evaluation (f32, pendulum, S = 2, A = 1), best of 5 runs");
     println!(
-        "{:>6} {:>12} {:>14} {:>10} {:>12}",
-        "M", "us/eval", "ns/support pt", "vs M=256", "RAM bytes"
+        "{:>6} {:>16} {:>16} {:>8} {:>14} {:>10}",
+        "M", "exhaustive us", "indexed us", "ratio", "points read", "RAM bytes"
     );
-    for (m, (t, ram)) in results {
+    for m in [256, 1024, 4096] {
+        let path = dir.join(format!("pendulum-m{m}.lawer"));
+        let bytes = std::fs::read(&path)
+            .unwrap_or_else(|e| panic!("{}: {e} (run `lawer fixtures`)", path.display()));
+        let p = Policy::<2, 1>::load(&bytes).expect("fixture loads");
+        let states: Vec<[f32; 2]> = (0..p.support_len())
+            .filter_map(|j| p.support_point(j).map(|s| s.state))
+            .collect();
+        let n = states.len();
+        let read: usize = states
+            .iter()
+            .map(|s| p.evaluate_traced(s).map(|(_, t)| t.points).unwrap_or(0))
+            .sum();
+        let exhaustive = best_of_five((400_000 / m).max(100), |i| {
+            black_box(p.evaluate_exhaustive(black_box(&states[i % n])).unwrap());
+        });
+        let indexed = best_of_five((4_000_000 / m).max(1000), |i| {
+            black_box(p.evaluate(black_box(&states[i % n])).unwrap());
+        });
         println!(
-            "{m:>6} {:>12.2} {:>14.2} {:>10.2} {ram:>12}",
-            t * 1e6,
-            t * 1e9 / m as f64,
-            t / base
+            "{m:>6} {:>16.2} {:>16.2} {:>8.1} {:>14.1} {:>10}",
+            exhaustive * 1e6,
+            indexed * 1e6,
+            exhaustive / indexed,
+            read as f64 / n as f64,
+            Policy::<2, 1>::ram_bytes()
         );
     }
 }

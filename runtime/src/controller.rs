@@ -25,8 +25,8 @@ pub struct Episode<const S: usize> {
 }
 
 /// Runs one exploration-free episode (mean action) of `steps` steps from `start`.
-pub fn run_episode<T, const S: usize, const A: usize, const M: usize>(
-    policy: &Policy<S, A, M>,
+pub fn run_episode<T, const S: usize, const A: usize>(
+    policy: &Policy<'_, S, A>,
     task: &T,
     start: [f64; S],
     steps: usize,

@@ -1,103 +1,64 @@
-//! Loading a snapshot into fixed-capacity storage and evaluating it.
+//! A policy evaluated straight from its snapshot's bytes (in flash, a `static`, any `&[u8]`):
+//! validated once by [`Policy::load`], then read in place, visiting only the cells of the
+//! spatial index that the kernel cut-off can see.
 
-use heapless::Vec;
-use lawer_shared::kernel::Kernel;
-use lawer_shared::policy::{EvalError, PolicyOutput, PolicyParams, SupportPoint};
-use lawer_shared::snapshot::{self, Payload, SnapshotError};
+use lawer_shared::exp::{FastExp, LibmExp};
+use lawer_shared::grid::Grid;
+use lawer_shared::policy::{
+    check_state, Cutoff, EvalError, PolicyOutput, PolicyParams, SupportPoint, WeightedSums,
+    RELATIVE_LOG_CUTOFF,
+};
+use lawer_shared::snapshot::{self, Identity, Payload, SnapshotError};
 use lawer_shared::TaskId;
 
-/// A loaded policy with `S` state dims, `A` action dims and room for `M` support points.
+/// A loaded policy with `S` state dims and `A` action dims, borrowing its snapshot bytes.
 ///
-/// Its size is fixed at compile time: about `M * 4 * (S + 2 A + 1)` bytes plus a header
-/// (see [`Policy::ram_bytes`]).
-#[derive(Clone, Debug)]
-pub struct Policy<const S: usize, const A: usize, const M: usize> {
+/// It copies nothing of the support: its size is [`Policy::ram_bytes`] (a few hundred bytes,
+/// whatever `M`), and an evaluation needs a few hundred bytes of stack more.
+#[derive(Clone, Copy, Debug)]
+pub struct Policy<'a, const S: usize, const A: usize> {
+    payload: Payload<'a>,
     task: TaskId,
     params: PolicyParams<f32, S, A>,
-    support: Vec<SupportPoint<f32, S, A>, M>,
+    grid: Grid<S>,
+    cutoff: Cutoff<f32>,
 }
 
-impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
-    /// The bytes of RAM this policy type occupies.
+/// How an evaluation went through the index (see [`Policy::evaluate_traced`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Trace {
+    /// Cells visited.
+    pub cells: usize,
+    /// Support points read.
+    pub points: usize,
+    /// Support points within the cut-off.
+    pub within: usize,
+    /// No point was within the cut-off: the answer comes from the nearest non-empty cells.
+    pub nearest: bool,
+}
+
+impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
+    /// Validates `bytes` (every check of [`snapshot::parse`], then the dims `S` and `A`) and
+    /// returns the policy that evaluates from them.
+    pub fn load(bytes: &'a [u8]) -> Result<Self, SnapshotError> {
+        let payload = snapshot::parse(bytes)?;
+        let params = payload.params::<f32, S, A>()?;
+        Ok(Policy {
+            task: TaskId::from_code(payload.task)
+                .ok_or(SnapshotError::UnknownTask(payload.task))?,
+            grid: payload.grid::<S>()?,
+            cutoff: Cutoff {
+                distance2: payload.cutoff,
+                relative_log: RELATIVE_LOG_CUTOFF,
+            },
+            params,
+            payload,
+        })
+    }
+
+    /// The bytes of RAM a `Policy` of these dims occupies (it does not depend on `M`).
     pub const fn ram_bytes() -> usize {
         core::mem::size_of::<Self>()
-    }
-
-    /// The capacity `M`.
-    pub const fn capacity() -> usize {
-        M
-    }
-
-    /// A policy with no support and all-zero parameters (so a `static` of it lives in
-    /// `.bss`, costing no flash); fill it with [`Policy::load_into`]. Until then it
-    /// evaluates to the centre of zero-width bounds.
-    pub const fn empty() -> Self {
-        Policy {
-            task: TaskId::Pendulum,
-            params: PolicyParams {
-                kernel: Kernel {
-                    scale: [0.0; S],
-                    angle: [false; S],
-                },
-                ridge: 0.0,
-                action_low: [0.0; A],
-                action_high: [0.0; A],
-                sigma_init: [0.0; A],
-                alpha0: 0.0,
-            },
-            support: Vec::new(),
-        }
-    }
-
-    /// Loads and validates a snapshot.
-    ///
-    /// The value is returned on the stack; for large `M` prefer [`Policy::load_into`].
-    pub fn load(bytes: &[u8]) -> Result<Self, SnapshotError> {
-        let payload = snapshot::parse(bytes)?;
-        let mut p = Policy {
-            task: TaskId::Pendulum,
-            params: Self::params_of(&payload)?,
-            support: Vec::new(),
-        };
-        p.fill(&payload)?;
-        Ok(p)
-    }
-
-    /// Loads and validates a snapshot into `self`. On error `self` is left empty (no support
-    /// points), so it can never hold a half-loaded policy.
-    pub fn load_into(&mut self, bytes: &[u8]) -> Result<(), SnapshotError> {
-        self.support.clear();
-        let payload = snapshot::parse(bytes)?;
-        self.params = Self::params_of(&payload)?;
-        let r = self.fill(&payload);
-        if r.is_err() {
-            self.support.clear();
-        }
-        r
-    }
-
-    fn params_of(p: &Payload<'_>) -> Result<PolicyParams<f32, S, A>, SnapshotError> {
-        p.params::<f32, S, A>()
-    }
-
-    fn fill(&mut self, p: &Payload<'_>) -> Result<(), SnapshotError> {
-        let m = p.support_len();
-        if m > M {
-            return Err(SnapshotError::CapacityExceeded {
-                needed: m,
-                capacity: M,
-            });
-        }
-        self.task = TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
-        for j in 0..m {
-            self.support.push(p.support_point(j)?).map_err(|_| {
-                SnapshotError::CapacityExceeded {
-                    needed: m,
-                    capacity: M,
-                }
-            })?;
-        }
-        Ok(())
     }
 
     /// The task the snapshot was trained on.
@@ -105,9 +66,9 @@ impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
         self.task
     }
 
-    /// The number of support points loaded.
+    /// The number of support points `M`.
     pub fn support_len(&self) -> usize {
-        self.support.len()
+        self.payload.support_len()
     }
 
     /// The policy's parameters (kernel, ridge, bounds, `sigma_init`, `alpha_0`).
@@ -115,9 +76,93 @@ impl<const S: usize, const A: usize, const M: usize> Policy<S, A, M> {
         &self.params
     }
 
-    /// Evaluates eq. 15 at `state`: mean action (within bounds), its std and the total kernel
-    /// weight. NaN or infinite state components give an error.
+    /// The grid of the spatial index.
+    pub fn grid(&self) -> &Grid<S> {
+        &self.grid
+    }
+
+    /// The kernel cut-off `d^2` beyond which a support point does not count.
+    pub fn cutoff(&self) -> f32 {
+        self.cutoff.distance2
+    }
+
+    /// Where the snapshot comes from (trainer and settings).
+    pub fn identity(&self) -> Identity<'a> {
+        self.payload.identity
+    }
+
+    /// Support point `j` (in the snapshot's cell order), `None` past the end.
+    pub fn support_point(&self, j: usize) -> Option<SupportPoint<f32, S, A>> {
+        self.payload.support_point(j).ok()
+    }
+
+    /// The number of support points in cell `cell` (0 outside the grid).
+    pub fn cell_len(&self, cell: usize) -> usize {
+        self.payload.cell_points(cell).len()
+    }
+
+    /// Evaluates eq. 15 at `state` over the support points within the kernel cut-off, found
+    /// through the index: mean action (within bounds), its std and the total kernel weight.
+    ///
+    /// Where no support point is within the cut-off, the mean and std come from the points of
+    /// the nearest non-empty cells, and the kernel weight (below `e^-cutoff`) says so. NaN or
+    /// infinite state components give an error.
     pub fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
-        self.params.evaluate(&self.support, state)
+        self.evaluate_traced(state).map(|(out, _)| out)
+    }
+
+    /// [`Policy::evaluate`], and how it went through the index.
+    pub fn evaluate_traced(
+        &self,
+        state: &[f32; S],
+    ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
+        check_state(state)?;
+        let kernel = &self.params.kernel;
+        let state = &kernel.wrap_query(state);
+        let mut sums = WeightedSums::new();
+        let mut trace = Trace::default();
+        self.grid
+            .for_each_cell_near(&kernel.scale, state, self.cutoff.distance2, |cell| {
+                trace.cells += 1;
+                for p in self.payload.support_points(self.payload.cell_points(cell)) {
+                    trace.points += 1;
+                    let z = kernel.scaled_difference_near(&p.state, state);
+                    trace.within += usize::from(sums.add_scaled::<FastExp>(&z, &p, &self.cutoff));
+                }
+            });
+        if sums.is_empty() {
+            trace.nearest = true;
+            sums = WeightedSums::new();
+            let all = Cutoff::none();
+            let mut ring = 0;
+            let mut found = false;
+            while !found
+                && self.grid.for_each_cell_on_ring(state, ring, |cell| {
+                    trace.cells += 1;
+                    for p in self.payload.support_points(self.payload.cell_points(cell)) {
+                        trace.points += 1;
+                        found = true;
+                        let z = kernel.scaled_difference_near(&p.state, state);
+                        sums.add_scaled::<FastExp>(&z, &p, &all);
+                    }
+                })
+            {
+                ring += 1;
+            }
+        }
+        Ok((self.params.finish(&sums), trace))
+    }
+
+    /// Eq. 15 over every support point with `libm`'s exponential and no cut-off: what the
+    /// format-1 runtime computed, kept as the reference the indexed [`Policy::evaluate`] is
+    /// measured against (benchmarks, firmware, tests). Linear in `M`.
+    pub fn evaluate_exhaustive(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
+        check_state(state)?;
+        let mut sums = WeightedSums::new();
+        let all = Cutoff::none();
+        for p in self.payload.support_points(0..self.support_len()) {
+            sums.add::<LibmExp>(&self.params.kernel, &p, state, &all);
+        }
+        Ok(self.params.finish(&sums))
     }
 }

@@ -1,35 +1,46 @@
 //! Every way a snapshot can be wrong gives its own error; a good one loads and evaluates.
 
 use lawer_runtime::{Policy, SnapshotError};
-use lawer_shared::snapshot::{encode, encoded_len, F32s, Payload};
+use lawer_shared::snapshot::{encode, encoded_len, F32s, Identity, Index, Payload, U32s};
 
 struct Arrays {
     bandwidth: Vec<u8>,
     low: Vec<u8>,
     high: Vec<u8>,
     sigma: Vec<u8>,
-    states: Vec<u8>,
-    actions: Vec<u8>,
-    logw: Vec<u8>,
-    res: Vec<u8>,
+    points: Vec<u8>,
+    origin: Vec<u8>,
+    width: Vec<u8>,
+    count: Vec<u8>,
+    starts: Vec<u8>,
 }
 
 fn f32s(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
+fn u32s(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// `m` support points on a line (state, ln u, action, residual records) in a grid of one cell.
 fn arrays(m: usize) -> Arrays {
-    let states: Vec<f32> = (0..m).flat_map(|j| [j as f32 * 0.1 - 0.5, 0.2]).collect();
-    let actions: Vec<f32> = (0..m).map(|j| (j as f32 * 0.1 - 0.5) * -2.0).collect();
+    let points: Vec<f32> = (0..m)
+        .flat_map(|j| {
+            let s = j as f32 * 0.1 - 0.5;
+            [s, 0.2, 0.5, -2.0 * s, 0.01]
+        })
+        .collect();
     Arrays {
         bandwidth: f32s(&[30.0, 3.0]),
         low: f32s(&[-5.0]),
         high: f32s(&[5.0]),
         sigma: f32s(&[5.0]),
-        states: f32s(&states),
-        actions: f32s(&actions),
-        logw: f32s(&vec![0.5; m]),
-        res: f32s(&vec![0.01; m]),
+        points: f32s(&points),
+        origin: f32s(&[-std::f32::consts::PI, 0.0]),
+        width: f32s(&[2.0 * std::f32::consts::PI, 1.0]),
+        count: u32s(&[1, 1]),
+        starts: u32s(&[0, m as u32]),
     }
 }
 
@@ -41,14 +52,22 @@ fn payload(a: &Arrays) -> Payload<'_> {
         angle_mask: 1,
         ridge: 0.01,
         alpha0: 3.0,
+        cutoff: 25.0,
         bandwidth: F32s(&a.bandwidth),
         action_low: F32s(&a.low),
         action_high: F32s(&a.high),
         sigma_init: F32s(&a.sigma),
-        states: F32s(&a.states),
-        actions: F32s(&a.actions),
-        log_weights: F32s(&a.logw),
-        residuals: F32s(&a.res),
+        index: Index {
+            origin: F32s(&a.origin),
+            width: F32s(&a.width),
+            count: U32s(&a.count),
+            cell_start: U32s(&a.starts),
+        },
+        points: F32s(&a.points),
+        identity: Identity {
+            trainer: "test",
+            settings: "",
+        },
     }
 }
 
@@ -63,8 +82,8 @@ fn err_of(q: Payload<'_>) -> SnapshotError {
     load(&bytes(&q)).unwrap_err()
 }
 
-fn load(b: &[u8]) -> Result<Policy<2, 1, 16>, SnapshotError> {
-    Policy::<2, 1, 16>::load(b)
+fn load(b: &[u8]) -> Result<Policy<'_, 2, 1>, SnapshotError> {
+    Policy::<2, 1>::load(b)
 }
 
 #[test]
@@ -112,11 +131,15 @@ fn framing_errors_are_distinct() {
     let mid = bad.len() / 2;
     bad[mid] ^= 0x10;
     assert!(matches!(load(&bad), Err(SnapshotError::BadCrc { .. })));
+    // Header flags this build does not know (bit 0 is reserved for signatures).
+    let mut bad = good.clone();
+    bad[6] = 1;
+    assert_eq!(load(&bad).unwrap_err(), SnapshotError::UnsupportedFlags(1));
     // A corrupted length prefix.
     let mut bad = good.clone();
-    bad[6] = bad[6].wrapping_add(3);
+    bad[8] = bad[8].wrapping_add(3);
     assert!(matches!(load(&bad), Err(SnapshotError::Truncated { .. })));
-    bad[6] = bad[6].wrapping_sub(6);
+    bad[8] = bad[8].wrapping_sub(6);
     assert!(matches!(
         load(&bad),
         Err(SnapshotError::TrailingBytes { .. })
@@ -127,7 +150,8 @@ fn framing_errors_are_distinct() {
 fn frame(body: &[u8]) -> Vec<u8> {
     let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
     let mut out = b"LAWR".to_vec();
-    out.extend_from_slice(&1u16.to_le_bytes());
+    out.extend_from_slice(&2u16.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
     out.extend_from_slice(&(body.len() as u32).to_le_bytes());
     out.extend_from_slice(body);
     let c = crc.checksum(&out);
@@ -139,7 +163,7 @@ fn frame(body: &[u8]) -> Vec<u8> {
 fn payload_errors_are_distinct() {
     let a = arrays(4);
     let good = bytes(&payload(&a));
-    let body = &good[10..good.len() - 4];
+    let body = &good[12..good.len() - 4];
     // Undecodable payload (cut short inside) and left-over payload bytes.
     assert_eq!(
         load(&frame(&body[..body.len() - 3])).unwrap_err(),
@@ -218,27 +242,27 @@ fn payload_errors_are_distinct() {
         SnapshotError::NonPositive { field: "bandwidth" }
     );
     let inf_state = {
-        let mut s = a.states.clone();
+        let mut s = a.points.clone();
         s[4..8].copy_from_slice(&f32::INFINITY.to_le_bytes());
         s
     };
     assert_eq!(
         {
             let mut q = p;
-            q.states = F32s(&inf_state);
+            q.points = F32s(&inf_state);
             err_of(q)
         },
-        SnapshotError::NonFinite { field: "states" }
+        SnapshotError::NonFinite { field: "points" }
     );
-    let short = &a.actions[..8];
+    let short = &a.points[..8];
     assert!(matches!(
         {
             let mut q = p;
-            q.actions = F32s(short);
+            q.points = F32s(short);
             err_of(q)
         },
         SnapshotError::BadArrayLength {
-            field: "actions",
+            field: "points",
             ..
         }
     ));
@@ -252,26 +276,147 @@ fn payload_errors_are_distinct() {
         SnapshotError::InvalidBounds
     );
 
+    // The index.
+    let two_cells = u32s(&[1, 2]);
+    assert_eq!(
+        {
+            let mut q = p;
+            q.index.count = U32s(&two_cells);
+            err_of(q)
+        },
+        SnapshotError::BadArrayLength {
+            field: "index cell_start",
+            expected: 3,
+            found: 2
+        }
+    );
+    let starts = u32s(&[0, 3]);
+    assert_eq!(
+        {
+            let mut q = p;
+            q.index.cell_start = U32s(&starts);
+            err_of(q)
+        },
+        SnapshotError::CellTableBounds
+    );
+    // Two cells along the second dim, the table claiming the first holds more than all.
+    let (width2, starts2) = (f32s(&[2.0 * std::f32::consts::PI, 0.5]), u32s(&[0, 5, 4]));
+    assert_eq!(
+        {
+            let mut q = p;
+            q.index.count = U32s(&two_cells);
+            q.index.width = F32s(&width2);
+            q.index.cell_start = U32s(&starts2);
+            err_of(q)
+        },
+        SnapshotError::CellTableUnordered { cell: 1 }
+    );
+    // Every point has state 0.2 along dim 1, so it lies in cell 0 of two cells 0.1 wide.
+    let (width3, starts3) = (f32s(&[2.0 * std::f32::consts::PI, 0.1]), u32s(&[0, 0, 4]));
+    assert_eq!(
+        {
+            let mut q = p;
+            q.index.count = U32s(&two_cells);
+            q.index.width = F32s(&width3);
+            q.index.cell_start = U32s(&starts3);
+            err_of(q)
+        },
+        SnapshotError::PointInWrongCell { point: 0 }
+    );
+    let half_circle = f32s(&[std::f32::consts::PI, 1.0]);
+    assert_eq!(
+        {
+            let mut q = p;
+            q.index.width = F32s(&half_circle);
+            err_of(q)
+        },
+        SnapshotError::BadGrid {
+            field: "angle cells"
+        }
+    );
+    let zero_width = f32s(&[2.0 * std::f32::consts::PI, 0.0]);
+    assert_eq!(
+        {
+            let mut q = p;
+            q.index.width = F32s(&zero_width);
+            err_of(q)
+        },
+        SnapshotError::BadGrid { field: "width" }
+    );
+    assert_eq!(
+        {
+            let mut q = p;
+            q.cutoff = 0.0;
+            err_of(q)
+        },
+        SnapshotError::NonPositive { field: "cutoff" }
+    );
+
     // Caller-dependent checks.
     let good = bytes(&p);
     assert_eq!(
-        Policy::<4, 1, 16>::load(&good).unwrap_err(),
+        Policy::<4, 1>::load(&good).unwrap_err(),
         SnapshotError::DimensionMismatch {
             expected: (4, 1),
             found: (2, 1)
         }
     );
-    assert_eq!(
-        Policy::<2, 1, 3>::load(&good).unwrap_err(),
-        SnapshotError::CapacityExceeded {
-            needed: 4,
-            capacity: 3
+}
+
+/// 16 state dims, the width of the angle mask: the check shifts in 32 bits (it once
+/// overflowed a `u16` shift, a panic with overflow checks on), so the top angle is accepted
+/// and a bit past the dims is rejected.
+#[test]
+fn sixteen_state_dims_with_the_top_angle_load() {
+    let s = 16;
+    let point: Vec<f32> = (0..s)
+        .map(|k| k as f32 * 0.01)
+        .chain([0.0, 0.3, 0.01])
+        .collect();
+    let pi = std::f32::consts::PI;
+    let origin: Vec<f32> = (0..s).map(|k| if k == 15 { -pi } else { 0.0 }).collect();
+    let width: Vec<f32> = (0..s)
+        .map(|k| if k == 15 { 2.0 * pi } else { 1.0 })
+        .collect();
+    let (points, origin, width) = (f32s(&point), f32s(&origin), f32s(&width));
+    let (count, starts) = (u32s(&[1; 16]), u32s(&[0, 1]));
+    let (bw, low, high, sigma) = (f32s(&[1.0; 16]), f32s(&[-1.0]), f32s(&[1.0]), f32s(&[1.0]));
+    let mut p = Payload {
+        task: 0,
+        state_dim: 16,
+        action_dim: 1,
+        angle_mask: 0x8000,
+        ridge: 0.01,
+        alpha0: 3.0,
+        cutoff: 25.0,
+        bandwidth: F32s(&bw),
+        action_low: F32s(&low),
+        action_high: F32s(&high),
+        sigma_init: F32s(&sigma),
+        index: Index {
+            origin: F32s(&origin),
+            width: F32s(&width),
+            count: U32s(&count),
+            cell_start: U32s(&starts),
+        },
+        points: F32s(&points),
+        identity: Identity {
+            trainer: "test",
+            settings: "",
+        },
+    };
+    let b = bytes(&p);
+    let policy = Policy::<16, 1>::load(&b).expect("16 dims with the top angle load");
+    let out = policy.evaluate(&[0.0; 16]).unwrap();
+    assert!((out.mean[0] - 0.3).abs() < 1e-3, "{out:?}");
+    p.state_dim = 15;
+    assert!(matches!(
+        Policy::<15, 1>::load(&bytes(&p)).unwrap_err(),
+        SnapshotError::BadDimension {
+            field: "angle_mask",
+            ..
         }
-    );
-    // A failed load_into leaves the policy empty.
-    let mut pol = Policy::<2, 1, 16>::load(&good).unwrap();
-    assert!(pol.load_into(&good[..20]).is_err());
-    assert_eq!(pol.support_len(), 0);
+    ));
 }
 
 #[test]

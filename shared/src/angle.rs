@@ -34,6 +34,22 @@ pub fn wrap_difference<T: RealField + Copy>(d: T) -> T {
     d - two_pi * ((d + pi) / two_pi).floor()
 }
 
+/// Wraps the difference of two angles that are each in `[-pi, pi]` (so `d` is in
+/// `[-2 pi, 2 pi]`) into `[-pi, pi)` with one comparison each way instead of a `floor`: what
+/// the runtime's inner loop uses after wrapping the query once with [`wrap_difference`]. For
+/// such `d` it is [`wrap_difference`] up to the rounding of `(d + pi) / 2 pi` at the edges.
+#[inline(always)]
+pub fn wrap_near<T: RealField + Copy>(d: T) -> T {
+    let pi = T::pi();
+    if d >= pi {
+        d - T::two_pi()
+    } else if d < -pi {
+        d + T::two_pi()
+    } else {
+        d
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

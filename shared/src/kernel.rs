@@ -5,7 +5,7 @@
 //! their wrapped difference), so that `w = exp(-|z|^2)`. The regressions of [`crate::ridge`]
 //! work in these coordinates too, which makes their ridge dimensionless.
 
-use crate::angle::wrap_difference;
+use crate::angle::{wrap_difference, wrap_near};
 use crate::real::Real;
 
 /// A diagonal Gaussian kernel over `N`-dimensional points, some of whose components are angles.
@@ -39,6 +39,34 @@ impl<T: Real, const N: usize> Kernel<T, N> {
             z[k] = d * self.scale[k];
         }
         z
+    }
+
+    /// [`Kernel::scaled_difference`] for a point and a centre whose angle components are both
+    /// in `[-pi, pi]` (a snapshot's support states and a wrapped query): a comparison instead
+    /// of a `floor` per angle ([`wrap_near`]).
+    #[inline(always)]
+    pub fn scaled_difference_near(&self, x: &[T; N], centre: &[T; N]) -> [T; N] {
+        let mut z = [T::zero(); N];
+        for k in 0..N {
+            let mut d = x[k] - centre[k];
+            if self.angle[k] {
+                d = wrap_near(d);
+            }
+            z[k] = d * self.scale[k];
+        }
+        z
+    }
+
+    /// The query with its angle components wrapped into `[-pi, pi)`.
+    #[inline]
+    pub fn wrap_query(&self, x: &[T; N]) -> [T; N] {
+        let mut q = *x;
+        for k in 0..N {
+            if self.angle[k] {
+                q[k] = wrap_difference(q[k]);
+            }
+        }
+        q
     }
 
     /// The exponent `|z|^2 = (x - c)^T D (x - c)` of the kernel.

@@ -19,6 +19,8 @@
 pub mod acrobot;
 pub mod angle;
 pub mod episode;
+pub mod exp;
+pub mod grid;
 pub mod kernel;
 pub mod pendulum;
 pub mod policy;

@@ -13,6 +13,7 @@
 //! the nearest support, while the returned total kernel weight `sum_j w_j(s)` shows how far
 //! from the data the state is.
 
+use crate::exp::{LibmExp, WeightExp};
 use crate::kernel::Kernel;
 use crate::real::Real;
 use crate::ridge::LocalRidge;
@@ -76,68 +77,53 @@ impl core::fmt::Display for EvalError {
 
 impl core::error::Error for EvalError {}
 
+/// Which support points eq. 15 counts: those within squared scaled distance `distance2` of the
+/// query (the kernel cut-off), and of those, for the regression, those whose weight `w_j u_j`
+/// is at least `e^-relative_log` of the largest seen before them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cutoff<T> {
+    /// The largest `d_j^2 = (s_j - s)^T D (s_j - s)` counted.
+    pub distance2: T,
+    /// The largest `ln` of a weight's ratio to the largest weight before it that is counted.
+    pub relative_log: T,
+}
+
+impl<T: Real> Cutoff<T> {
+    /// Every support point counts: the exhaustive eq. 15 the trainer learns with.
+    pub fn none() -> Self {
+        Cutoff {
+            distance2: T::one() / T::zero(),
+            relative_log: T::one() / T::zero(),
+        }
+    }
+}
+
+/// The relative cut-off of the runtime's indexed evaluation: a weight below `e^-20 = 2e-9` of
+/// the largest before it is left out of the regression, which moves the weight mass by at most
+/// `M * 2e-9` of the largest weight (below `f32` resolution for `M < 30,000`).
+pub const RELATIVE_LOG_CUTOFF: f32 = 20.0;
+
 impl<T: Real, const S: usize, const A: usize> PolicyParams<T, S, A> {
-    /// Evaluates eq. 15 at `state` over `support`.
+    /// Evaluates eq. 15 at `state` over all of `support` with `libm`'s exponential: the
+    /// reference the trainer learns with.
     pub fn evaluate(
         &self,
         support: &[SupportPoint<T, S, A>],
         state: &[T; S],
     ) -> Result<PolicyOutput<T, A>, EvalError> {
-        if state.iter().any(|x| !x.is_finite()) {
-            return Err(EvalError::NonFiniteState);
-        }
-        let sums = self.weighted_sums(support, state);
-        Ok(self.finish(&sums))
-    }
-
-    /// The kernel- and advantage-weighted sums of eq. 15 at `state`: the local regression of
-    /// the actions, the weighted residuals and `sum_j w_j(s)`. The weights are kept relative to
-    /// the largest `ln u_j - d_j^2` so far (`log_ref`), so that no `exp` overflows.
-    fn weighted_sums(&self, support: &[SupportPoint<T, S, A>], state: &[T; S]) -> Sums<T, S, A> {
-        let mut reg = LocalRidge::<T, S, A>::new();
-        let mut residual = [T::zero(); A];
-        let mut log_ref = T::zero();
-        let mut kernel_weight = T::zero();
+        check_state(state)?;
+        let mut sums = WeightedSums::new();
+        let cut = Cutoff::none();
         for p in support {
-            let z = self.kernel.scaled_difference(&p.state, state);
-            let d2 = self.kernel.distance2(&z);
-            let e = p.log_weight - d2;
-            // Overflowing distances (absurd but finite snapshot values) weigh nothing.
-            if !e.is_finite() {
-                continue;
-            }
-            kernel_weight += (-d2).exp_libm();
-            let w = if reg.mass() <= T::zero() {
-                log_ref = e;
-                T::one()
-            } else if e > log_ref {
-                let f = (log_ref - e).exp_libm();
-                reg.rescale(f);
-                for r in residual.iter_mut() {
-                    *r *= f;
-                }
-                log_ref = e;
-                T::one()
-            } else {
-                (e - log_ref).exp_libm()
-            };
-            reg.push(w, &z, &p.action);
-            for k in 0..A {
-                residual[k] += w * p.residual[k];
-            }
+            sums.add::<LibmExp>(&self.kernel, p, state, &cut);
         }
-        Sums {
-            reg,
-            residual,
-            log_ref,
-            kernel_weight,
-        }
+        Ok(self.finish(&sums))
     }
 
     /// Eq. 15 from the weighted sums: the mean (clipped to the bounds) and the std that blends
     /// `sigma_init^2` with the data's residuals by `lambda = alpha_0 / (alpha_0 + mass)`.
-    fn finish(&self, sums: &Sums<T, S, A>) -> PolicyOutput<T, A> {
-        let Sums {
+    pub fn finish(&self, sums: &WeightedSums<T, S, A>) -> PolicyOutput<T, A> {
+        let WeightedSums {
             reg,
             residual,
             log_ref,
@@ -189,12 +175,112 @@ impl<T: Real, const S: usize, const A: usize> PolicyParams<T, S, A> {
     }
 }
 
-/// What [`PolicyParams::evaluate`] sums over the support before it solves.
-struct Sums<T: Real, const S: usize, const A: usize> {
+/// `Err` for a state with a NaN or infinite component.
+pub fn check_state<T: Real, const S: usize>(state: &[T; S]) -> Result<(), EvalError> {
+    if state.iter().any(|x| !x.is_finite()) {
+        return Err(EvalError::NonFiniteState);
+    }
+    Ok(())
+}
+
+/// The kernel- and advantage-weighted sums of eq. 15 at one query, accumulated point by point
+/// in any order: the local regression of the actions, the weighted residuals and
+/// `sum_j w_j(s)`. The weights are kept relative to the largest `ln u_j - d_j^2` so far
+/// (`log_ref`), so that no `exp` overflows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightedSums<T: Real, const S: usize, const A: usize> {
     reg: LocalRidge<T, S, A>,
     residual: [T; A],
     log_ref: T,
     kernel_weight: T,
+}
+
+impl<T: Real, const S: usize, const A: usize> Default for WeightedSums<T, S, A> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Real, const S: usize, const A: usize> WeightedSums<T, S, A> {
+    /// Nothing summed yet.
+    pub fn new() -> Self {
+        WeightedSums {
+            reg: LocalRidge::new(),
+            residual: [T::zero(); A],
+            log_ref: T::zero(),
+            kernel_weight: T::zero(),
+        }
+    }
+
+    /// Whether no support point has been counted in the regression.
+    pub fn is_empty(&self) -> bool {
+        self.reg.mass() <= T::zero()
+    }
+
+    /// `sum_j w_j(s)` over the points counted so far.
+    pub fn kernel_weight(&self) -> T {
+        self.kernel_weight
+    }
+
+    /// Counts support point `p` for the query `state` unless `cut` leaves it out; `E` takes
+    /// the exponentials. Returns whether the point is within the distance cut-off.
+    #[inline(always)]
+    pub fn add<E: WeightExp<T>>(
+        &mut self,
+        kernel: &Kernel<T, S>,
+        p: &SupportPoint<T, S, A>,
+        state: &[T; S],
+        cut: &Cutoff<T>,
+    ) -> bool {
+        let z = kernel.scaled_difference(&p.state, state);
+        self.add_scaled::<E>(&z, p, cut)
+    }
+
+    /// [`WeightedSums::add`] with the scaled difference `z = sqrt(D) (s_j - s)` already at hand.
+    #[inline(always)]
+    pub fn add_scaled<E: WeightExp<T>>(
+        &mut self,
+        z: &[T; S],
+        p: &SupportPoint<T, S, A>,
+        cut: &Cutoff<T>,
+    ) -> bool {
+        let mut d2 = T::zero();
+        for v in z {
+            d2 += *v * *v;
+        }
+        if d2 > cut.distance2 {
+            return false;
+        }
+        let e = p.log_weight - d2;
+        // Overflowing distances (absurd but finite snapshot values) weigh nothing.
+        if !e.is_finite() {
+            return false;
+        }
+        self.kernel_weight += E::exp(-d2);
+        let empty = self.is_empty();
+        if !empty && e < self.log_ref - cut.relative_log {
+            return true;
+        }
+        let w = if empty {
+            self.log_ref = e;
+            T::one()
+        } else if e > self.log_ref {
+            let f = E::exp(self.log_ref - e);
+            self.reg.rescale(f);
+            for r in self.residual.iter_mut() {
+                *r *= f;
+            }
+            self.log_ref = e;
+            T::one()
+        } else {
+            E::exp(e - self.log_ref)
+        };
+        self.reg.push(w, z, &p.action);
+        for k in 0..A {
+            self.residual[k] += w * p.residual[k];
+        }
+        true
+    }
 }
 
 #[cfg(test)]

@@ -1,49 +1,99 @@
 #!/usr/bin/env bash
-# Footprint and cost of the firmware: builds it, flies it under QEMU, reads the section sizes
-# of the ELF and writes docs/firmware.md. Run from anywhere: bash tests/firmware/footprint.sh
+# Footprint and cost of the firmware: builds it, flies it under QEMU with the fixture and with
+# the same policy compacted to M = 256, 1024, 4096, reads the section sizes of each ELF and
+# writes docs/firmware.md. Fails if a flight's return leaves its tolerance (host runtime 1e-3,
+# exhaustive evaluation 1e-2) or the fixture does not end upright.
+# Run from anywhere: bash tests/firmware/footprint.sh
 set -euo pipefail
 cd "$(dirname "$0")"
-cargo build --release -q
-log=$(cargo run --release -q 2>&1) || { echo "$log"; echo "firmware failed under QEMU"; exit 1; }
 elf=target/thumbv7em-none-eabihf/release/lawer-firmware
-python3 - "$elf" "$log" ../../docs/firmware.md ../../fixtures/pendulum.lawer <<'PY'
-import re, subprocess, sys, os
-elf, log, out, fixture = sys.argv[1:5]
-sizes = {}
-for line in subprocess.run(["readelf", "-S", "-W", elf], capture_output=True, text=True, check=True).stdout.splitlines():
-    m = re.match(r"\s*\[\s*\d+\]\s+(\S+)\s+\S+\s+[0-9a-f]+\s+[0-9a-f]+\s+([0-9a-f]+)", line)
-    if m:
-        sizes[m.group(1)] = int(m.group(2), 16)
-get = lambda k: sizes.get(k, 0)
-flash = get(".vector_table") + get(".text") + get(".rodata") + get(".data")
-static_ram = get(".data") + get(".bss")
-stack = int(re.search(r"stack high-water (\d+)", log).group(1))
-instr = int(re.search(r"instructions per policy evaluation (\d+)", log).group(1))
-support = int(re.search(r"support points (\d+)", log).group(1))
-ret = re.search(r"return (\S+) \(host (\S+), relative difference (\d+) ppb", log)
-snap = os.path.getsize(fixture)
-rows = [
-    ("flash: .vector_table + .text + .rodata + .data image (snapshot included)", flash, "<= 65536"),
-    ("  of which .text", get(".text"), ""),
-    ("  of which .rodata (holds the snapshot)", get(".rodata"), ""),
-    ("  of which the snapshot", snap, ""),
-    ("static RAM: .data + .bss (the policy lives in .bss)", static_ram, ""),
-    ("stack high-water mark (painted stack)", stack, ""),
-    ("RAM in all: static + stack", static_ram + stack, "<= 16384"),
+logs=$(mktemp -d)
+for f in pendulum-m256 pendulum pendulum-m1024 pendulum-m4096; do
+  LAWER_FIXTURE=$f cargo build --release -q
+  # The firmware exits non-zero on any failed check; the script judges each from its output.
+  LAWER_FIXTURE=$f cargo run --release -q >"$logs/$f.log" 2>&1 || true
+  readelf -S -W "$elf" >"$logs/$f.sections"
+  cp "../../fixtures/$f.lawer" "$logs/$f.lawer"
+done
+python3 - "$logs" ../../docs/firmware.md <<'PY'
+import re, sys, os
+logs, out = sys.argv[1:3]
+def sections(path):
+    sizes = {}
+    for line in open(path):
+        m = re.match(r"\s*\[\s*\d+\]\s+(\S+)\s+\S+\s+[0-9a-f]+\s+[0-9a-f]+\s+([0-9a-f]+)", line)
+        if m:
+            sizes[m.group(1)] = int(m.group(2), 16)
+    return sizes
+def figures(name):
+    log = open(f"{logs}/{name}.log").read()
+    s = sections(f"{logs}/{name}.sections")
+    get = lambda k: s.get(k, 0)
+    def num(pattern):
+        m = re.search(pattern, log)
+        if not m:
+            print(log); sys.exit(f"{name}: no match for {pattern!r}")
+        return m.group(1)
+    r = dict(
+        log=log.strip(), text=get(".text"), rodata=get(".rodata"),
+        flash=get(".vector_table") + get(".text") + get(".rodata") + get(".data"),
+        static=get(".data") + get(".bss"),
+        stack=int(num(r"stack high-water (\d+)")),
+        instr=int(num(r"instructions per policy evaluation (\d+)")),
+        exhaustive_instr=int(num(r"exhaustive evaluation: .* instructions per evaluation (\d+)")),
+        support=int(num(r"support points (\d+)")),
+        ret=num(r"return (\S+) \(host"), host=num(r"\(host (\S+),"),
+        host_ppb=int(num(r"relative difference (\d+) ppb")),
+        exhaustive=num(r"exhaustive evaluation: return (\S+)"),
+        index_ppb=int(num(r"indexed differs by (\d+) ppb")),
+        upright="PASS" in log or "upright: true" in log,
+        snapshot=os.path.getsize(f"{logs}/{name}.lawer"))
+    if r["host_ppb"] > 1e6 or r["index_ppb"] > 1e7:
+        print(log); sys.exit(f"{name}: return outside its tolerance")
+    return r
+names = ["pendulum-m256", "pendulum", "pendulum-m1024", "pendulum-m4096"]
+rows = {n: figures(n) for n in names}
+fx = rows["pendulum"]
+if not fx["upright"]:
+    print(fx["log"]); sys.exit("the fixture does not end upright")
+ram = fx["static"] + fx["stack"]
+main = [
+    ("flash: .vector_table + .text + .rodata + .data image (snapshot included)", fx["flash"], "<= 65536"),
+    ("  of which .text", fx["text"], ""),
+    ("  of which .rodata (holds the snapshot)", fx["rodata"], ""),
+    ("  of which the snapshot", fx["snapshot"], ""),
+    ("static RAM: .data + .bss", fx["static"], ""),
+    ("stack high-water mark (painted stack)", fx["stack"], ""),
+    ("RAM in all: static + stack", ram, "<= 4096"),
     ("heap", 0, "none: no allocator is linked"),
 ]
 text = ["# Firmware footprint and cost", "",
-        "Measured by `bash tests/firmware/footprint.sh` (release build, `opt-level = \"s\"`, LTO) on",
-        f"QEMU `mps2-an386` (Cortex-M4F) with the pendulum fixture ({support} support points).", "",
+        "Measured by `bash tests/firmware/footprint.sh` (release build, `opt-level = 3`, LTO) on",
+        f"QEMU `mps2-an386` (Cortex-M4F) with the pendulum fixture ({fx['support']} support points). The",
+        "policy is validated once and then evaluated straight from the snapshot in flash: nothing",
+        "of it is copied to RAM.", "",
         "| figure | bytes | target |", "| --- | ---: | --- |"]
-text += [f"| {n} | {v} | {t} |" for n, v, t in rows]
-text += ["", f"Instructions per policy evaluation (M = {support}): **{instr}**, counted with SysTick under",
-         "`qemu -icount shift=0` and calibrated against a loop of known length; QEMU executes one",
-         "instruction per virtual-clock step, so these are instructions, not cycles (a real M4 adds",
-         "wait states, pipeline refills and FPU latencies).", "",
-         f"Closed-loop episode from the bottom: return {ret.group(1)} on the firmware, {ret.group(2)} from the host",
-         f"runtime (`lawer run`), relative difference {ret.group(3)} ppb.", "",
-         "Raw firmware output:", "", "```", log.strip(), "```", ""]
+text += [f"| {n} | {v} | {t} |" for n, v, t in main]
+text += ["", "## Cost against the number of support points", "",
+         "The same trained policy (pendulum, seed 5, 20 collections) compacted to each M by",
+         "`lawer fixtures`; instructions per evaluation of the indexed evaluation (the runtime's",
+         "`Policy::evaluate`) over the closed-loop episode from the bottom, and of the exhaustive",
+         "one (every support point, libm `exp`, what the format-1 runtime did) in the same",
+         "firmware run. RAM is static + stack high-water mark. The return is the indexed",
+         "evaluation's; the exhaustive evaluation's is beside it.", "",
+         "| M | instructions per evaluation | flash bytes | RAM bytes | return | exhaustive: instructions | exhaustive: return |",
+         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+for n in names:
+    r = rows[n]
+    text.append(f"| {r['support']} | {r['instr']} | {r['flash']} | {r['static'] + r['stack']} | {r['ret']} | {r['exhaustive_instr']} | {r['exhaustive']} |")
+text += ["", "Instructions are counted with SysTick under `qemu -icount shift=0` and calibrated against",
+         "a loop of known length; QEMU executes one instruction per virtual-clock step, so these are",
+         "instructions, not cycles (a real M4 adds wait states, pipeline refills and FPU latencies).", "",
+         f"Closed-loop episode from the bottom with the fixture: return {fx['ret']} on the firmware, {fx['host']} from",
+         f"the host runtime (`lawer run`), relative difference {fx['host_ppb']} ppb; the exhaustive evaluation",
+         f"returns {fx['exhaustive']} ({fx['index_ppb']} ppb from the indexed one).", "",
+         "Raw firmware output (fixture):", "", "```", fx["log"], "```", ""]
 open(out, "w").write("\n".join(text))
 print("\n".join(text))
 PY
+rm -rf "$logs"

@@ -38,7 +38,7 @@ fn lawer_learns_the_pendulum_and_the_runtime_flies_it() {
     let rt = load_runtime::<2, 1>(&bytes).unwrap();
     assert_eq!(rt.support_len(), out.policy.support.len());
     let ep = run_episode(
-        &*rt,
+        &rt,
         &task,
         task.fixed_start(),
         150,
@@ -106,7 +106,7 @@ impl TaskJob for SmokeJob {
         let rt = load_runtime::<S, A>(&bytes).unwrap();
         assert_eq!(rt.task(), task.id());
         let ep = run_episode(
-            &*rt,
+            &rt,
             task,
             task.fixed_start(),
             task.episode_steps(),

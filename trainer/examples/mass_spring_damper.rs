@@ -119,13 +119,10 @@ fn main() {
         bytes.len()
     );
 
-    // Run: the no_std runtime loads the bytes into fixed-size storage and closes the loop.
-    let mut policy = Box::new(Policy::<2, 1, 4096>::empty());
-    policy
-        .load_into(&bytes)
-        .expect("the runtime loads the snapshot");
+    // Run: the no_std runtime validates the bytes and evaluates from them in place.
+    let policy = Policy::<2, 1>::load(&bytes).expect("the runtime loads the snapshot");
     let ep = run_episode(
-        &*policy,
+        &policy,
         &plant,
         plant.fixed_start(),
         plant.episode_steps(),

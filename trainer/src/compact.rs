@@ -51,6 +51,9 @@ pub fn compact<const S: usize, const A: usize>(
         params: policy.params,
         support,
         task: policy.task,
+        settings: format!("{} compact={budget}", policy.settings)
+            .trim()
+            .to_string(),
     };
     fit_actions(policy, &mut small);
     small

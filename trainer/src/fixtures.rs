@@ -14,6 +14,9 @@ use serde_json::json;
 
 /// Seed, collections and support budget of the pendulum fixture.
 pub const PENDULUM_FIXTURE: (u64, usize, usize) = (5, 20, 512);
+/// The other budgets the same policy is compacted to (`pendulum-mM.lawer`), for the runtime's
+/// cost against M (docs/firmware.md, docs/runtime.md).
+pub const PENDULUM_BUDGETS: [usize; 3] = [256, 1024, 4096];
 
 /// Golden states: the exploration-free trajectory from the bottom plus random states.
 fn golden_states(policy: &LawerPolicy<2, 1>, task: &Pendulum) -> Vec<[f64; 2]> {
@@ -48,6 +51,9 @@ pub struct Fixture {
     pub support_points: usize,
     /// Golden states.
     pub golden_states: usize,
+    /// The same policy compacted to each of [`PENDULUM_BUDGETS`]: `(M, snapshot, runtime
+    /// return)`.
+    pub budgets: Vec<(usize, Vec<u8>, f64)>,
 }
 
 /// Trains, compacts and flies the pendulum fixture.
@@ -56,8 +62,16 @@ pub fn pendulum() -> Result<Fixture, FlightError> {
     let (seed, cycles, budget) = PENDULUM_FIXTURE;
     let params = TrainParams::new(seed, cycles, settings.max_transitions);
     let outcome = train::<_, 2, 1, 3>(&task, &settings, &params, |_| {});
-    let compacted = compact(&outcome.policy, budget);
+    let mut full = outcome.policy;
+    full.settings = format!("task=pendulum seed={seed} cycles={cycles} tau=4 L=150");
+    let compacted = compact(&full, budget);
     let bytes = compacted.to_snapshot();
+    let mut budgets = Vec::new();
+    for m in PENDULUM_BUDGETS {
+        let b = compact(&full, m).to_snapshot();
+        let ret = fly(&b, &task, None, None)?.total_return;
+        budgets.push((m, b, ret));
+    }
     // Golden values come from the snapshot as stored (its f32 values read into f64), so the
     // parity test measures the runtime's f32 arithmetic alone.
     let stored = LawerPolicy::<2, 1>::from_snapshot(&bytes).map_err(FlightError::Load)?;
@@ -86,5 +100,6 @@ pub fn pendulum() -> Result<Fixture, FlightError> {
         runtime_return: ep.total_return,
         full_return: outcome.exported_return,
         golden_states: states.len(),
+        budgets,
     })
 }

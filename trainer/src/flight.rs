@@ -7,16 +7,11 @@ use lawer_shared::snapshot::SnapshotError;
 use lawer_shared::Task;
 use std::fmt;
 
-/// Support capacity of the runtime policies the host loads.
-pub const HOST_CAPACITY: usize = 16_384;
-
-/// Loads snapshot bytes into a boxed host-capacity runtime policy.
+/// Loads snapshot bytes into the runtime's policy, which evaluates from them.
 pub fn load_runtime<const S: usize, const A: usize>(
     bytes: &[u8],
-) -> Result<Box<Policy<S, A, HOST_CAPACITY>>, SnapshotError> {
-    let mut p = Box::new(Policy::<S, A, HOST_CAPACITY>::empty());
-    p.load_into(bytes)?;
-    Ok(p)
+) -> Result<Policy<'_, S, A>, SnapshotError> {
+    Policy::load(bytes)
 }
 
 /// Why a snapshot could not be flown.
@@ -50,7 +45,7 @@ pub fn fly<T: Task<S, A>, const S: usize, const A: usize>(
 ) -> Result<Episode<S>, FlightError> {
     let rt = load_runtime::<S, A>(bytes).map_err(FlightError::Load)?;
     run_episode(
-        &*rt,
+        &rt,
         task,
         start.unwrap_or_else(|| task.fixed_start()),
         steps.unwrap_or_else(|| task.episode_steps()),

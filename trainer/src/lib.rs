@@ -44,6 +44,7 @@ pub mod params;
 pub mod policy;
 pub mod problem;
 pub mod report;
+pub mod snapshot;
 pub mod tasks;
 pub mod train;
 pub mod transitions_file;

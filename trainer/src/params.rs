@@ -7,6 +7,10 @@
 
 use std::fmt;
 
+/// The largest history cap (`--max-transitions`) the command line accepts: an FQI run's time
+/// and memory grow with the square of the history (docs/design-notes.md).
+pub const MAX_HISTORY_CAP: usize = 16_384;
+
 /// The settings of the LAWER regressors and policy (paper section 4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawerParams {

@@ -1,5 +1,5 @@
 //! The trainer's side of the Gaussian policy of eq. 15: the `f64` support built from an FQI
-//! run, sampling for exploration, and export to a snapshot.
+//! run and sampling for exploration; [`crate::snapshot`] writes and reads its snapshots.
 //!
 //! The math is [`lawer_shared::policy::PolicyParams::evaluate`], the same function the
 //! runtime runs in `f32`.
@@ -7,7 +7,6 @@
 use crate::params::LawerParams;
 use crate::problem::Problem;
 use lawer_shared::policy::{PolicyOutput, PolicyParams, SupportPoint};
-use lawer_shared::snapshot::{self, F32s, Payload, SnapshotError};
 use lawer_shared::TaskId;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -22,6 +21,8 @@ pub struct LawerPolicy<const S: usize, const A: usize> {
     pub support: Vec<SupportPoint<f64, S, A>>,
     /// The task it controls.
     pub task: TaskId,
+    /// The settings that produced it, as `key=value` pairs (the snapshot's identity).
+    pub settings: String,
 }
 
 impl<const S: usize, const A: usize> LawerPolicy<S, A> {
@@ -40,6 +41,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
             },
             support: Vec::new(),
             task: problem.id,
+            settings: String::new(),
         }
     }
 
@@ -95,63 +97,5 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
             (out.mean[k] + out.std[k] * e)
                 .clamp(self.params.action_low[k], self.params.action_high[k])
         })
-    }
-
-    /// Reads a snapshot back into an `f64` policy (the values are the snapshot's `f32`s).
-    pub fn from_snapshot(bytes: &[u8]) -> Result<Self, SnapshotError> {
-        let p = snapshot::parse(bytes)?;
-        let params = p.params::<f64, S, A>()?;
-        let support = (0..p.support_len())
-            .map(|j| p.support_point(j))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(LawerPolicy {
-            params,
-            support,
-            task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
-        })
-    }
-
-    /// The snapshot bytes of this policy (values rounded to `f32`).
-    pub fn to_snapshot(&self) -> Vec<u8> {
-        fn bytes(values: impl IntoIterator<Item = f64>) -> Vec<u8> {
-            values
-                .into_iter()
-                .flat_map(|v| (v as f32).to_le_bytes())
-                .collect()
-        }
-        let bandwidth = bytes(self.params.kernel.scale.iter().map(|s| s * s));
-        let low = bytes(self.params.action_low);
-        let high = bytes(self.params.action_high);
-        let sigma = bytes(self.params.sigma_init);
-        let states = bytes(self.support.iter().flat_map(|p| p.state));
-        let actions = bytes(self.support.iter().flat_map(|p| p.action));
-        let logw = bytes(self.support.iter().map(|p| p.log_weight));
-        let res = bytes(self.support.iter().flat_map(|p| p.residual));
-        let mut mask = 0u16;
-        for (k, a) in self.params.kernel.angle.iter().enumerate() {
-            if *a {
-                mask |= 1 << k;
-            }
-        }
-        let payload = Payload {
-            task: self.task.code(),
-            state_dim: S as u8,
-            action_dim: A as u8,
-            angle_mask: mask,
-            ridge: self.params.ridge as f32,
-            alpha0: self.params.alpha0 as f32,
-            bandwidth: F32s(&bandwidth),
-            action_low: F32s(&low),
-            action_high: F32s(&high),
-            sigma_init: F32s(&sigma),
-            states: F32s(&states),
-            actions: F32s(&actions),
-            log_weights: F32s(&logw),
-            residuals: F32s(&res),
-        };
-        let mut out = vec![0u8; snapshot::encoded_len(&payload)];
-        let n = snapshot::encode(&payload, &mut out).expect("buffer sized by encoded_len");
-        out.truncate(n);
-        out
     }
 }

@@ -429,8 +429,7 @@ fn fit_learns_a_custom_system_from_its_dims_alone() {
 
     // The runtime closes the loop on the integrator: the learned policy drives it to 0.
     let bytes = std::fs::read(&snapshot).unwrap();
-    let mut policy = Box::new(lawer_runtime::Policy::<1, 1, 4096>::empty());
-    policy.load_into(&bytes).unwrap();
+    let policy = lawer_runtime::Policy::<1, 1>::load(&bytes).unwrap();
     for start in [1.2f32, -1.2] {
         let mut s = start;
         for _ in 0..40 {

@@ -1,117 +1,57 @@
-//! The snapshot format: the bytes a trained policy travels in (docs/design.md, snapshot contract).
+//! The snapshot format: the bytes a trained policy travels in (docs/design.md, "Snapshot
+//! format"). Version 2:
 //!
 //! ```text
 //! offset  size  field
 //! 0       4     magic "LAWR"
-//! 4       2     format version, u16 little-endian
-//! 6       4     payload length P, u32 little-endian
-//! 10      P     postcard-encoded [`Payload`]
-//! 10+P    4     CRC-32 (ISO-HDLC) of bytes 0 .. 10+P, u32 little-endian
+//! 4       2     format version, u16 little-endian (2)
+//! 6       2     flags, u16 little-endian: 0 (bit 0 is reserved for a signature trailer)
+//! 8       4     payload length P, u32 little-endian (at most MAX_SNAPSHOT_LEN in all)
+//! 12      P     postcard-encoded [`Payload`]
+//! 12+P    4     CRC-32 (ISO-HDLC) of bytes 0 .. 12+P, u32 little-endian
 //! ```
 //!
-//! [`parse`] checks, in this order: length and magic, version, length prefix against the
-//! actual length, CRC over the raw bytes, then decodes the payload (borrowing, no allocation)
-//! and validates it structurally (array lengths consistent with the dims, every number
-//! finite, bandwidths, ridge, `sigma_init` and `alpha_0` positive, bounds ordered). The
-//! runtime adds the checks that depend on the caller: expected dims and capacity.
+//! The payload holds the policy's parameters, the kernel cut-off, the spatial index (a grid
+//! over the state space, cells a fraction of the cut-off radius wide, and a table of where each
+//! cell's points start; [`crate::grid`]) and the support points as records sorted by cell,
+//! then the snapshot's identity (trainer, settings). Version 1 (a 10-byte header without
+//! flags, separate arrays, no index) is not read here: `lawer upgrade` converts it.
+//!
+//! [`parse`] checks, in this order: length and magic, version, flags, length prefix against
+//! the actual length, CRC over the raw bytes, then decodes the payload (borrowing, no
+//! allocation) and validates it ([`validate`]): dims, array lengths, every number finite,
+//! bandwidths, ridge, cut-off, `sigma_init` and `alpha_0` positive, bounds ordered, and the
+//! index: a grid of at most [`crate::grid::MAX_CELLS`] cells whose angle dims span the circle,
+//! a cell table that starts at 0, never decreases and ends at `M`, and every point inside the
+//! cell the table puts it in. After that no read of the payload can fail or be wrong. The
+//! runtime adds the checks that depend on the caller: the expected dims.
 
 use core::fmt;
-use serde::{Deserialize, Serialize};
-
 mod decode;
+mod payload;
+mod validate;
+
+pub use payload::{F32s, Identity, Index, Payload, U32s};
+pub use validate::MAX_IDENTITY_LEN;
 
 /// The four magic bytes at the start of every snapshot.
 pub const MAGIC: [u8; 4] = *b"LAWR";
 /// The format version this crate reads and writes.
-pub const VERSION: u16 = 1;
-/// Bytes before the payload: magic, version, payload length.
-pub const HEADER_LEN: usize = 10;
+pub const VERSION: u16 = 2;
+/// Bytes before the payload: magic, version, flags, payload length.
+pub const HEADER_LEN: usize = 12;
+/// The largest snapshot this crate reads or writes, in bytes (16 MiB): a reader can stop
+/// after this many bytes of a stream.
+pub const MAX_SNAPSHOT_LEN: usize = 1 << 24;
+/// The default kernel cut-off `d^2` the trainer writes: a point beyond it has kernel weight
+/// below `e^-25 = 1.4e-11` (docs/design.md, "Spatial index", for the measured effect).
+pub const DEFAULT_CUTOFF: f32 = 25.0;
 /// Bytes after the payload: the CRC.
 pub const TRAILER_LEN: usize = 4;
 /// The largest state or action dimension a snapshot may declare.
 pub const MAX_DIM: usize = 16;
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
-
-/// A little-endian `f32` array borrowed from the snapshot bytes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct F32s<'a>(#[serde(borrow)] pub &'a [u8]);
-
-impl<'a> F32s<'a> {
-    /// Number of `f32` values (a trailing partial value is not counted; see [`F32s::is_whole`]).
-    pub fn len(&self) -> usize {
-        self.0.len() / 4
-    }
-    /// Whether there are no values.
-    pub fn is_empty(&self) -> bool {
-        self.0.len() < 4
-    }
-    /// Whether the byte length is a whole number of `f32`s.
-    pub fn is_whole(&self) -> bool {
-        self.0.len().is_multiple_of(4)
-    }
-    /// The `i`-th value, if present.
-    pub fn get(&self, i: usize) -> Option<f32> {
-        let start = i.checked_mul(4)?;
-        let b = self.0.get(start..start.checked_add(4)?)?;
-        Some(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    }
-    /// All values in order.
-    pub fn iter(&self) -> impl Iterator<Item = f32> + 'a {
-        self.0
-            .chunks_exact(4)
-            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    }
-}
-
-/// The decoded contents of a snapshot. Arrays are plain little-endian `f32` arrays, row-major
-/// (support point by support point), never nalgebra types.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Payload<'a> {
-    /// The task code ([`crate::TaskId::code`]).
-    pub task: u8,
-    /// State dimensions `S`.
-    pub state_dim: u8,
-    /// Action dimensions `A`.
-    pub action_dim: u8,
-    /// Bit `k` set: state component `k` is an angle.
-    pub angle_mask: u16,
-    /// The ridge `kappa` of the mean regression.
-    pub ridge: f32,
-    /// `alpha_0` of eq. 15.
-    pub alpha0: f32,
-    /// The diagonal of the state kernel matrix `D` (`S` values).
-    #[serde(borrow)]
-    pub bandwidth: F32s<'a>,
-    /// Lower action bounds (`A` values).
-    #[serde(borrow)]
-    pub action_low: F32s<'a>,
-    /// Upper action bounds (`A` values).
-    #[serde(borrow)]
-    pub action_high: F32s<'a>,
-    /// `sigma_init` per action component (`A` values).
-    #[serde(borrow)]
-    pub sigma_init: F32s<'a>,
-    /// Support states (`M * S` values).
-    #[serde(borrow)]
-    pub states: F32s<'a>,
-    /// Support actions (`M * A` values).
-    #[serde(borrow)]
-    pub actions: F32s<'a>,
-    /// Log advantage weights `ln u_j` (`M` values).
-    #[serde(borrow)]
-    pub log_weights: F32s<'a>,
-    /// Squared residuals `(a_j - mu(s_j))^2` (`M * A` values).
-    #[serde(borrow)]
-    pub residuals: F32s<'a>,
-}
-
-impl Payload<'_> {
-    /// The number of support points `M`.
-    pub fn support_len(&self) -> usize {
-        self.log_weights.len()
-    }
-}
 
 /// Everything that can be wrong with snapshot bytes, or with encoding one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,6 +68,13 @@ pub enum SnapshotError {
     BadMagic,
     /// A format version this build does not read.
     UnknownVersion(u16),
+    /// Header flags this build does not understand (bit 0 is reserved for signatures).
+    UnsupportedFlags(u16),
+    /// More bytes than [`MAX_SNAPSHOT_LEN`].
+    TooLarge {
+        /// Bytes present or promised.
+        len: usize,
+    },
     /// More bytes than the length prefix promises, or payload bytes left after decoding.
     TrailingBytes {
         /// Number of extra bytes.
@@ -179,6 +126,26 @@ pub enum SnapshotError {
         /// `(state, action)` dims in the snapshot.
         found: (usize, usize),
     },
+    /// The grid of the index is malformed (no cells, too many, non-positive widths, or an
+    /// angle dim that does not span the circle).
+    BadGrid {
+        /// Which part.
+        field: &'static str,
+    },
+    /// The cell table does not start at 0 or does not end at the number of points.
+    CellTableBounds,
+    /// The cell table decreases at this cell.
+    CellTableUnordered {
+        /// The cell whose start lies after its end.
+        cell: usize,
+    },
+    /// A support point lies outside the cell the table puts it in.
+    PointInWrongCell {
+        /// The point's position in the records.
+        point: usize,
+    },
+    /// An identity string longer than [`MAX_IDENTITY_LEN`].
+    IdentityTooLong,
     /// The snapshot has more support points than the caller's storage holds.
     CapacityExceeded {
         /// Support points in the snapshot.
@@ -198,7 +165,13 @@ impl fmt::Display for SnapshotError {
                 write!(f, "truncated snapshot: {actual} bytes, expected {expected}")
             }
             BadMagic => f.write_str("not a lawer snapshot (bad magic, expected \"LAWR\")"),
+            UnknownVersion(v) if *v < VERSION => write!(
+                f,
+                "snapshot format version {v} is older than this build's {VERSION}: convert it with `lawer upgrade FILE`"
+            ),
             UnknownVersion(v) => write!(f, "unknown snapshot format version {v} (this build reads {VERSION})"),
+            UnsupportedFlags(x) => write!(f, "snapshot header flags {x:#06x} are not supported by this build"),
+            TooLarge { len } => write!(f, "snapshot of {len} bytes exceeds the format's maximum of {MAX_SNAPSHOT_LEN}"),
             TrailingBytes { extra } => write!(f, "{extra} unexpected trailing bytes in snapshot"),
             BadCrc { stored, computed } => write!(
                 f,
@@ -218,6 +191,11 @@ impl fmt::Display for SnapshotError {
                 "snapshot dims (state {}, action {}) differ from the expected (state {}, action {})",
                 found.0, found.1, expected.0, expected.1
             ),
+            BadGrid { field } => write!(f, "snapshot index: grid {field} is malformed"),
+            CellTableBounds => f.write_str("snapshot index: the cell table does not run from 0 to the number of points"),
+            CellTableUnordered { cell } => write!(f, "snapshot index: the cell table decreases at cell {cell}"),
+            PointInWrongCell { point } => write!(f, "snapshot index: support point {point} lies outside its cell"),
+            IdentityTooLong => write!(f, "snapshot identity is longer than {MAX_IDENTITY_LEN} bytes"),
             CapacityExceeded { needed, capacity } => write!(
                 f,
                 "snapshot has {needed} support points, more than the capacity {capacity}"
@@ -239,10 +217,16 @@ pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotEr
         .map_err(|_| SnapshotError::BufferTooSmall)?
         .len();
     let len = u32::try_from(used).map_err(|_| SnapshotError::BufferTooSmall)?;
+    let end = HEADER_LEN + used;
+    if end + TRAILER_LEN > MAX_SNAPSHOT_LEN {
+        return Err(SnapshotError::TooLarge {
+            len: end + TRAILER_LEN,
+        });
+    }
     out[..4].copy_from_slice(&MAGIC);
     out[4..6].copy_from_slice(&VERSION.to_le_bytes());
-    out[6..10].copy_from_slice(&len.to_le_bytes());
-    let end = HEADER_LEN + used;
+    out[6..8].copy_from_slice(&0u16.to_le_bytes());
+    out[8..12].copy_from_slice(&len.to_le_bytes());
     let crc = CRC.checksum(&out[..end]);
     out[end..end + TRAILER_LEN].copy_from_slice(&crc.to_le_bytes());
     Ok(end + TRAILER_LEN)
@@ -257,6 +241,9 @@ pub fn encoded_len(payload: &Payload<'_>) -> usize {
 
 /// Parses and structurally validates snapshot bytes (see the module docs for the order).
 pub fn parse(bytes: &[u8]) -> Result<Payload<'_>, SnapshotError> {
+    if bytes.len() > MAX_SNAPSHOT_LEN {
+        return Err(SnapshotError::TooLarge { len: bytes.len() });
+    }
     if bytes.len() < MAGIC.len() {
         return Err(SnapshotError::Truncated {
             expected: HEADER_LEN + TRAILER_LEN,
@@ -276,8 +263,15 @@ pub fn parse(bytes: &[u8]) -> Result<Payload<'_>, SnapshotError> {
     if version != VERSION {
         return Err(SnapshotError::UnknownVersion(version));
     }
-    let len = u32::from_le_bytes([bytes[6], bytes[7], bytes[8], bytes[9]]) as usize;
+    let flags = u16::from_le_bytes([bytes[6], bytes[7]]);
+    if flags != 0 {
+        return Err(SnapshotError::UnsupportedFlags(flags));
+    }
+    let len = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
     let expected = HEADER_LEN.saturating_add(len).saturating_add(TRAILER_LEN);
+    if expected > MAX_SNAPSHOT_LEN {
+        return Err(SnapshotError::TooLarge { len: expected });
+    }
     if bytes.len() < expected {
         return Err(SnapshotError::Truncated {
             expected,
@@ -301,87 +295,6 @@ pub fn parse(bytes: &[u8]) -> Result<Payload<'_>, SnapshotError> {
     if !rest.is_empty() {
         return Err(SnapshotError::TrailingBytes { extra: rest.len() });
     }
-    validate(&payload)?;
+    validate::validate(&payload)?;
     Ok(payload)
-}
-
-fn check_len(field: &'static str, a: &F32s<'_>, expected: usize) -> Result<(), SnapshotError> {
-    if !a.is_whole() || a.len() != expected {
-        return Err(SnapshotError::BadArrayLength {
-            field,
-            expected,
-            found: a.0.len() / 4,
-        });
-    }
-    if a.iter().any(|x| !x.is_finite()) {
-        return Err(SnapshotError::NonFinite { field });
-    }
-    Ok(())
-}
-
-fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
-    let task = crate::TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
-    let (s, a) = (p.state_dim as usize, p.action_dim as usize);
-    for (field, value) in [("state_dim", s), ("action_dim", a)] {
-        if value == 0 || value > MAX_DIM {
-            return Err(SnapshotError::BadDimension { field, value });
-        }
-    }
-    // A built-in task has fixed dims; only a custom task's dims come from the snapshot.
-    if let Some((ts, ta)) = task.dims() {
-        for (field, value, wanted) in [("state_dim", s, ts), ("action_dim", a, ta)] {
-            if value != wanted {
-                return Err(SnapshotError::BadDimension { field, value });
-            }
-        }
-    }
-    if p.angle_mask >> s != 0 {
-        return Err(SnapshotError::BadDimension {
-            field: "angle_mask",
-            value: p.angle_mask as usize,
-        });
-    }
-    if !p.log_weights.is_whole() {
-        return Err(SnapshotError::BadArrayLength {
-            field: "log_weights",
-            expected: p.log_weights.len(),
-            found: p.log_weights.0.len() / 4,
-        });
-    }
-    let m = p.support_len();
-    check_len("bandwidth", &p.bandwidth, s)?;
-    check_len("action_low", &p.action_low, a)?;
-    check_len("action_high", &p.action_high, a)?;
-    check_len("sigma_init", &p.sigma_init, a)?;
-    check_len("states", &p.states, m.saturating_mul(s))?;
-    check_len("actions", &p.actions, m.saturating_mul(a))?;
-    check_len("log_weights", &p.log_weights, m)?;
-    check_len("residuals", &p.residuals, m.saturating_mul(a))?;
-    for (field, x) in [("ridge", p.ridge), ("alpha0", p.alpha0)] {
-        if !x.is_finite() {
-            return Err(SnapshotError::NonFinite { field });
-        }
-        if x <= 0.0 {
-            return Err(SnapshotError::NonPositive { field });
-        }
-    }
-    if p.bandwidth.iter().any(|x| x <= 0.0) {
-        return Err(SnapshotError::NonPositive { field: "bandwidth" });
-    }
-    if p.sigma_init.iter().any(|x| x <= 0.0) {
-        return Err(SnapshotError::NonPositive {
-            field: "sigma_init",
-        });
-    }
-    if p.residuals.iter().any(|x| x < 0.0) {
-        return Err(SnapshotError::NonPositive { field: "residuals" });
-    }
-    if p.action_low
-        .iter()
-        .zip(p.action_high.iter())
-        .any(|(lo, hi)| lo > hi)
-    {
-        return Err(SnapshotError::InvalidBounds);
-    }
-    Ok(())
 }

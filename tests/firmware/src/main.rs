@@ -1,11 +1,14 @@
-//! lawer firmware: the pendulum fixture snapshot, loaded by `lawer-runtime` from flash, flies
-//! the simulated pendulum (`lawer-shared`'s dynamics) for one episode from the bottom.
+//! lawer firmware: a pendulum snapshot in flash (the fixture, or the one `LAWER_FIXTURE`
+//! names at build time), validated and evaluated in place by `lawer-runtime`, flies the
+//! simulated pendulum (`lawer-shared`'s dynamics) for one episode from the bottom: once with
+//! the indexed evaluation, once with the exhaustive reference.
 //!
-//! Reports over semihosting: the return, the low-support steps, the footprint figures
+//! Reports over semihosting: both returns, the low-support steps, the footprint figures
 //! (stack high-water mark by stack painting, instructions per policy evaluation counted with
 //! SysTick under `qemu -icount shift=0`, calibrated against a loop of known length), and
-//! exits with success only if the pendulum ends upright and the return matches the host's
-//! `lawer run` on the same snapshot within 1e-3 relative.
+//! exits with success only if the pendulum ends upright, the return matches the host's
+//! `lawer run` on the same snapshot within 1e-3 relative, and the exhaustive evaluation's
+//! return within 1e-2.
 #![no_std]
 #![no_main]
 
@@ -14,21 +17,18 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::{debug, hprintln};
 use lawer_runtime::controller::DEFAULT_SUPPORT_THRESHOLD;
-use lawer_runtime::Policy;
+use lawer_runtime::{EvalError, Policy, PolicyOutput};
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::{episode, Task};
 
-/// The snapshot, in flash.
-static SNAPSHOT: &[u8] = include_bytes!("../../../fixtures/pendulum.lawer");
+/// The snapshot, in flash (build.rs copies the chosen fixture into OUT_DIR).
+static SNAPSHOT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/policy.lawer"));
 /// The return the host runtime gets on it (written by `lawer fixtures`).
-static HOST_RETURN: &str = include_str!("../../../fixtures/pendulum.return.txt");
-/// Support capacity of the firmware's policy.
-const CAPACITY: usize = 512;
+static HOST_RETURN: &str = include_str!(concat!(env!("OUT_DIR"), "/policy.return.txt"));
 /// The paint pattern of the unused stack.
 const PAINT: u32 = 0xDEAD_BEEF;
-
-/// The policy lives in .bss, loaded in place from the snapshot in flash.
-static mut POLICY: Policy<2, 1, CAPACITY> = Policy::empty();
+/// How far the indexed evaluation's return may sit from the exhaustive one's, relative.
+const INDEX_TOLERANCE: f64 = 1e-2;
 
 static SYSTICK_WRAPS: AtomicU32 = AtomicU32::new(0);
 
@@ -177,50 +177,32 @@ fn main() -> ! {
         calib_ticks
     );
 
-    // SAFETY: `main` runs once and is the only place that touches POLICY.
-    let policy: &mut Policy<2, 1, CAPACITY> = unsafe { &mut *core::ptr::addr_of_mut!(POLICY) };
-    if let Err(e) = policy.load_into(SNAPSHOT) {
-        hprintln!("lawer-firmware: snapshot rejected: {}", e);
-        exit(debug::EXIT_FAILURE)
-    }
-
-    let task = Pendulum::STANDARD;
-    let mut total = 0.0f64;
-    let mut low_support = 0u32;
-    let mut eval_ticks = 0u64;
-    let mut at_goal_run = 0u32;
-    let steps = task.episode_steps();
-    let act = |state: &[f64; 2]| {
-        let s32 = [state[0] as f32, state[1] as f32];
-        let t = ticks();
-        let out = policy.evaluate(&s32)?;
-        eval_ticks += ticks() - t;
-        if out.kernel_weight < DEFAULT_SUPPORT_THRESHOLD {
-            low_support += 1;
-        }
-        Ok([out.mean[0] as f64])
-    };
-    let record = |step: &episode::StepRecord<2, 1>| {
-        total += step.reward;
-        at_goal_run = if task.at_goal(&step.next) {
-            at_goal_run + 1
-        } else {
-            0
-        };
-    };
-    let state = match episode::run(&task, task.fixed_start(), steps, act, record) {
-        Ok(s) => s,
+    let policy = match Policy::<2, 1>::load(SNAPSHOT) {
+        Ok(p) => p,
         Err(e) => {
-            let e: lawer_runtime::EvalError = e;
+            hprintln!("lawer-firmware: snapshot rejected: {}", e);
+            exit(debug::EXIT_FAILURE)
+        }
+    };
+    let task = Pendulum::STANDARD;
+    let steps = task.episode_steps();
+    let indexed = fly(&task, |s| policy.evaluate(s));
+    let exhaustive = fly(&task, |s| policy.evaluate_exhaustive(s));
+    let (fl, reference) = match (indexed, exhaustive) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => {
             hprintln!("lawer-firmware: evaluation failed: {}", e);
             exit(debug::EXIT_FAILURE)
         }
     };
-
+    let (total, state, at_goal_run, low_support) =
+        (fl.total, fl.state, fl.at_goal_run, fl.low_support);
+    let instructions = fl.eval_ticks as f64 * instr_per_tick / steps as f64;
+    let exhaustive_instructions = reference.eval_ticks as f64 * instr_per_tick / steps as f64;
     let expected = parse_return(HOST_RETURN).unwrap_or(f64::NAN);
     let rel = libm_abs(total - expected) / libm_abs(expected);
     let upright = at_goal_run >= 25;
-    let instructions = eval_ticks as f64 * instr_per_tick / steps as f64;
+    let rel_index = libm_abs(total - reference.total) / libm_abs(reference.total);
     hprintln!(
         "lawer-firmware: return {} (host {}, relative difference {} ppb)",
         Fixed(total, 6),
@@ -235,9 +217,15 @@ fn main() -> ! {
         at_goal_run
     );
     hprintln!(
-        "lawer-firmware: support points {}, policy RAM {} bytes, stack high-water {} bytes",
+        "lawer-firmware: exhaustive evaluation: return {} (indexed differs by {} ppb), instructions per evaluation {}",
+        Fixed(reference.total, 6),
+        ppb(rel_index),
+        Fixed(exhaustive_instructions, 0)
+    );
+    hprintln!(
+        "lawer-firmware: support points {}, policy RAM {} bytes (snapshot read in place from flash), stack high-water {} bytes",
         policy.support_len(),
-        Policy::<2, 1, CAPACITY>::ram_bytes(),
+        Policy::<2, 1>::ram_bytes(),
         stack_high_water()
     );
     hprintln!(
@@ -245,17 +233,68 @@ fn main() -> ! {
         Fixed(instructions, 0),
         Fixed(instr_per_tick, 2)
     );
-    if upright && rel <= 1e-3 {
+    let index_ok = rel_index <= INDEX_TOLERANCE;
+    if upright && rel <= 1e-3 && index_ok {
         hprintln!("lawer-firmware: PASS");
         exit(debug::EXIT_SUCCESS)
     } else {
         hprintln!(
-            "lawer-firmware: FAIL (upright: {}, return within 1e-3: {})",
+            "lawer-firmware: FAIL (upright: {}, return within 1e-3 of the host: {}, within 1e-2 of the exhaustive evaluation: {})",
             upright,
-            rel <= 1e-3
+            rel <= 1e-3,
+            index_ok
         );
         exit(debug::EXIT_FAILURE)
     }
+}
+
+/// One episode's figures.
+struct Flight {
+    total: f64,
+    state: [f64; 2],
+    at_goal_run: u32,
+    low_support: u32,
+    eval_ticks: u64,
+}
+
+/// Flies one episode from the bottom with `evaluate` as the policy, timing every evaluation.
+fn fly(
+    task: &Pendulum,
+    evaluate: impl Fn(&[f32; 2]) -> Result<PolicyOutput<f32, 1>, EvalError>,
+) -> Result<Flight, EvalError> {
+    let mut f = Flight {
+        total: 0.0,
+        state: task.fixed_start(),
+        at_goal_run: 0,
+        low_support: 0,
+        eval_ticks: 0,
+    };
+    let (mut eval_ticks, mut low_support) = (0u64, 0u32);
+    let act = |state: &[f64; 2]| {
+        let s32 = [state[0] as f32, state[1] as f32];
+        let t = ticks();
+        let out = evaluate(&s32)?;
+        eval_ticks += ticks() - t;
+        if out.kernel_weight < DEFAULT_SUPPORT_THRESHOLD {
+            low_support += 1;
+        }
+        Ok([out.mean[0] as f64])
+    };
+    let (mut total, mut at_goal_run) = (0.0f64, 0u32);
+    let record = |step: &episode::StepRecord<2, 1>| {
+        total += step.reward;
+        at_goal_run = if task.at_goal(&step.next) {
+            at_goal_run + 1
+        } else {
+            0
+        };
+    };
+    f.state = episode::run(task, task.fixed_start(), task.episode_steps(), act, record)?;
+    f.total = total;
+    f.at_goal_run = at_goal_run;
+    f.low_support = low_support;
+    f.eval_ticks = eval_ticks;
+    Ok(f)
 }
 
 /// Ends the emulation with `code` (semihosting); waits for interrupts should it return.

@@ -6,7 +6,6 @@ use crate::policy::LawerPolicy;
 use crate::tasks::{dispatch, dispatch_dims, DimsJob, TaskJob};
 use crate::train::evaluate;
 use lawer_shared::settings::TaskSettings;
-use lawer_shared::snapshot;
 use lawer_shared::{Task, TaskId};
 use serde_json::json;
 use std::path::PathBuf;
@@ -30,10 +29,10 @@ pub struct CompactArgs {
 /// Runs `lawer compact`.
 pub fn run(args: CompactArgs) -> Result<(), CliError> {
     let bytes = read_snapshot(&args.snapshot)?;
-    let payload = snapshot::parse(&bytes)
+    let (task, s, a) = crate::snapshot::shape(&bytes)
         .map_err(|e| CliError::input(format!("{}: {e}", args.snapshot.display())))?;
-    let id = TaskId::from_code(payload.task)
-        .ok_or_else(|| CliError::input("snapshot names an unknown task"))?;
+    let id =
+        TaskId::from_code(task).ok_or_else(|| CliError::input("snapshot names an unknown task"))?;
     let budget = args.budget;
     let out = args.out.unwrap_or_else(|| {
         let stem = args
@@ -44,7 +43,6 @@ pub fn run(args: CompactArgs) -> Result<(), CliError> {
         args.snapshot
             .with_file_name(format!("{stem}-m{budget}.lawer"))
     });
-    let (s, a) = (payload.state_dim as usize, payload.action_dim as usize);
     let job = CompactJob {
         bytes,
         budget,

@@ -133,11 +133,11 @@ fn pending(
 pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
     if args
         .max_transitions
-        .is_some_and(|n| n > crate::flight::HOST_CAPACITY)
+        .is_some_and(|n| n > crate::params::MAX_HISTORY_CAP)
     {
         return Err(CliError::input(format!(
             "--max-transitions must be in 1..={}",
-            crate::flight::HOST_CAPACITY
+            crate::params::MAX_HISTORY_CAP
         )));
     }
     let (task, shard, json) = (args.task, args.shard, args.json);

@@ -27,6 +27,13 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
         &dir.join("pendulum.return.txt"),
         format!("{:.9}\n", f.runtime_return).as_bytes(),
     )?;
+    for (m, bytes, ret) in &f.budgets {
+        write_atomic(&dir.join(format!("pendulum-m{m}.lawer")), bytes)?;
+        write_atomic(
+            &dir.join(format!("pendulum-m{m}.return.txt")),
+            format!("{ret:.9}\n").as_bytes(),
+        )?;
+    }
     if args.json {
         let summary = json!({
             "fixture": dir.join("pendulum.lawer").display().to_string(),

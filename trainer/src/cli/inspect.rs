@@ -51,11 +51,18 @@ impl DimsJob for InspectJob {
         let rt = crate::flight::load_runtime::<S, A>(&self.bytes)
             .map_err(|e| CliError::input(e.to_string()))?;
         let m = rt.support_len();
-        let ram = core::mem::size_of::<Policy<S, A, 0>>()
-            + m * core::mem::size_of::<lawer_shared::policy::SupportPoint<f32, S, A>>();
+        let ram = Policy::<S, A>::ram_bytes();
         let p = rt.params();
         let bandwidth: Vec<f32> = p.kernel.scale.iter().map(|c| c * c).collect();
         let angle_dims: Vec<usize> = (0..S).filter(|&k| p.kernel.angle[k]).collect();
+        let grid = rt.grid();
+        let cells = grid.cells();
+        let sizes: Vec<usize> = (0..cells).map(|c| rt.cell_len(c)).collect();
+        let occupied = sizes.iter().filter(|&&n| n > 0).count();
+        let max_per_cell = sizes.iter().copied().max().unwrap_or(0);
+        let mean_per_cell = m as f64 / occupied.max(1) as f64;
+        let visits = visits_at_support(&rt);
+        let identity = rt.identity();
         let summary = json!({
             "task": self.task.name(),
             "state_dim": S,
@@ -64,6 +71,18 @@ impl DimsJob for InspectJob {
             "bytes": self.bytes.len(),
             "format_version": snapshot::VERSION,
             "policy_ram_bytes": ram,
+            "cutoff": rt.cutoff(),
+            "index": {
+                "cells": cells,
+                "cells_per_dim": grid.count.to_vec(),
+                "occupied_cells": occupied,
+                "points_per_cell_max": max_per_cell,
+                "points_per_occupied_cell_mean": mean_per_cell,
+                "table_bytes": 4 * (cells + 1),
+                "points_read_per_evaluation_mean": visits.0,
+                "points_within_cutoff_mean": visits.1,
+            },
+            "identity": { "trainer": identity.trainer, "settings": identity.settings },
             "bandwidth": bandwidth,
             "angle_dims": angle_dims,
             "ridge": p.ridge,
@@ -76,12 +95,47 @@ impl DimsJob for InspectJob {
             println!("{summary}");
         } else {
             println!(
-                "{} snapshot v{}: {} bytes, state dims {S}, action dims {A}, {m} support points, policy RAM {ram} bytes",
+                "{} snapshot v{}: {} bytes, state dims {S}, action dims {A}, {m} support points, policy RAM {ram} bytes (read from the snapshot in place)",
                 self.task.name(),
                 snapshot::VERSION,
                 self.bytes.len()
             );
+            println!(
+                "index: {cells} cells ({}), {occupied} occupied, points per cell max {max_per_cell}, mean {mean_per_cell:.1}; cut-off d^2 <= {}: {:.1} points read, {:.1} within, per evaluation at the support states",
+                grid.count.map(|c| c.to_string()).join(" x "),
+                rt.cutoff(),
+                visits.0,
+                visits.1
+            );
+            println!(
+                "identity: {}{}{}",
+                identity.trainer,
+                if identity.settings.is_empty() {
+                    ""
+                } else {
+                    "; "
+                },
+                identity.settings
+            );
         }
         Ok(())
     }
+}
+
+/// Mean points read and points within the cut-off per indexed evaluation, over the snapshot's
+/// own support states (where a controller spends its time).
+fn visits_at_support<const S: usize, const A: usize>(rt: &Policy<'_, S, A>) -> (f64, f64) {
+    let m = rt.support_len();
+    let (mut read, mut within) = (0usize, 0usize);
+    for j in 0..m {
+        let Some(point) = rt.support_point(j) else {
+            continue;
+        };
+        if let Ok((_, t)) = rt.evaluate_traced(&point.state) {
+            read += t.points;
+            within += t.within;
+        }
+    }
+    let n = m.max(1) as f64;
+    (read as f64 / n, within as f64 / n)
 }

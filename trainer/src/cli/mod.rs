@@ -14,6 +14,7 @@ mod report;
 mod run;
 mod sample;
 mod train;
+mod upgrade;
 
 pub use plumbing::CliError;
 
@@ -56,6 +57,8 @@ pub enum Command {
     Fixtures(fixtures::FixturesArgs),
     /// Time the sparse LAWER regressors against the dense reference on pendulum data.
     Bench(bench::BenchArgs),
+    /// Rewrite a snapshot of an older format (1) in the current one (2), adding its index.
+    Upgrade(upgrade::UpgradeArgs),
 }
 
 /// Runs the parsed command line.
@@ -71,5 +74,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Report(args) => report::run(args),
         Command::Fixtures(args) => fixtures::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Upgrade(args) => upgrade::run(args),
     }
 }

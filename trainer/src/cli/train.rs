@@ -5,8 +5,8 @@ use super::kernels::{self, Bandwidth};
 use super::plumbing::{self, builtin, create_dir, write_atomic, write_json, CliError};
 use crate::bandwidth::select_for_task;
 use crate::compact::compact;
-use crate::flight::{fly, HOST_CAPACITY};
-use crate::params::{Export, Forgetting, LawerParams, TrainParams};
+use crate::flight::fly;
+use crate::params::{Export, Forgetting, LawerParams, TrainParams, MAX_HISTORY_CAP};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
 use crate::train::CycleReport;
@@ -84,9 +84,9 @@ pub enum ExportArg {
 /// Runs `lawer train`.
 pub fn run(args: TrainArgs) -> Result<(), CliError> {
     let id = args.task;
-    if args.max_transitions.is_some_and(|n| n > HOST_CAPACITY) {
+    if args.max_transitions.is_some_and(|n| n > MAX_HISTORY_CAP) {
         return Err(CliError::input(format!(
-            "--max-transitions must be in 1..={HOST_CAPACITY}"
+            "--max-transitions must be in 1..={MAX_HISTORY_CAP}"
         )));
     }
     // The history cap is the task's unless given; it is set once the task's settings are at

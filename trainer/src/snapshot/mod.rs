@@ -1,0 +1,122 @@
+//! Snapshots on the host: a [`LawerPolicy`] written in the current format with its spatial
+//! index ([`index`]), and any snapshot read back, including format 1 ([`v1`], which `lawer
+//! upgrade` converts). The format itself is [`lawer_shared::snapshot`].
+
+pub mod index;
+pub mod v1;
+
+use crate::policy::LawerPolicy;
+use lawer_shared::policy::SupportPoint;
+use lawer_shared::snapshot::{
+    self, F32s, Identity, Index, Payload, SnapshotError, U32s, DEFAULT_CUTOFF,
+};
+use lawer_shared::TaskId;
+
+/// What the identity of every snapshot this build writes names as its trainer.
+pub const TRAINER: &str = concat!("lawer ", env!("CARGO_PKG_VERSION"));
+
+fn le_f32(values: impl IntoIterator<Item = f64>) -> Vec<u8> {
+    values
+        .into_iter()
+        .flat_map(|v| (v as f32).to_le_bytes())
+        .collect()
+}
+
+fn le_u32(values: impl IntoIterator<Item = u32>) -> Vec<u8> {
+    values.into_iter().flat_map(u32::to_le_bytes).collect()
+}
+
+impl<const S: usize, const A: usize> LawerPolicy<S, A> {
+    /// The snapshot bytes of this policy (format 2, values rounded to `f32`, support points
+    /// sorted by the cells of a grid for the default cut-off).
+    pub fn to_snapshot(&self) -> Vec<u8> {
+        let kernel = &self.params.kernel;
+        let scale: [f32; S] = std::array::from_fn(|k| kernel.scale[k] as f32);
+        let states: Vec<[f32; S]> = self
+            .support
+            .iter()
+            .map(|p| p.state.map(|x| x as f32))
+            .collect();
+        let grid = index::grid_for(&states, &scale, kernel.angle, DEFAULT_CUTOFF);
+        let (order, cell_start) = index::sort_into_cells(&grid, &states);
+        let record = |p: &SupportPoint<f64, S, A>| {
+            p.state
+                .into_iter()
+                .chain([p.log_weight])
+                .chain(p.action)
+                .chain(p.residual)
+        };
+        let points = le_f32(order.iter().flat_map(|&j| record(&self.support[j])));
+        let bandwidth = le_f32(kernel.scale.iter().map(|s| s * s));
+        let low = le_f32(self.params.action_low);
+        let high = le_f32(self.params.action_high);
+        let sigma = le_f32(self.params.sigma_init);
+        let origin = le_f32(grid.origin.map(f64::from));
+        let width = le_f32(grid.width.map(f64::from));
+        let count = le_u32(grid.count);
+        let starts = le_u32(cell_start);
+        let mut mask = 0u16;
+        for (k, a) in kernel.angle.iter().enumerate() {
+            if *a {
+                mask |= 1 << k;
+            }
+        }
+        let payload = Payload {
+            task: self.task.code(),
+            state_dim: S as u8,
+            action_dim: A as u8,
+            angle_mask: mask,
+            ridge: self.params.ridge as f32,
+            alpha0: self.params.alpha0 as f32,
+            cutoff: DEFAULT_CUTOFF,
+            bandwidth: F32s(&bandwidth),
+            action_low: F32s(&low),
+            action_high: F32s(&high),
+            sigma_init: F32s(&sigma),
+            index: Index {
+                origin: F32s(&origin),
+                width: F32s(&width),
+                count: U32s(&count),
+                cell_start: U32s(&starts),
+            },
+            points: F32s(&points),
+            identity: Identity {
+                trainer: TRAINER,
+                settings: &self.settings,
+            },
+        };
+        let mut out = vec![0u8; snapshot::encoded_len(&payload)];
+        let n = snapshot::encode(&payload, &mut out).expect("buffer sized by encoded_len");
+        out.truncate(n);
+        out
+    }
+
+    /// Reads a snapshot of format 2, or of format 1, back into an `f64` policy (the values are
+    /// the snapshot's `f32`s; the support in the snapshot's order).
+    pub fn from_snapshot(bytes: &[u8]) -> Result<Self, SnapshotError> {
+        if v1::is_v1(bytes) {
+            return v1::read(bytes);
+        }
+        let p = snapshot::parse(bytes)?;
+        let params = p.params::<f64, S, A>()?;
+        let support = (0..p.support_len())
+            .map(|j| p.support_point(j))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(LawerPolicy {
+            params,
+            support,
+            task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
+            settings: p.identity.settings.to_string(),
+        })
+    }
+}
+
+/// The task code and the `(state, action)` dims of a snapshot of either format, checked as far
+/// as reading them needs (format 2: every check of [`snapshot::parse`]).
+pub fn shape(bytes: &[u8]) -> Result<(u8, usize, usize), SnapshotError> {
+    if v1::is_v1(bytes) {
+        return v1::shape(bytes);
+    }
+    let p = snapshot::parse(bytes)?;
+    Ok((p.task, p.state_dim as usize, p.action_dim as usize))
+}

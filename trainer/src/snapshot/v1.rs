@@ -1,0 +1,162 @@
+//! Reading format 1 (lawer before the spatial index), so that `lawer upgrade` and every host
+//! command that reads a policy into the trainer accept old snapshots.
+//!
+//! Format 1: `"LAWR"`, version `1` (u16), payload length (u32), the postcard [`PayloadV1`],
+//! CRC-32 of everything before it. Its payload had the support as four separate arrays.
+
+use crate::policy::LawerPolicy;
+use lawer_shared::kernel::Kernel;
+use lawer_shared::policy::{PolicyParams, SupportPoint};
+use lawer_shared::snapshot::{F32s, SnapshotError, MAGIC, MAX_SNAPSHOT_LEN};
+use lawer_shared::TaskId;
+use serde::Deserialize;
+
+const HEADER_LEN: usize = 10;
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// The payload of format 1.
+#[derive(Deserialize)]
+struct PayloadV1<'a> {
+    task: u8,
+    state_dim: u8,
+    action_dim: u8,
+    angle_mask: u16,
+    ridge: f32,
+    alpha0: f32,
+    #[serde(borrow)]
+    bandwidth: F32s<'a>,
+    #[serde(borrow)]
+    action_low: F32s<'a>,
+    #[serde(borrow)]
+    action_high: F32s<'a>,
+    #[serde(borrow)]
+    sigma_init: F32s<'a>,
+    #[serde(borrow)]
+    states: F32s<'a>,
+    #[serde(borrow)]
+    actions: F32s<'a>,
+    #[serde(borrow)]
+    log_weights: F32s<'a>,
+    #[serde(borrow)]
+    residuals: F32s<'a>,
+}
+
+/// Whether `bytes` claim to be a format-1 snapshot.
+pub fn is_v1(bytes: &[u8]) -> bool {
+    bytes.len() >= 6 && bytes[..4] == MAGIC && bytes[4..6] == 1u16.to_le_bytes()
+}
+
+fn array<const N: usize>(a: &F32s<'_>, field: &'static str) -> Result<[f64; N], SnapshotError> {
+    if a.len() != N || !a.is_whole() {
+        return Err(SnapshotError::BadArrayLength {
+            field,
+            expected: N,
+            found: a.len(),
+        });
+    }
+    let mut out = [0.0; N];
+    for (o, v) in out.iter_mut().zip(a.iter()) {
+        if !v.is_finite() {
+            return Err(SnapshotError::NonFinite { field });
+        }
+        *o = f64::from(v);
+    }
+    Ok(out)
+}
+
+/// The framed payload of a format-1 snapshot, its framing and CRC checked.
+fn payload(bytes: &[u8]) -> Result<PayloadV1<'_>, SnapshotError> {
+    if bytes.len() > MAX_SNAPSHOT_LEN {
+        return Err(SnapshotError::TooLarge { len: bytes.len() });
+    }
+    if bytes.len() < HEADER_LEN + 4 {
+        return Err(SnapshotError::Truncated {
+            expected: HEADER_LEN + 4,
+            actual: bytes.len(),
+        });
+    }
+    let len = u32::from_le_bytes([bytes[6], bytes[7], bytes[8], bytes[9]]) as usize;
+    let expected = HEADER_LEN.saturating_add(len).saturating_add(4);
+    if bytes.len() != expected {
+        return Err(if bytes.len() < expected {
+            SnapshotError::Truncated {
+                expected,
+                actual: bytes.len(),
+            }
+        } else {
+            SnapshotError::TrailingBytes {
+                extra: bytes.len() - expected,
+            }
+        });
+    }
+    let end = HEADER_LEN + len;
+    let t = &bytes[end..];
+    let stored = u32::from_le_bytes([t[0], t[1], t[2], t[3]]);
+    let computed = CRC.checksum(&bytes[..end]);
+    if stored != computed {
+        return Err(SnapshotError::BadCrc { stored, computed });
+    }
+    postcard::from_bytes(&bytes[HEADER_LEN..end]).map_err(|_| SnapshotError::Decode)
+}
+
+/// The task code and dims of a format-1 snapshot.
+pub fn shape(bytes: &[u8]) -> Result<(u8, usize, usize), SnapshotError> {
+    let p = payload(bytes)?;
+    Ok((p.task, p.state_dim as usize, p.action_dim as usize))
+}
+
+/// Reads a format-1 snapshot into an `f64` policy (the format 2 writer validates the rest).
+pub fn read<const S: usize, const A: usize>(
+    bytes: &[u8],
+) -> Result<LawerPolicy<S, A>, SnapshotError> {
+    let p = payload(bytes)?;
+    let found = (p.state_dim as usize, p.action_dim as usize);
+    if found != (S, A) {
+        return Err(SnapshotError::DimensionMismatch {
+            expected: (S, A),
+            found,
+        });
+    }
+    let angle = std::array::from_fn(|k| k < 16 && (p.angle_mask >> k) & 1 == 1);
+    let params = PolicyParams {
+        kernel: Kernel::from_bandwidth(&array::<S>(&p.bandwidth, "bandwidth")?, angle),
+        ridge: f64::from(p.ridge),
+        action_low: array(&p.action_low, "action_low")?,
+        action_high: array(&p.action_high, "action_high")?,
+        sigma_init: array(&p.sigma_init, "sigma_init")?,
+        alpha0: f64::from(p.alpha0),
+    };
+    let m = p.log_weights.len();
+    let value = |a: &F32s<'_>, i: usize, field| {
+        a.get(i)
+            .map(f64::from)
+            .ok_or(SnapshotError::BadArrayLength {
+                field,
+                expected: i + 1,
+                found: a.len(),
+            })
+    };
+    let mut support = Vec::with_capacity(m);
+    for j in 0..m {
+        let mut point = SupportPoint {
+            state: [0.0; S],
+            action: [0.0; A],
+            log_weight: value(&p.log_weights, j, "log_weights")?,
+            residual: [0.0; A],
+        };
+        for k in 0..S {
+            point.state[k] = value(&p.states, j * S + k, "states")?;
+        }
+        for k in 0..A {
+            point.action[k] = value(&p.actions, j * A + k, "actions")?;
+            point.residual[k] = value(&p.residuals, j * A + k, "residuals")?;
+        }
+        support.push(point);
+    }
+    Ok(LawerPolicy {
+        params,
+        support,
+        task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
+        settings: "upgraded from format 1".to_string(),
+    })
+}
