@@ -1,5 +1,5 @@
 //! `cargo bench -p lawer-runtime`: one f32 policy evaluation of the pendulum fixtures at
-//! M = 256, 1024 and 4096 support points (`fixtures/pendulum-mM.lawer`, written by `lawer
+//! M = 256, 1024 and 4096 support points (`fixtures/budgets/pendulum-mM.lawer`, written by `lawer
 //! fixtures`), the indexed evaluation beside the exhaustive one (every support point, libm
 //! `exp`: the format-1 runtime's algorithm) in the same run, with their ratio. The states are
 //! the snapshot's own support states, where a controller spends its time.
@@ -31,7 +31,7 @@ fn main() {
         "M", "exhaustive us", "indexed us", "ratio", "points read", "RAM bytes"
     );
     for m in [256, 1024, 4096] {
-        let path = dir.join(format!("pendulum-m{m}.lawer"));
+        let path = dir.join(format!("budgets/pendulum-m{m}.lawer"));
         let bytes = std::fs::read(&path)
             .unwrap_or_else(|e| panic!("{}: {e} (run `lawer fixtures`)", path.display()));
         let p = Policy::<2, 1>::load(&bytes).expect("fixture loads");

@@ -58,8 +58,7 @@ impl<const S: usize> Grid<S> {
         if self.angle[k] {
             return Some(floor_i32(u).clamp(0, last.min(MAX_CELLS as u32) as i32) as u32);
         }
-        // `!(u >= 0)` also rejects NaN.
-        if !(u >= 0.0) {
+        if u.is_nan() || u < 0.0 {
             return None;
         }
         let i = floor_i32(u);
@@ -101,7 +100,7 @@ impl<const S: usize> Grid<S> {
             if self.angle[k] {
                 // At most one lap: every cell of the circle once. A window that does not
                 // reach half way round compares each cell with itself, not its images.
-                laps[k] = b.saturating_sub(a) + 1 >= count / 2;
+                laps[k] = b.saturating_sub(a).saturating_add(1) >= count / 2;
                 b = b.min(a.saturating_add(count - 1));
             } else {
                 a = a.max(0);
@@ -191,12 +190,13 @@ impl<const S: usize> Grid<S> {
     }
 }
 
-/// `floor(x)` as an integer, saturating (and `0` for NaN, which callers never pass).
+/// `floor(x)` as an integer, saturating (and `0` for NaN, which callers never pass): a
+/// corrupt but valid-looking grid can put a query `1e30` cells away.
 #[inline]
 fn floor_i32(x: f32) -> i32 {
     let t = x as i32;
     if (t as f32) > x {
-        t - 1
+        t.saturating_sub(1)
     } else {
         t
     }
@@ -296,5 +296,32 @@ mod tests {
             assert!(seen.iter().all(|&n| n == 1), "{q:?}: {seen:?}");
             assert!(ring <= 8);
         }
+    }
+
+    /// Found by the mutation test: a grid whose origin is far from the query (a corrupt but
+    /// valid-looking snapshot) put `floor` below `i32::MIN`; the index arithmetic saturates.
+    #[test]
+    fn queries_far_outside_the_grid_neither_overflow_nor_visit() {
+        let mut g = grid();
+        for origin in [1e30f32, -1e30, 3e9, -3e9] {
+            g.origin = [origin, origin];
+            for q in [[0.0f32, 0.0], [1e20, -1e20], [-1e38, 1e38]] {
+                let mut seen = 0;
+                g.for_each_cell_near(&[2.0, 3.0], &q, 4.0, |_| seen += 1);
+                let mut ring = 0;
+                while g.for_each_cell_on_ring(&q, ring, |_| ()) && ring < 20 {
+                    ring += 1;
+                }
+                assert_eq!(seen, 0, "origin {origin}, query {q:?}");
+            }
+        }
+        // A huge cut-off (the reach saturates both ends of the window) visits every cell once.
+        let g = grid();
+        let mut seen = [0u8; 64];
+        g.for_each_cell_near(&[2.0, 3.0], &[0.5, 0.5], 1e30, |c| seen[c] += 1);
+        assert!(seen.iter().all(|&n| n == 1), "{seen:?}");
+        assert_eq!(floor_i32(-1e30), i32::MIN);
+        assert_eq!(floor_i32(1e30), i32::MAX);
+        assert_eq!(floor_i32(-2.5), -3);
     }
 }

@@ -8,12 +8,13 @@ set -euo pipefail
 cd "$(dirname "$0")"
 elf=target/thumbv7em-none-eabihf/release/lawer-firmware
 logs=$(mktemp -d)
-for f in pendulum-m256 pendulum pendulum-m1024 pendulum-m4096; do
+for f in budgets/pendulum-m256 pendulum budgets/pendulum-m1024 budgets/pendulum-m4096; do
+  b=$(basename "$f")
   LAWER_FIXTURE=$f cargo build --release -q
   # The firmware exits non-zero on any failed check; the script judges each from its output.
-  LAWER_FIXTURE=$f cargo run --release -q >"$logs/$f.log" 2>&1 || true
-  readelf -S -W "$elf" >"$logs/$f.sections"
-  cp "../../fixtures/$f.lawer" "$logs/$f.lawer"
+  LAWER_FIXTURE=$f cargo run --release -q >"$logs/$b.log" 2>&1 || true
+  readelf -S -W "$elf" >"$logs/$b.sections"
+  cp "../../fixtures/$f.lawer" "$logs/$b.lawer"
 done
 python3 - "$logs" ../../docs/firmware.md <<'PY'
 import re, sys, os

@@ -69,7 +69,7 @@ fn reframed_payload_mutations_reach_the_validators_and_never_panic() {
             // Truncated or extended payloads.
             _ => {
                 let n = (rng.next() as usize) % b.len();
-                if rng.next() % 2 == 0 {
+                if rng.next() & 1 == 0 {
                     b.truncate(n);
                 } else {
                     b.extend((0..n % 64).map(|_| rng.next() as u8));

@@ -14,7 +14,7 @@ use serde_json::json;
 
 /// Seed, collections and support budget of the pendulum fixture.
 pub const PENDULUM_FIXTURE: (u64, usize, usize) = (5, 20, 512);
-/// The other budgets the same policy is compacted to (`pendulum-mM.lawer`), for the runtime's
+/// The other budgets the same policy is compacted to (`budgets/pendulum-mM.lawer`), for the runtime's
 /// cost against M (docs/firmware.md, docs/runtime.md).
 pub const PENDULUM_BUDGETS: [usize; 3] = [256, 1024, 4096];
 

@@ -91,8 +91,21 @@ fn train_inspect_run_follow_the_contract() {
     assert_eq!(info["state_dim"], 2);
     assert_eq!(info["action_dim"], 1);
     assert_eq!(info["bytes"].as_u64().unwrap(), bytes.len() as u64);
-    assert_eq!(info["format_version"], 1);
-    assert!(info["support_points"].as_u64().unwrap() > 1000);
+    assert_eq!(info["format_version"], 2);
+    let m = info["support_points"].as_u64().unwrap();
+    assert!(m > 1000);
+    // The index covers every point, and an evaluation reads a fraction of them.
+    let index = &info["index"];
+    let occupied = index["occupied_cells"].as_u64().unwrap();
+    let mean = index["points_per_occupied_cell_mean"].as_f64().unwrap();
+    assert!((occupied as f64 * mean - m as f64).abs() < 0.5, "{index}");
+    assert!(index["points_per_cell_max"].as_u64().unwrap() as f64 >= mean);
+    assert!(index["points_read_per_evaluation_mean"].as_f64().unwrap() < m as f64 / 2.0);
+    assert!(info["policy_ram_bytes"].as_u64().unwrap() < 1024);
+    assert!(info["identity"]["trainer"]
+        .as_str()
+        .unwrap()
+        .starts_with("lawer "));
 
     let run = json(&lawer(&["run", s, "--task", "pendulum", "--json"]));
     for key in [

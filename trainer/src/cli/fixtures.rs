@@ -27,10 +27,12 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
         &dir.join("pendulum.return.txt"),
         format!("{:.9}\n", f.runtime_return).as_bytes(),
     )?;
+    let budgets = dir.join("budgets");
+    create_dir(&budgets)?;
     for (m, bytes, ret) in &f.budgets {
-        write_atomic(&dir.join(format!("pendulum-m{m}.lawer")), bytes)?;
+        write_atomic(&budgets.join(format!("pendulum-m{m}.lawer")), bytes)?;
         write_atomic(
-            &dir.join(format!("pendulum-m{m}.return.txt")),
+            &budgets.join(format!("pendulum-m{m}.return.txt")),
             format!("{ret:.9}\n").as_bytes(),
         )?;
     }
