@@ -91,8 +91,21 @@ fn train_inspect_run_follow_the_contract() {
     assert_eq!(info["state_dim"], 2);
     assert_eq!(info["action_dim"], 1);
     assert_eq!(info["bytes"].as_u64().unwrap(), bytes.len() as u64);
-    assert_eq!(info["format_version"], 1);
-    assert!(info["support_points"].as_u64().unwrap() > 1000);
+    assert_eq!(info["format_version"], 2);
+    let m = info["support_points"].as_u64().unwrap();
+    assert!(m > 1000);
+    // The index covers every point, and an evaluation reads a fraction of them.
+    let index = &info["index"];
+    let occupied = index["occupied_cells"].as_u64().unwrap();
+    let mean = index["points_per_occupied_cell_mean"].as_f64().unwrap();
+    assert!((occupied as f64 * mean - m as f64).abs() < 0.5, "{index}");
+    assert!(index["points_per_cell_max"].as_u64().unwrap() as f64 >= mean);
+    assert!(index["points_read_per_evaluation_mean"].as_f64().unwrap() < m as f64 / 2.0);
+    assert!(info["policy_ram_bytes"].as_u64().unwrap() < 1024);
+    assert!(info["identity"]["trainer"]
+        .as_str()
+        .unwrap()
+        .starts_with("lawer "));
 
     let run = json(&lawer(&["run", s, "--task", "pendulum", "--json"]));
     for key in [
@@ -429,8 +442,7 @@ fn fit_learns_a_custom_system_from_its_dims_alone() {
 
     // The runtime closes the loop on the integrator: the learned policy drives it to 0.
     let bytes = std::fs::read(&snapshot).unwrap();
-    let mut policy = Box::new(lawer_runtime::Policy::<1, 1, 4096>::empty());
-    policy.load_into(&bytes).unwrap();
+    let policy = lawer_runtime::Policy::<1, 1>::load(&bytes).unwrap();
     for start in [1.2f32, -1.2] {
         let mut s = start;
         for _ in 0..40 {
