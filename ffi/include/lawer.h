@@ -35,7 +35,6 @@ extern "C" {
 #define LAWER_E_NON_POSITIVE (-20)
 #define LAWER_E_BOUNDS (-21)
 #define LAWER_E_DIMS_MISMATCH (-22)
-#define LAWER_E_CAPACITY (-23)
 #define LAWER_E_FLAGS (-24)           /* header flags this build does not support */
 #define LAWER_E_TOO_LARGE (-25)       /* more bytes than the format's maximum (16 MiB) */
 #define LAWER_E_GRID (-26)            /* malformed index grid */
@@ -44,6 +43,9 @@ extern "C" {
 #define LAWER_E_UNKNOWN (-29)         /* an error this header does not name */
 #define LAWER_E_POINT_CELL (-30)      /* a support point outside its index cell */
 #define LAWER_E_IDENTITY (-31)        /* identity string too long */
+#define LAWER_E_UNSIGNED (-32)        /* a verifying load was given an unsigned snapshot */
+#define LAWER_E_OTHER_KEY (-33)       /* signed by another key than the trusted one */
+#define LAWER_E_SIGNATURE (-34)       /* signature does not verify: changed after signing */
 
 /* A NUL-terminated description of an error code; never NULL. */
 const char *lawer_error_message(int32_t code);

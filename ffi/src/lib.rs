@@ -41,7 +41,6 @@ fn code(e: SnapshotError) -> i32 {
         SnapshotError::NonPositive { .. } => -20,
         SnapshotError::InvalidBounds => -21,
         SnapshotError::DimensionMismatch { .. } => -22,
-        SnapshotError::CapacityExceeded { .. } => -23,
         SnapshotError::UnsupportedFlags(_) => -24,
         SnapshotError::TooLarge { .. } => -25,
         SnapshotError::BadGrid { .. } => -26,
@@ -49,6 +48,9 @@ fn code(e: SnapshotError) -> i32 {
         SnapshotError::CellTableUnordered { .. } => -28,
         SnapshotError::PointInWrongCell { .. } => -30,
         SnapshotError::IdentityTooLong => -31,
+        SnapshotError::Unsigned => -32,
+        SnapshotError::SignedByOtherKey => -33,
+        SnapshotError::BadSignature => -34,
         _ => -29,
     }
 }
@@ -74,7 +76,6 @@ pub extern "C" fn lawer_error_message(code: i32) -> *const u8 {
         -20 => b"non-positive bandwidth, ridge, sigma_init or alpha0\0",
         -21 => b"action bounds not ordered\0",
         -22 => b"snapshot dims differ from the storage's\0",
-        -23 => b"more support points than the storage holds\0",
         -24 => b"unsupported snapshot header flags\0",
         -25 => b"snapshot larger than the format's maximum\0",
         -26 => b"malformed index grid\0",
@@ -82,6 +83,9 @@ pub extern "C" fn lawer_error_message(code: i32) -> *const u8 {
         -28 => b"index cell table out of order\0",
         -30 => b"support point outside its index cell\0",
         -31 => b"snapshot identity too long\0",
+        -32 => b"snapshot is not signed\0",
+        -33 => b"snapshot signed by another key\0",
+        -34 => b"snapshot signature does not verify\0",
         _ => b"unknown error\0",
     };
     s.as_ptr()

@@ -6,6 +6,8 @@
 //!   them (a snapshot in flash costs no RAM), visiting only the cells of the snapshot's
 //!   spatial index within the kernel cut-off, through the same code the trainer runs in `f64`
 //!   ([`lawer_shared::policy`]). docs/runtime.md has its cost.
+//! - [`signature`] (feature `signature`): `Policy::load_signed` accepts a snapshot only if
+//!   it is signed by the key the firmware was built with (Ed25519, `ed25519-dalek`).
 //! - [`controller`] closes the loop over a simulated plant from [`lawer_shared`].
 //!
 //! ```
@@ -22,6 +24,8 @@
 
 pub mod controller;
 mod policy;
+#[cfg(feature = "signature")]
+pub mod signature;
 
 pub use lawer_shared::policy::{EvalError, PolicyOutput};
 pub use lawer_shared::snapshot::SnapshotError;

@@ -17,6 +17,7 @@ use lawer_shared::TaskId;
 /// whatever `M`), and an evaluation needs a few hundred bytes of stack more.
 #[derive(Clone, Copy, Debug)]
 pub struct Policy<'a, const S: usize, const A: usize> {
+    raw: &'a [u8],
     payload: Payload<'a>,
     task: TaskId,
     params: PolicyParams<f32, S, A>,
@@ -41,7 +42,13 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
     /// Validates `bytes` (every check of [`snapshot::parse`], then the dims `S` and `A`) and
     /// returns the policy that evaluates from them.
     pub fn load(bytes: &'a [u8]) -> Result<Self, SnapshotError> {
-        let payload = snapshot::parse(bytes)?;
+        Self::from_frame(snapshot::frame(bytes)?)
+    }
+
+    /// Decodes and validates a checked frame (see [`Policy::load`]).
+    pub(crate) fn from_frame(frame: snapshot::Frame<'a>) -> Result<Self, SnapshotError> {
+        let raw = frame.payload;
+        let payload = snapshot::decode(raw)?;
         let params = payload.params::<f32, S, A>()?;
         Ok(Policy {
             task: TaskId::from_code(payload.task)
@@ -52,6 +59,7 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
                 relative_log: RELATIVE_LOG_CUTOFF,
             },
             params,
+            raw,
             payload,
         })
     }
@@ -89,6 +97,12 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
     /// Where the snapshot comes from (trainer and settings).
     pub fn identity(&self) -> Identity<'a> {
         self.payload.identity
+    }
+
+    /// The policy's content digest, SHA-256 of the payload bytes
+    /// ([`snapshot::content_digest`]; computed on each call, about one pass over the snapshot).
+    pub fn content_digest(&self) -> [u8; 32] {
+        snapshot::content_digest(self.raw)
     }
 
     /// Support point `j` (in the snapshot's cell order), `None` past the end.

@@ -131,10 +131,25 @@ fn framing_errors_are_distinct() {
     let mid = bad.len() / 2;
     bad[mid] ^= 0x10;
     assert!(matches!(load(&bad), Err(SnapshotError::BadCrc { .. })));
-    // Header flags this build does not know (bit 0 is reserved for signatures).
+    // Header flags this build does not know (only bit 0, signed, is defined).
+    for flags in [2u16, 0x8000, 3] {
+        let mut bad = good.clone();
+        bad[6..8].copy_from_slice(&flags.to_le_bytes());
+        assert_eq!(
+            load(&bad).unwrap_err(),
+            SnapshotError::UnsupportedFlags(flags)
+        );
+    }
+    // The signed flag without its 96-byte trailer: the length says what is missing.
     let mut bad = good.clone();
     bad[6] = 1;
-    assert_eq!(load(&bad).unwrap_err(), SnapshotError::UnsupportedFlags(1));
+    assert_eq!(
+        load(&bad).unwrap_err(),
+        SnapshotError::Truncated {
+            expected: good.len() + 96,
+            actual: good.len()
+        }
+    );
     // A corrupted length prefix.
     let mut bad = good.clone();
     bad[8] = bad[8].wrapping_add(3);

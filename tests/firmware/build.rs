@@ -17,4 +17,20 @@ fn main() {
         std::fs::copy(&src, out.join(to)).unwrap_or_else(|e| panic!("{src}: {e}"));
         println!("cargo:rerun-if-changed={src}");
     }
+    // The signed fixtures and the public key the `signed` firmware trusts, as a Rust array.
+    for f in ["pendulum.lawer", "other-key.lawer", "tampered.lawer"] {
+        let src = format!("../../fixtures/signed/{f}");
+        std::fs::copy(&src, out.join(format!("signed-{f}")))
+            .unwrap_or_else(|e| panic!("{src}: {e}"));
+        println!("cargo:rerun-if-changed={src}");
+    }
+    let key = "../../fixtures/signed/test-key.pub";
+    println!("cargo:rerun-if-changed={key}");
+    let hex = std::fs::read_to_string(key).unwrap_or_else(|e| panic!("{key}: {e}"));
+    let hex = hex.trim();
+    assert_eq!(hex.len(), 64, "{key}: 64 hex digits");
+    let bytes: Vec<String> = (0..32)
+        .map(|i| format!("0x{}", &hex[2 * i..2 * i + 2]))
+        .collect();
+    std::fs::write(out.join("public_key.rs"), format!("[{}]", bytes.join(", "))).unwrap();
 }

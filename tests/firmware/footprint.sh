@@ -16,6 +16,11 @@ for f in budgets/pendulum-m256 pendulum budgets/pendulum-m1024 budgets/pendulum-
   readelf -S -W "$elf" >"$logs/$b.sections"
   cp "../../fixtures/$f.lawer" "$logs/$b.lawer"
 done
+# The signed firmware: the signed fixture, verified before use (feature `signed`).
+cargo build --release -q --features signed
+cargo run --release -q --features signed >"$logs/signed.log" 2>&1 || true
+readelf -S -W "$elf" >"$logs/signed.sections"
+cp ../../fixtures/signed/pendulum.lawer "$logs/signed.lawer"
 python3 - "$logs" ../../docs/firmware.md <<'PY'
 import re, sys, os
 logs, out = sys.argv[1:3]
@@ -58,6 +63,13 @@ fx = rows["pendulum"]
 if not fx["upright"]:
     print(fx["log"]); sys.exit("the fixture does not end upright")
 ram = fx["static"] + fx["stack"]
+sg = figures("signed")
+slog = open(f"{logs}/signed.log").read()
+if "PASS" not in slog or slog.count("snapshot refused") != 3:
+    print(slog); sys.exit("the signed firmware did not refuse the three snapshots and fly")
+verify = re.search(r"verification (\d+)\)", slog).group(1)
+load_signed = re.search(r"load_signed (\d+) instructions", slog).group(1)
+plain_load = re.search(r"load without signature (\d+);", slog).group(1)
 main = [
     ("flash: .vector_table + .text + .rodata + .data image (snapshot included)", fx["flash"], "<= 65536"),
     ("  of which .text", fx["text"], ""),
@@ -93,7 +105,25 @@ text += ["", "Instructions are counted with SysTick under `qemu -icount shift=0`
          f"Closed-loop episode from the bottom with the fixture: return {fx['ret']} on the firmware, {fx['host']} from",
          f"the host runtime (`lawer run`), relative difference {fx['host_ppb']} ppb; the exhaustive evaluation",
          f"returns {fx['exhaustive']} ({fx['index_ppb']} ppb from the indexed one).", "",
-         "Raw firmware output (fixture):", "", "```", fx["log"], "```", ""]
+         "Raw firmware output (fixture):", "", "```", fx["log"], "```", "",
+         "## Signed snapshots (`--features signed`)", "",
+         "The same firmware built with `--features signed` flies `fixtures/signed/pendulum.lawer`",
+         "(the fixture signed with the public test key) and makes it usable only after",
+         "`Policy::load_signed` verified its Ed25519 signature (ed25519-dalek, `verify_strict`)",
+         "against the public key compiled in (`fixtures/signed/test-key.pub`). Before that it",
+         "checks that the unsigned fixture, the fixture signed by another key and a signed copy",
+         "with one payload byte changed (CRC recomputed) are refused, each with its own error.", "",
+         "| figure | unsigned firmware | signed firmware | added |", "| --- | ---: | ---: | ---: |",
+         f"| flash bytes | {fx['flash']} | {sg['flash']} | {sg['flash'] - fx['flash']} |",
+         f"| of which .text | {fx['text']} | {sg['text']} | {sg['text'] - fx['text']} |",
+         f"| RAM: static + stack high-water | {ram} | {sg['static'] + sg['stack']} | {sg['static'] + sg['stack'] - ram} |",
+         f"| instructions to load (validate) the snapshot | {plain_load} | {load_signed} | {verify} |",
+         f"| closed-loop return | {fx['ret']} | {sg['ret']} | |", "",
+         f"Verification costs {verify} instructions once per snapshot (about {int(verify) / 168e6 * 1e3:.0f} ms at 168 MHz",
+         "if one instruction took one cycle), beside the validation every load does. Its stack",
+         "(the curve arithmetic) is what raises the signed firmware's RAM; the 4 KiB target is the",
+         "unsigned fixture firmware's.", "",
+         "Raw firmware output (signed):", "", "```", slog.strip(), "```", ""]
 open(out, "w").write("\n".join(text))
 print("\n".join(text))
 PY

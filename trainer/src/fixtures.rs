@@ -103,3 +103,37 @@ pub fn pendulum() -> Result<Fixture, FlightError> {
         budgets,
     })
 }
+
+/// The secret seed of the public test key the signed fixtures are signed with. It is public:
+/// never sign a real policy with it.
+pub const TEST_KEY_SEED: [u8; 32] = [0x42; 32];
+/// The secret seed of the "other" key (a snapshot the firmware must refuse).
+pub const OTHER_KEY_SEED: [u8; 32] = [0x43; 32];
+
+/// The signed fixtures (`fixtures/signed/`), made from the pendulum fixture `snapshot`:
+/// `pendulum.lawer` signed with the test key, `other-key.lawer` signed with another key,
+/// `tampered.lawer` (the signed one with a payload byte changed and the CRC recomputed, so
+/// only the signature can tell), and `test-key.pub`. Ed25519 signatures are deterministic,
+/// so the files are too.
+pub fn signed(snapshot: &[u8]) -> Result<Vec<(&'static str, Vec<u8>)>, FlightError> {
+    use crate::signing;
+    use lawer_shared::snapshot::{self, FLAG_SIGNED, HEADER_LEN, TRAILER_LEN};
+    let key = signing::from_seed(&TEST_KEY_SEED);
+    let other = signing::from_seed(&OTHER_KEY_SEED);
+    let signed = signing::sign(snapshot, &key).map_err(FlightError::Load)?;
+    let mut tampered = signed.clone();
+    let payload_len = snapshot.len() - HEADER_LEN - TRAILER_LEN;
+    // A byte in the middle of the support records: a different policy, same framing.
+    tampered[HEADER_LEN + payload_len / 2] ^= 0x01;
+    snapshot::seal(&mut tampered, payload_len, FLAG_SIGNED).map_err(FlightError::Load)?;
+    let public = format!("{}\n", signing::to_hex(&signing::public_key(&key)));
+    Ok(vec![
+        ("pendulum.lawer", signed),
+        (
+            "other-key.lawer",
+            signing::sign(snapshot, &other).map_err(FlightError::Load)?,
+        ),
+        ("tampered.lawer", tampered),
+        ("test-key.pub", public.into_bytes()),
+    ])
+}

@@ -19,6 +19,7 @@
 //! - [`experiment`] and [`report`]: trials of every algorithm, their aggregation and figures;
 //! - [`bench`] and [`fixtures`]: the sparse-against-dense benchmark and the checked-in
 //!   fixtures;
+//! - [`signing`]: Ed25519 keys and signed snapshots;
 //! - [`neighbours`]: fixed-radius neighbour search for the kernels;
 //! - [`tasks`]: from a task id to code for its dims;
 //! - [`cli`]: the `lawer` command line (nothing above imports it).
@@ -44,6 +45,7 @@ pub mod params;
 pub mod policy;
 pub mod problem;
 pub mod report;
+pub mod signing;
 pub mod snapshot;
 pub mod tasks;
 pub mod train;

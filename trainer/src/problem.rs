@@ -41,6 +41,21 @@ impl<const S: usize, const A: usize> Problem<S, A> {
         }
     }
 
+    /// The kernels as the snapshot's identity records them: `D=d1,.. D_A=a1,..`.
+    pub fn kernels_setting(&self) -> String {
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        format!(
+            "D={} D_A={}",
+            list(&self.state_bandwidth),
+            list(&self.action_bandwidth)
+        )
+    }
+
     /// The state kernel `D` of eqs. 12-15.
     pub fn state_kernel(&self) -> Kernel<f64, S> {
         Kernel::from_bandwidth(&self.state_bandwidth, self.angle_mask)

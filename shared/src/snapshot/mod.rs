@@ -5,11 +5,22 @@
 //! offset  size  field
 //! 0       4     magic "LAWR"
 //! 4       2     format version, u16 little-endian (2)
-//! 6       2     flags, u16 little-endian: 0 (bit 0 is reserved for a signature trailer)
+//! 6       2     flags, u16 little-endian: bit 0 (FLAG_SIGNED) a signature trailer follows;
+//!               every other bit 0
 //! 8       4     payload length P, u32 little-endian (at most MAX_SNAPSHOT_LEN in all)
 //! 12      P     postcard-encoded [`Payload`]
 //! 12+P    4     CRC-32 (ISO-HDLC) of bytes 0 .. 12+P, u32 little-endian
+//! signed snapshots only (FLAG_SIGNED):
+//! 16+P    32    the signer's Ed25519 public key
+//! 48+P    64    Ed25519 signature (RFC 8032) of bytes 0 .. 48+P
 //! ```
+//!
+//! The signature covers the whole framed snapshot (header with its flag, payload, CRC) and
+//! the key it names; the key is there so a verifier can tell "signed by another key" from
+//! "changed after signing" and is never trusted by itself: the verifier compares it with
+//! the key it was built with (`lawer_runtime::Policy::load_signed`). A reader that does not
+//! verify ([`parse`]) checks the trailer's length only. The [`content_digest`] (SHA-256 of the
+//! payload bytes) names a policy whether or not it is signed.
 //!
 //! The payload holds the policy's parameters, the kernel cut-off, the spatial index (a grid
 //! over the state space, cells a fraction of the cut-off radius wide, and a table of where each
@@ -26,11 +37,14 @@
 //! cell the table puts it in. After that no read of the payload can fail or be wrong. The
 //! runtime adds the checks that depend on the caller: the expected dims.
 
-use core::fmt;
 mod decode;
+mod error;
+mod frame;
 mod payload;
 mod validate;
 
+pub use error::SnapshotError;
+pub use frame::{content_digest, frame, seal, Frame, SignatureTrailer};
 pub use payload::{F32s, Identity, Index, Payload, U32s};
 pub use validate::MAX_IDENTITY_LEN;
 
@@ -48,166 +62,19 @@ pub const MAX_SNAPSHOT_LEN: usize = 1 << 24;
 pub const DEFAULT_CUTOFF: f32 = 25.0;
 /// Bytes after the payload: the CRC.
 pub const TRAILER_LEN: usize = 4;
+/// Header flag: a [`SignatureTrailer`] follows the CRC.
+pub const FLAG_SIGNED: u16 = 1;
+/// Bytes of an Ed25519 public key.
+pub const PUBLIC_KEY_LEN: usize = 32;
+/// Bytes of an Ed25519 signature.
+pub const SIGNATURE_LEN: usize = 64;
+/// Bytes of the signature trailer after the CRC: public key, then signature.
+pub const SIGNATURE_TRAILER_LEN: usize = PUBLIC_KEY_LEN + SIGNATURE_LEN;
 /// The largest state or action dimension a snapshot may declare.
 pub const MAX_DIM: usize = 16;
 
-const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
-
-/// Everything that can be wrong with snapshot bytes, or with encoding one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum SnapshotError {
-    /// Fewer bytes than the header or the length prefix promise.
-    Truncated {
-        /// Bytes needed.
-        expected: usize,
-        /// Bytes present.
-        actual: usize,
-    },
-    /// The first four bytes are not `LAWR`.
-    BadMagic,
-    /// A format version this build does not read.
-    UnknownVersion(u16),
-    /// Header flags this build does not understand (bit 0 is reserved for signatures).
-    UnsupportedFlags(u16),
-    /// More bytes than [`MAX_SNAPSHOT_LEN`].
-    TooLarge {
-        /// Bytes present or promised.
-        len: usize,
-    },
-    /// More bytes than the length prefix promises, or payload bytes left after decoding.
-    TrailingBytes {
-        /// Number of extra bytes.
-        extra: usize,
-    },
-    /// The CRC does not match the bytes.
-    BadCrc {
-        /// The CRC stored in the snapshot.
-        stored: u32,
-        /// The CRC of the bytes.
-        computed: u32,
-    },
-    /// The payload is not a valid postcard encoding of [`Payload`].
-    Decode,
-    /// The task code is not a known task.
-    UnknownTask(u8),
-    /// A declared dimension is zero or larger than [`MAX_DIM`].
-    BadDimension {
-        /// Which dimension.
-        field: &'static str,
-        /// Its value.
-        value: usize,
-    },
-    /// An array's length disagrees with the declared dims.
-    BadArrayLength {
-        /// Which array.
-        field: &'static str,
-        /// Values expected.
-        expected: usize,
-        /// Values present.
-        found: usize,
-    },
-    /// A NaN or infinite number.
-    NonFinite {
-        /// Which array or field.
-        field: &'static str,
-    },
-    /// A bandwidth, ridge, `sigma_init` or `alpha_0` that is zero or negative.
-    NonPositive {
-        /// Which field.
-        field: &'static str,
-    },
-    /// An action's lower bound is above its upper bound.
-    InvalidBounds,
-    /// The snapshot's dims are not the ones the caller expects.
-    DimensionMismatch {
-        /// `(state, action)` dims the caller expects.
-        expected: (usize, usize),
-        /// `(state, action)` dims in the snapshot.
-        found: (usize, usize),
-    },
-    /// The grid of the index is malformed (no cells, too many, non-positive widths, or an
-    /// angle dim that does not span the circle).
-    BadGrid {
-        /// Which part.
-        field: &'static str,
-    },
-    /// The cell table does not start at 0 or does not end at the number of points.
-    CellTableBounds,
-    /// The cell table decreases at this cell.
-    CellTableUnordered {
-        /// The cell whose start lies after its end.
-        cell: usize,
-    },
-    /// A support point lies outside the cell the table puts it in.
-    PointInWrongCell {
-        /// The point's position in the records.
-        point: usize,
-    },
-    /// An identity string longer than [`MAX_IDENTITY_LEN`].
-    IdentityTooLong,
-    /// The snapshot has more support points than the caller's storage holds.
-    CapacityExceeded {
-        /// Support points in the snapshot.
-        needed: usize,
-        /// Capacity of the storage.
-        capacity: usize,
-    },
-    /// The output buffer is too small to encode into.
-    BufferTooSmall,
-}
-
-impl fmt::Display for SnapshotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        use SnapshotError::*;
-        match self {
-            Truncated { expected, actual } => {
-                write!(f, "truncated snapshot: {actual} bytes, expected {expected}")
-            }
-            BadMagic => f.write_str("not a lawer snapshot (bad magic, expected \"LAWR\")"),
-            UnknownVersion(v) if *v < VERSION => write!(
-                f,
-                "snapshot format version {v} is older than this build's {VERSION}: convert it with `lawer upgrade FILE`"
-            ),
-            UnknownVersion(v) => write!(f, "unknown snapshot format version {v} (this build reads {VERSION})"),
-            UnsupportedFlags(x) => write!(f, "snapshot header flags {x:#06x} are not supported by this build"),
-            TooLarge { len } => write!(f, "snapshot of {len} bytes exceeds the format's maximum of {MAX_SNAPSHOT_LEN}"),
-            TrailingBytes { extra } => write!(f, "{extra} unexpected trailing bytes in snapshot"),
-            BadCrc { stored, computed } => write!(
-                f,
-                "snapshot checksum mismatch (stored {stored:#010x}, computed {computed:#010x}): the file is corrupt"
-            ),
-            Decode => f.write_str("snapshot payload could not be decoded"),
-            UnknownTask(c) => write!(f, "snapshot names unknown task code {c}"),
-            BadDimension { field, value } => write!(f, "snapshot {field} {value} is out of range 1..={MAX_DIM}"),
-            BadArrayLength { field, expected, found } => {
-                write!(f, "snapshot array {field} has {found} values, expected {expected}")
-            }
-            NonFinite { field } => write!(f, "snapshot field {field} holds a NaN or infinite number"),
-            NonPositive { field } => write!(f, "snapshot field {field} must be positive"),
-            InvalidBounds => f.write_str("snapshot action bounds are not ordered (low > high)"),
-            DimensionMismatch { expected, found } => write!(
-                f,
-                "snapshot dims (state {}, action {}) differ from the expected (state {}, action {})",
-                found.0, found.1, expected.0, expected.1
-            ),
-            BadGrid { field } => write!(f, "snapshot index: grid {field} is malformed"),
-            CellTableBounds => f.write_str("snapshot index: the cell table does not run from 0 to the number of points"),
-            CellTableUnordered { cell } => write!(f, "snapshot index: the cell table decreases at cell {cell}"),
-            PointInWrongCell { point } => write!(f, "snapshot index: support point {point} lies outside its cell"),
-            IdentityTooLong => write!(f, "snapshot identity is longer than {MAX_IDENTITY_LEN} bytes"),
-            CapacityExceeded { needed, capacity } => write!(
-                f,
-                "snapshot has {needed} support points, more than the capacity {capacity}"
-            ),
-            BufferTooSmall => f.write_str("output buffer too small for the snapshot"),
-        }
-    }
-}
-
-impl core::error::Error for SnapshotError {}
-
-/// Encodes `payload` into `out` as a framed snapshot; returns the number of bytes written.
+/// Encodes `payload` into `out` as a framed, unsigned snapshot; returns the number of bytes
+/// written.
 pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotError> {
     if out.len() < HEADER_LEN + TRAILER_LEN {
         return Err(SnapshotError::BufferTooSmall);
@@ -216,20 +83,7 @@ pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotEr
     let used = postcard::to_slice(payload, &mut out[HEADER_LEN..body_end])
         .map_err(|_| SnapshotError::BufferTooSmall)?
         .len();
-    let len = u32::try_from(used).map_err(|_| SnapshotError::BufferTooSmall)?;
-    let end = HEADER_LEN + used;
-    if end + TRAILER_LEN > MAX_SNAPSHOT_LEN {
-        return Err(SnapshotError::TooLarge {
-            len: end + TRAILER_LEN,
-        });
-    }
-    out[..4].copy_from_slice(&MAGIC);
-    out[4..6].copy_from_slice(&VERSION.to_le_bytes());
-    out[6..8].copy_from_slice(&0u16.to_le_bytes());
-    out[8..12].copy_from_slice(&len.to_le_bytes());
-    let crc = CRC.checksum(&out[..end]);
-    out[end..end + TRAILER_LEN].copy_from_slice(&crc.to_le_bytes());
-    Ok(end + TRAILER_LEN)
+    seal(out, used, 0)
 }
 
 /// The exact size [`encode`] needs for `payload`.
@@ -239,62 +93,19 @@ pub fn encoded_len(payload: &Payload<'_>) -> usize {
     HEADER_LEN + body + TRAILER_LEN
 }
 
-/// Parses and structurally validates snapshot bytes (see the module docs for the order).
+/// Parses and structurally validates snapshot bytes, signed or not (see the module docs for
+/// the order; a signature is not verified here).
 pub fn parse(bytes: &[u8]) -> Result<Payload<'_>, SnapshotError> {
-    if bytes.len() > MAX_SNAPSHOT_LEN {
-        return Err(SnapshotError::TooLarge { len: bytes.len() });
-    }
-    if bytes.len() < MAGIC.len() {
-        return Err(SnapshotError::Truncated {
-            expected: HEADER_LEN + TRAILER_LEN,
-            actual: bytes.len(),
-        });
-    }
-    if bytes[..4] != MAGIC {
-        return Err(SnapshotError::BadMagic);
-    }
-    if bytes.len() < HEADER_LEN + TRAILER_LEN {
-        return Err(SnapshotError::Truncated {
-            expected: HEADER_LEN + TRAILER_LEN,
-            actual: bytes.len(),
-        });
-    }
-    let version = u16::from_le_bytes([bytes[4], bytes[5]]);
-    if version != VERSION {
-        return Err(SnapshotError::UnknownVersion(version));
-    }
-    let flags = u16::from_le_bytes([bytes[6], bytes[7]]);
-    if flags != 0 {
-        return Err(SnapshotError::UnsupportedFlags(flags));
-    }
-    let len = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
-    let expected = HEADER_LEN.saturating_add(len).saturating_add(TRAILER_LEN);
-    if expected > MAX_SNAPSHOT_LEN {
-        return Err(SnapshotError::TooLarge { len: expected });
-    }
-    if bytes.len() < expected {
-        return Err(SnapshotError::Truncated {
-            expected,
-            actual: bytes.len(),
-        });
-    }
-    if bytes.len() > expected {
-        return Err(SnapshotError::TrailingBytes {
-            extra: bytes.len() - expected,
-        });
-    }
-    let body_end = HEADER_LEN + len;
-    let t = &bytes[body_end..];
-    let stored = u32::from_le_bytes([t[0], t[1], t[2], t[3]]);
-    let computed = CRC.checksum(&bytes[..body_end]);
-    if stored != computed {
-        return Err(SnapshotError::BadCrc { stored, computed });
-    }
-    let (payload, rest) = postcard::take_from_bytes::<Payload<'_>>(&bytes[HEADER_LEN..body_end])
-        .map_err(|_| SnapshotError::Decode)?;
+    decode(frame(bytes)?.payload)
+}
+
+/// Decodes and validates payload bytes (the part of a snapshot [`frame`] returns).
+pub fn decode(payload: &[u8]) -> Result<Payload<'_>, SnapshotError> {
+    let (decoded, rest) =
+        postcard::take_from_bytes::<Payload<'_>>(payload).map_err(|_| SnapshotError::Decode)?;
     if !rest.is_empty() {
         return Err(SnapshotError::TrailingBytes { extra: rest.len() });
     }
-    validate::validate(&payload)?;
-    Ok(payload)
+    validate::validate(&decoded)?;
+    Ok(decoded)
 }

@@ -8,7 +8,12 @@
 //! SysTick under `qemu -icount shift=0`, calibrated against a loop of known length), and
 //! exits with success only if the pendulum ends upright, the return matches the host's
 //! `lawer run` on the same snapshot within 1e-3 relative, and the exhaustive evaluation's
-//! return within 1e-2.
+//! return within 1e-2. It logs the snapshot's content digest (its identity).
+//!
+//! With the `signed` feature it flies the signed fixture (`fixtures/signed/`) instead, usable
+//! only after `Policy::load_signed` verified it against the public key compiled in; it first
+//! checks that the unsigned fixture, one signed by another key and one changed after signing
+//! are each refused with their own error, and reports the verification's instructions.
 #![no_std]
 #![no_main]
 
@@ -177,13 +182,15 @@ fn main() -> ! {
         calib_ticks
     );
 
-    let policy = match Policy::<2, 1>::load(SNAPSHOT) {
+    let policy = match load(instr_per_tick) {
         Ok(p) => p,
         Err(e) => {
             hprintln!("lawer-firmware: snapshot rejected: {}", e);
             exit(debug::EXIT_FAILURE)
         }
     };
+    let digest = policy.content_digest();
+    hprintln!("lawer-firmware: content digest {}", Hex(&digest));
     let task = Pendulum::STANDARD;
     let steps = task.episode_steps();
     let indexed = fly(&task, |s| policy.evaluate(s));
@@ -245,6 +252,78 @@ fn main() -> ! {
             index_ok
         );
         exit(debug::EXIT_FAILURE)
+    }
+}
+
+/// The policy the firmware flies: the fixture as it is.
+#[cfg(not(feature = "signed"))]
+fn load(_: f64) -> Result<Policy<'static, 2, 1>, lawer_runtime::SnapshotError> {
+    Policy::load(SNAPSHOT)
+}
+
+/// The signed fixture, in flash.
+#[cfg(feature = "signed")]
+static SIGNED: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/signed-pendulum.lawer"));
+/// The fixture signed by another key.
+#[cfg(feature = "signed")]
+static OTHER_KEY: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/signed-other-key.lawer"));
+/// The signed fixture with a payload byte changed and the CRC recomputed.
+#[cfg(feature = "signed")]
+static TAMPERED: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/signed-tampered.lawer"));
+/// The public key this firmware trusts (fixtures/signed/test-key.pub).
+#[cfg(feature = "signed")]
+const TRUSTED_KEY: [u8; 32] = include!(concat!(env!("OUT_DIR"), "/public_key.rs"));
+
+/// The policy the firmware flies: the signed fixture, usable only once verified against
+/// [`TRUSTED_KEY`]; the three snapshots it must refuse are refused first, each with its error.
+#[cfg(feature = "signed")]
+fn load(instr_per_tick: f64) -> Result<Policy<'static, 2, 1>, lawer_runtime::SnapshotError> {
+    use lawer_runtime::SnapshotError as E;
+    let cases: [(&str, &[u8], E); 3] = [
+        ("unsigned", SNAPSHOT, E::Unsigned),
+        ("signed by another key", OTHER_KEY, E::SignedByOtherKey),
+        ("changed after signing", TAMPERED, E::BadSignature),
+    ];
+    for (what, bytes, expected) in cases {
+        match Policy::<2, 1>::load_signed(bytes, &TRUSTED_KEY) {
+            Err(e) if e == expected => {
+                hprintln!("lawer-firmware: {} snapshot refused: {}", what, e)
+            }
+            other => {
+                hprintln!(
+                    "lawer-firmware: FAIL: {} snapshot gave {:?}, expected {:?}",
+                    what,
+                    other.err(),
+                    expected
+                );
+                exit(debug::EXIT_FAILURE)
+            }
+        }
+    }
+    let t = ticks();
+    let policy = Policy::load_signed(SIGNED, &TRUSTED_KEY)?;
+    let verify = (ticks() - t) as f64 * instr_per_tick;
+    let t = ticks();
+    let _ = Policy::<2, 1>::load(SNAPSHOT)?;
+    let plain = (ticks() - t) as f64 * instr_per_tick;
+    hprintln!(
+        "lawer-firmware: signed snapshot verified: load_signed {} instructions (load without signature {}; verification {})",
+        Fixed(verify, 0),
+        Fixed(plain, 0),
+        Fixed(verify - plain, 0)
+    );
+    Ok(policy)
+}
+
+/// Bytes as lowercase hex.
+struct Hex<'a>(&'a [u8]);
+
+impl core::fmt::Display for Hex<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        for b in self.0 {
+            write!(f, "{b:02x}")?;
+        }
+        Ok(())
     }
 }
 

@@ -236,7 +236,18 @@ impl FitJob {
                 bandwidth::ROUNDS,
             )
         })?;
-        let policy = lawer::fit::<S, A, SA>(&self.config, &problem, &transitions, iterations);
+        let mut policy = lawer::fit::<S, A, SA>(&self.config, &problem, &transitions, iterations);
+        policy.settings = format!(
+            "fit data={} transitions={n} task={} tau={} L={iterations} {} gamma={}",
+            self.path
+                .file_name()
+                .map(|f| f.to_string_lossy())
+                .unwrap_or_default(),
+            problem.id.name(),
+            self.config.tau,
+            problem.kernels_setting(),
+            problem.gamma
+        );
         let seconds = start.elapsed().as_secs_f64();
         let bytes = policy.to_snapshot();
         let snapshot_path = self.out.join("policy.lawer");

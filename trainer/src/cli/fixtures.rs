@@ -10,15 +10,36 @@ pub struct FixturesArgs {
     /// Folder to write into.
     #[arg(long, default_value = "fixtures")]
     pub dir: PathBuf,
+    /// Rewrite only DIR/signed/ from the existing DIR/pendulum.lawer (seconds, not minutes).
+    #[arg(long)]
+    pub signed_only: bool,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Writes DIR/signed/ from `snapshot` ([`crate::fixtures::signed`]).
+fn write_signed(dir: &std::path::Path, snapshot: &[u8]) -> Result<(), CliError> {
+    let signed = dir.join("signed");
+    create_dir(&signed)?;
+    let files = crate::fixtures::signed(snapshot).map_err(|e| CliError::input(e.to_string()))?;
+    for (name, bytes) in files {
+        write_atomic(&signed.join(name), &bytes)?;
+    }
+    Ok(())
 }
 
 /// Runs `lawer fixtures`.
 pub fn run(args: FixturesArgs) -> Result<(), CliError> {
     let dir = &args.dir;
     create_dir(dir)?;
+    if args.signed_only {
+        let path = dir.join("pendulum.lawer");
+        let bytes = super::plumbing::read_snapshot(&path)?;
+        write_signed(dir, &bytes)?;
+        println!("wrote {}", dir.join("signed").display());
+        return Ok(());
+    }
     let f = crate::fixtures::pendulum().map_err(|e| CliError::other(e.to_string()))?;
     write_atomic(&dir.join("pendulum.lawer"), &f.snapshot)?;
     write_json(&dir.join("pendulum.golden.json"), &f.golden)?;
@@ -27,6 +48,7 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
         &dir.join("pendulum.return.txt"),
         format!("{:.9}\n", f.runtime_return).as_bytes(),
     )?;
+    write_signed(dir, &f.snapshot)?;
     let budgets = dir.join("budgets");
     create_dir(&budgets)?;
     for (m, bytes, ret) in &f.budgets {

@@ -63,6 +63,11 @@ impl DimsJob for InspectJob {
         let mean_per_cell = m as f64 / occupied.max(1) as f64;
         let visits = visits_at_support(&rt);
         let identity = rt.identity();
+        let digest = crate::signing::to_hex(&rt.content_digest());
+        let signer = snapshot::frame(&self.bytes)
+            .ok()
+            .and_then(|f| f.signature)
+            .map(|t| crate::signing::to_hex(t.public_key));
         let summary = json!({
             "task": self.task.name(),
             "state_dim": S,
@@ -83,6 +88,8 @@ impl DimsJob for InspectJob {
                 "points_within_cutoff_mean": visits.1,
             },
             "identity": { "trainer": identity.trainer, "settings": identity.settings },
+            "content_digest": digest,
+            "signed_by": signer,
             "bandwidth": bandwidth,
             "angle_dims": angle_dims,
             "ridge": p.ridge,
@@ -117,6 +124,13 @@ impl DimsJob for InspectJob {
                 },
                 identity.settings
             );
+            println!("content digest (SHA-256 of the payload): {digest}");
+            match &signer {
+                Some(k) => {
+                    println!("signed: trailer names public key {k} (check it with `lawer verify`)")
+                }
+                None => println!("unsigned"),
+            }
         }
         Ok(())
     }

@@ -9,10 +9,12 @@ mod fit;
 mod fixtures;
 mod inspect;
 mod kernels;
+mod keygen;
 mod plumbing;
 mod report;
 mod run;
 mod sample;
+mod sign;
 mod train;
 mod upgrade;
 
@@ -59,6 +61,12 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Rewrite a snapshot of an older format (1) in the current one (2), adding its index.
     Upgrade(upgrade::UpgradeArgs),
+    /// Write a new Ed25519 signing key (KEY) and its public key (KEY.pub).
+    Keygen(keygen::KeygenArgs),
+    /// Sign a snapshot with a key from `lawer keygen` (Ed25519 over the framed snapshot).
+    Sign(sign::SignArgs),
+    /// Check that a snapshot is signed by a public key: exit 0, or 2 with the reason.
+    Verify(sign::VerifyArgs),
 }
 
 /// Runs the parsed command line.
@@ -75,5 +83,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Fixtures(args) => fixtures::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Upgrade(args) => upgrade::run(args),
+        Command::Keygen(args) => keygen::run(args),
+        Command::Sign(args) => sign::run_sign(args),
+        Command::Verify(args) => sign::run_verify(args),
     }
 }

@@ -73,9 +73,25 @@ pub fn create_dir(dir: &Path) -> Result<(), CliError> {
         .map_err(|e| CliError::input(format!("cannot create {}: {e}", dir.display())))
 }
 
-/// Reads a snapshot file.
+/// Reads a snapshot file: at most the format's maximum size and one byte more, so a stream, a
+/// device (`/dev/urandom`) or a huge file is refused after 16 MiB instead of read whole.
 pub fn read_snapshot(path: &Path) -> Result<Vec<u8>, CliError> {
-    std::fs::read(path).map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))
+    use std::io::Read;
+    let limit = lawer_shared::snapshot::MAX_SNAPSHOT_LEN;
+    let cannot =
+        |e: std::io::Error| CliError::input(format!("cannot read {}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(limit as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() > limit {
+        return Err(CliError::input(format!(
+            "{}: more than {limit} bytes, the snapshot format's maximum: not a lawer snapshot",
+            path.display()
+        )));
+    }
+    Ok(bytes)
 }
 
 /// Runs `job` on a built-in task ([`task`] never yields [`TaskId::Custom`]).

@@ -168,9 +168,22 @@ impl TaskJob for TrainJob {
             bar.inc(1);
         });
         bar.finish_and_clear();
+        let mut trained = outcome.policy.clone();
+        trained.settings = format!(
+            "task={} seed={} cycles={} tau={} L={} {} per_cell={} max_transitions={} export={:?}",
+            task.id().name(),
+            self.config.seed,
+            self.config.cycles,
+            self.config.lawer.tau,
+            self.config.iterations.unwrap_or(settings.fqi_iterations),
+            problem.kernels_setting(),
+            self.config.forgetting.per_cell,
+            self.config.forgetting.max_total,
+            self.config.export
+        );
         let exported = match self.budget {
-            Some(m) => compact(&outcome.policy, m),
-            None => outcome.policy.clone(),
+            Some(m) => compact(&trained, m),
+            None => trained,
         };
         let final_return = evaluate(task, &exported);
         let bytes = exported.to_snapshot();

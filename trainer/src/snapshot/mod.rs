@@ -82,7 +82,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
             points: F32s(&points),
             identity: Identity {
                 trainer: TRAINER,
-                settings: &self.settings,
+                settings: clip(&self.settings, snapshot::MAX_IDENTITY_LEN),
             },
         };
         let mut out = vec![0u8; snapshot::encoded_len(&payload)];
@@ -119,4 +119,14 @@ pub fn shape(bytes: &[u8]) -> Result<(u8, usize, usize), SnapshotError> {
     }
     let p = snapshot::parse(bytes)?;
     Ok((p.task, p.state_dim as usize, p.action_dim as usize))
+}
+
+/// `text` cut to at most `max` bytes on a character boundary (a settings line never makes a
+/// snapshot invalid).
+fn clip(text: &str, max: usize) -> &str {
+    let mut end = text.len().min(max);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    &text[..end]
 }

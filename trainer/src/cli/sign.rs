@@ -1,0 +1,89 @@
+//! `lawer sign`: a snapshot signed with an Ed25519 key from `lawer keygen` (in place, or to
+//! `--out`), and `lawer verify`: exit 0 if a snapshot is signed by a public key, 2 with the
+//! reason if not.
+
+use super::plumbing::{read_snapshot, write_atomic, CliError};
+use crate::signing;
+use lawer_shared::snapshot;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// `lawer sign SNAPSHOT --key KEY`.
+#[derive(clap::Args, Debug)]
+pub struct SignArgs {
+    /// The snapshot file (signed or not; a signature is replaced).
+    pub snapshot: PathBuf,
+    /// The secret key file written by `lawer keygen`.
+    #[arg(long)]
+    pub key: PathBuf,
+    /// Output file (default: the snapshot itself, replaced atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `lawer verify SNAPSHOT --public-key KEY.pub`.
+#[derive(clap::Args, Debug)]
+pub struct VerifyArgs {
+    /// The snapshot file.
+    pub snapshot: PathBuf,
+    /// The public key file (KEY.pub written by `lawer keygen`).
+    #[arg(long = "public-key")]
+    pub public_key: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn read_key(path: &Path) -> Result<[u8; 32], CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))?;
+    signing::parse_key_file(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+}
+
+/// Runs `lawer sign`.
+pub fn run_sign(args: SignArgs) -> Result<(), CliError> {
+    let key = signing::from_seed(&read_key(&args.key)?);
+    let bytes = read_snapshot(&args.snapshot)?;
+    // The whole snapshot must load before it is signed: a signature vouches for a policy.
+    snapshot::parse(&bytes)
+        .map_err(|e| CliError::input(format!("{}: {e}", args.snapshot.display())))?;
+    let signed = signing::sign(&bytes, &key).map_err(|e| CliError::input(e.to_string()))?;
+    let out = args.out.unwrap_or(args.snapshot);
+    write_atomic(&out, &signed)?;
+    let public = signing::to_hex(&signing::public_key(&key));
+    if args.json {
+        let o = json!({ "snapshot": out.display().to_string(), "bytes": signed.len(), "public_key": public });
+        println!("{o}");
+    } else {
+        println!(
+            "signed {} ({} bytes) with public key {public}",
+            out.display(),
+            signed.len()
+        );
+    }
+    Ok(())
+}
+
+/// Runs `lawer verify`.
+pub fn run_verify(args: VerifyArgs) -> Result<(), CliError> {
+    let trusted = read_key(&args.public_key)?;
+    let bytes = read_snapshot(&args.snapshot)?;
+    let name = args.snapshot.display();
+    let frame = snapshot::frame(&bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    lawer_runtime::signature::verify(&frame, &trusted)
+        .and_then(|()| snapshot::decode(frame.payload).map(|_| ()))
+        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    let digest = signing::to_hex(&snapshot::content_digest(frame.payload));
+    if args.json {
+        println!(
+            "{}",
+            json!({ "snapshot": name.to_string(), "verified": true, "content_digest": digest })
+        );
+    } else {
+        println!("{name}: signed by the trusted key, content digest {digest}");
+    }
+    Ok(())
+}
