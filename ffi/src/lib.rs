@@ -1,241 +1,368 @@
-//! `lawer-ffi`: the runtime for firmware written in C (`include/lawer.h`).
+//! `lawer-ffi`: the runtime for firmware written in C (`include/lawer.h`), one handle-based
+//! API for every policy shape `lawer fit` makes (1 to 6 state dims, 1 to 3 action dims).
 //!
-//! The caller owns the storage: it asks for its size and alignment, hands a buffer to
-//! `lawer_<dims>_load`, then evaluates with `lawer_<dims>_evaluate`. Functions exist per
-//! state x action dims of the built-in tasks (`p2x1` pendulum, `p4x1` acrobot, `p4x2`
-//! puddle-2d, `p6x3` puddle-3d). The policy reads the snapshot bytes in place (any number of
-//! support points, no copy), so they must stay valid while the storage is used. Every
-//! function checks its pointers, sizes and alignment and returns a negative code instead of
-//! misbehaving; nothing allocates and nothing panics.
+//! The caller owns the storage: it asks for [`lawer_storage_size`] and
+//! [`lawer_storage_align`], hands a buffer and its length to [`lawer_load`] (or
+//! [`lawer_load_signed`], which accepts only a snapshot signed by a given key) with the
+//! snapshot bytes, reads the shape with [`lawer_shape`], and evaluates with
+//! [`lawer_evaluate`], passing the lengths of its state and action arrays. The policy reads
+//! the snapshot bytes in place, so they must stay valid and unchanged while the storage is
+//! used. Every misuse the library can detect is an error code, never undefined behaviour: a
+//! NULL pointer, storage too small or misaligned, storage never loaded (or unloaded),
+//! storage loaded at another address (copied), a state or action length that is not the
+//! loaded shape. Nothing allocates and nothing panics. Error codes are defined once, in
+//! [`codes`].
 #![cfg_attr(target_os = "none", no_std)]
 #![deny(missing_docs)]
+#![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod codes;
+
+use codes::*;
 use core::mem::{align_of, size_of};
-use lawer_runtime::{Policy, SnapshotError};
+use lawer_runtime::Policy;
+use lawer_shared::snapshot::{self, PUBLIC_KEY_LEN};
 
-/// Tag written in front of a loaded policy, so `evaluate` refuses storage never loaded.
-const TAG: u32 = 0x4C41_5752; // "LAWR"
+/// Written first in loaded storage ("LAWP").
+const MAGIC: u32 = 0x4C41_5750;
 
-/// Success.
-pub const LAWER_OK: i32 = 0;
-/// A null pointer, too small or misaligned storage.
-pub const LAWER_E_ARGUMENT: i32 = -1;
-/// `evaluate` on storage that holds no loaded policy.
-pub const LAWER_E_NOT_LOADED: i32 = -2;
-/// A NaN or infinite state component.
-pub const LAWER_E_STATE: i32 = -3;
+macro_rules! shapes {
+    ($($variant:ident = ($s:literal, $a:literal)),* $(,)?) => {
+        /// A loaded policy of any supported shape.
+        enum AnyPolicy {
+            $($variant(Policy<'static, $s, $a>),)*
+        }
 
-/// The error code of a snapshot error (`-10` and below, see `lawer.h`).
-fn code(e: SnapshotError) -> i32 {
-    match e {
-        SnapshotError::Truncated { .. } => -10,
-        SnapshotError::BadMagic => -11,
-        SnapshotError::UnknownVersion(_) => -12,
-        SnapshotError::TrailingBytes { .. } => -13,
-        SnapshotError::BadCrc { .. } => -14,
-        SnapshotError::Decode => -15,
-        SnapshotError::UnknownTask(_) => -16,
-        SnapshotError::BadDimension { .. } => -17,
-        SnapshotError::BadArrayLength { .. } => -18,
-        SnapshotError::NonFinite { .. } => -19,
-        SnapshotError::NonPositive { .. } => -20,
-        SnapshotError::InvalidBounds => -21,
-        SnapshotError::DimensionMismatch { .. } => -22,
-        SnapshotError::UnsupportedFlags(_) => -24,
-        SnapshotError::TooLarge { .. } => -25,
-        SnapshotError::BadGrid { .. } => -26,
-        SnapshotError::CellTableBounds => -27,
-        SnapshotError::CellTableUnordered { .. } => -28,
-        SnapshotError::PointInWrongCell { .. } => -30,
-        SnapshotError::IdentityTooLong => -31,
-        SnapshotError::Unsigned => -32,
-        SnapshotError::SignedByOtherKey => -33,
-        SnapshotError::BadSignature => -34,
-        _ => -29,
+        impl AnyPolicy {
+            /// Loads `bytes` as a policy of `s` x `a` dims (verified against `trusted` if given).
+            fn load(bytes: &'static [u8], s: usize, a: usize, trusted: Option<&[u8; PUBLIC_KEY_LEN]>) -> Result<Self, i32> {
+                match (s, a) {
+                    $(($s, $a) => match trusted {
+                        Some(key) => Policy::<$s, $a>::load_signed(bytes, key),
+                        None => Policy::<$s, $a>::load(bytes),
+                    }
+                    .map(AnyPolicy::$variant)
+                    .map_err(snapshot_code),)*
+                    // A shape without code here: the snapshot's own errors come first.
+                    _ => {
+                        let frame = snapshot::frame(bytes).map_err(snapshot_code)?;
+                        if let Some(key) = trusted {
+                            lawer_runtime::signature::verify(&frame, key).map_err(snapshot_code)?;
+                        }
+                        snapshot::decode(frame.payload).map_err(snapshot_code)?;
+                        Err(E_UNSUPPORTED_SHAPE)
+                    }
+                }
+            }
+
+            /// `(state dims, action dims)`.
+            fn shape(&self) -> (usize, usize) {
+                match self {
+                    $(AnyPolicy::$variant(_) => ($s, $a),)*
+                }
+            }
+
+            /// Evaluates at `state`, writes mean and std; returns the kernel weight.
+            fn evaluate(&self, state: &[f32], mean: &mut [f32], std: Option<&mut [f32]>) -> Result<f32, i32> {
+                match self {
+                    $(AnyPolicy::$variant(p) => {
+                        let s: [f32; $s] = state.try_into().map_err(|_| E_SHAPE)?;
+                        let out = p.evaluate(&s).map_err(|_| E_STATE)?;
+                        mean.iter_mut().zip(out.mean).for_each(|(m, v)| *m = v);
+                        if let Some(std) = std {
+                            std.iter_mut().zip(out.std).for_each(|(m, v)| *m = v);
+                        }
+                        Ok(out.kernel_weight)
+                    })*
+                }
+            }
+        }
+    };
+}
+
+shapes!(
+    S1A1 = (1, 1),
+    S1A2 = (1, 2),
+    S1A3 = (1, 3),
+    S2A1 = (2, 1),
+    S2A2 = (2, 2),
+    S2A3 = (2, 3),
+    S3A1 = (3, 1),
+    S3A2 = (3, 2),
+    S3A3 = (3, 3),
+    S4A1 = (4, 1),
+    S4A2 = (4, 2),
+    S4A3 = (4, 3),
+    S5A1 = (5, 1),
+    S5A2 = (5, 2),
+    S5A3 = (5, 3),
+    S6A1 = (6, 1),
+    S6A2 = (6, 2),
+    S6A3 = (6, 3),
+);
+
+/// What loaded storage holds. The header words are plain integers, read and checked before
+/// the policy is referenced.
+#[repr(C)]
+struct Slot {
+    magic: u32,
+    shape: u32,
+    /// [`check`] of the storage's address and shape: storage copied elsewhere, or bytes that
+    /// merely start with the magic, fail it.
+    check: usize,
+    policy: AnyPolicy,
+}
+
+fn check(address: usize, shape: u32) -> usize {
+    (address ^ 0x5A5A_A5A5).wrapping_mul(0x9E37_79B9) ^ shape as usize
+}
+
+/// Bytes of storage a policy needs, whatever its shape.
+#[no_mangle]
+pub extern "C" fn lawer_storage_size() -> usize {
+    size_of::<Slot>()
+}
+
+/// Alignment, in bytes, the storage needs.
+#[no_mangle]
+pub extern "C" fn lawer_storage_align() -> usize {
+    align_of::<Slot>()
+}
+
+/// The storage pointer if it is non-null, large and aligned enough.
+fn storage_ok(storage: *const u8, storage_len: usize) -> Result<usize, i32> {
+    if storage.is_null() {
+        return Err(E_NULL);
+    }
+    if storage_len < size_of::<Slot>() {
+        return Err(E_STORAGE_SIZE);
+    }
+    if !(storage as usize).is_multiple_of(align_of::<Slot>()) {
+        return Err(E_MISALIGNED);
+    }
+    Ok(storage as usize)
+}
+
+/// # Safety
+/// As [`lawer_load_signed`]; `trusted` is the key or `None`.
+unsafe fn load(
+    storage: *mut u8,
+    storage_len: usize,
+    snapshot: *const u8,
+    len: usize,
+    trusted: Option<&[u8; PUBLIC_KEY_LEN]>,
+) -> i32 {
+    let address = match storage_ok(storage, storage_len) {
+        Ok(a) => a,
+        Err(code) => return code,
+    };
+    let slot = storage as *mut Slot;
+    // SAFETY: the storage is non-null, aligned and at least a Slot long (checked); the magic
+    // is cleared first, so a failed load leaves the storage unloaded.
+    unsafe { core::ptr::addr_of_mut!((*slot).magic).write(0) };
+    if snapshot.is_null() {
+        return E_NULL;
+    }
+    // SAFETY: the caller guarantees `len` readable bytes at `snapshot` that stay valid and
+    // unchanged while the storage is used (lawer.h).
+    let bytes: &'static [u8] = unsafe { core::slice::from_raw_parts(snapshot, len) };
+    // The payload's first bytes are the task, state and action dims (postcard writes a u8 as
+    // one byte); the load below validates everything, those included.
+    let dims = match snapshot::frame(bytes) {
+        Ok(f) => match f.payload {
+            [_, s, a, ..] => (*s as usize, *a as usize),
+            _ => return E_DECODE,
+        },
+        Err(e) => return snapshot_code(e),
+    };
+    match AnyPolicy::load(bytes, dims.0, dims.1, trusted) {
+        Ok(policy) => {
+            let shape = (dims.0 as u32) | (dims.1 as u32) << 8;
+            let value = Slot {
+                magic: MAGIC,
+                shape,
+                check: check(address, shape),
+                policy,
+            };
+            // SAFETY: as above; the storage is the caller's and not otherwise in use.
+            unsafe { slot.write(value) };
+            OK
+        }
+        Err(code) => code,
     }
 }
 
-/// A short description of an error code, NUL-terminated; never null.
+/// Loads and validates `len` snapshot bytes into `storage` (`storage_len` bytes); the shape
+/// comes from the snapshot. Returns `LAWER_OK` or a negative code; on error the storage holds
+/// no policy.
+///
+/// # Safety
+/// `storage` must be NULL or point to `storage_len` writable bytes owned by the caller;
+/// `snapshot` must be NULL or point to `len` readable bytes that stay valid and unchanged
+/// while the storage is used.
+#[no_mangle]
+pub unsafe extern "C" fn lawer_load(
+    storage: *mut u8,
+    storage_len: usize,
+    snapshot: *const u8,
+    len: usize,
+) -> i32 {
+    // SAFETY: the caller's guarantees are this function's.
+    unsafe { load(storage, storage_len, snapshot, len, None) }
+}
+
+/// [`lawer_load`] for a snapshot that must be signed by `public_key` (32 bytes, Ed25519):
+/// unsigned, signed by another key and changed after signing are `LAWER_E_UNSIGNED`,
+/// `LAWER_E_OTHER_KEY` and `LAWER_E_SIGNATURE`.
+///
+/// # Safety
+/// As [`lawer_load`]; `public_key` must be NULL or point to 32 readable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn lawer_load_signed(
+    storage: *mut u8,
+    storage_len: usize,
+    snapshot: *const u8,
+    len: usize,
+    public_key: *const u8,
+) -> i32 {
+    if public_key.is_null() {
+        if !storage.is_null() && storage_ok(storage, storage_len).is_ok() {
+            // SAFETY: checked as in `load`: the storage is left unloaded.
+            unsafe { core::ptr::addr_of_mut!((*(storage as *mut Slot)).magic).write(0) };
+        }
+        return E_NULL;
+    }
+    // SAFETY: the caller guarantees 32 readable bytes at `public_key`.
+    let key = unsafe { &*(public_key as *const [u8; PUBLIC_KEY_LEN]) };
+    // SAFETY: the caller's guarantees are this function's.
+    unsafe { load(storage, storage_len, snapshot, len, Some(key)) }
+}
+
+/// The loaded policy in `storage`, after every check that can be made.
+///
+/// # Safety
+/// `storage` must be NULL or point to `storage_len` readable bytes.
+unsafe fn loaded<'a>(storage: *const u8, storage_len: usize) -> Result<&'a AnyPolicy, i32> {
+    let address = storage_ok(storage, storage_len)?;
+    let slot = storage as *const Slot;
+    // SAFETY: the storage is non-null, aligned and a Slot long; the header words are plain
+    // integers, valid for any bits.
+    let (magic, shape, stored) = unsafe {
+        (
+            core::ptr::addr_of!((*slot).magic).read(),
+            core::ptr::addr_of!((*slot).shape).read(),
+            core::ptr::addr_of!((*slot).check).read(),
+        )
+    };
+    if magic != MAGIC {
+        return Err(E_NOT_LOADED);
+    }
+    if stored != check(address, shape) {
+        return Err(E_WRONG_STORAGE);
+    }
+    // SAFETY: magic and check say `lawer_load` wrote a Slot at this address, and the caller
+    // has not written the storage since (lawer.h).
+    Ok(unsafe { &(*slot).policy })
+}
+
+/// Writes the loaded policy's state and action dims to `state_dim` and `action_dim`.
+///
+/// # Safety
+/// `storage` as for [`lawer_evaluate`]; `state_dim` and `action_dim` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn lawer_shape(
+    storage: *const u8,
+    storage_len: usize,
+    state_dim: *mut usize,
+    action_dim: *mut usize,
+) -> i32 {
+    // SAFETY: the caller's guarantees.
+    let policy = match unsafe { loaded(storage, storage_len) } {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    if state_dim.is_null() || action_dim.is_null() {
+        return E_NULL;
+    }
+    let (s, a) = policy.shape();
+    // SAFETY: non-null, and the caller guarantees they are writable.
+    unsafe {
+        state_dim.write(s);
+        action_dim.write(a);
+    }
+    OK
+}
+
+/// Evaluates the policy in `storage` at `state` (`state_len` floats, the policy's state
+/// dims): writes the mean action and its std (`action_len` floats each, the policy's action
+/// dims) and the total kernel weight. `std` and `kernel_weight` may be NULL.
+///
+/// # Safety
+/// `storage` must be NULL or point to `storage_len` readable bytes, given to a `lawer_load`
+/// call and not written by the caller since; `state` must be NULL or point to `state_len`
+/// readable floats; `mean` (and `std` unless NULL) NULL or `action_len` writable floats;
+/// `kernel_weight` NULL or one writable float.
+#[no_mangle]
+pub unsafe extern "C" fn lawer_evaluate(
+    storage: *const u8,
+    storage_len: usize,
+    state: *const f32,
+    state_len: usize,
+    mean: *mut f32,
+    std: *mut f32,
+    action_len: usize,
+    kernel_weight: *mut f32,
+) -> i32 {
+    // SAFETY: the caller's guarantees.
+    let policy = match unsafe { loaded(storage, storage_len) } {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    if state.is_null() || mean.is_null() {
+        return E_NULL;
+    }
+    if policy.shape() != (state_len, action_len) {
+        return E_SHAPE;
+    }
+    // SAFETY: non-null; the caller guarantees the lengths, now known to be the shape's.
+    let (state, mean, std) = unsafe {
+        (
+            core::slice::from_raw_parts(state, state_len),
+            core::slice::from_raw_parts_mut(mean, action_len),
+            (!std.is_null()).then(|| core::slice::from_raw_parts_mut(std, action_len)),
+        )
+    };
+    match policy.evaluate(state, mean, std) {
+        Ok(w) => {
+            if !kernel_weight.is_null() {
+                // SAFETY: non-null and writable by the caller's guarantee.
+                unsafe { kernel_weight.write(w) };
+            }
+            OK
+        }
+        Err(code) => code,
+    }
+}
+
+/// Marks `storage` as holding no policy (a later evaluate gives `LAWER_E_NOT_LOADED`).
+///
+/// # Safety
+/// `storage` must be NULL or point to `storage_len` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn lawer_unload(storage: *mut u8, storage_len: usize) -> i32 {
+    if let Err(code) = storage_ok(storage, storage_len) {
+        return code;
+    }
+    // SAFETY: checked non-null, large and aligned.
+    unsafe { core::ptr::addr_of_mut!((*(storage as *mut Slot)).magic).write(0) };
+    OK
+}
+
+/// A NUL-terminated description of an error code; never NULL.
 #[no_mangle]
 pub extern "C" fn lawer_error_message(code: i32) -> *const u8 {
-    let s: &'static [u8] = match code {
-        0 => b"ok\0",
-        -1 => b"null pointer, or storage too small or misaligned\0",
-        -2 => b"storage holds no loaded policy\0",
-        -3 => b"state has a NaN or infinite component\0",
-        -10 => b"truncated snapshot\0",
-        -11 => b"bad magic (not a lawer snapshot)\0",
-        -12 => b"unknown snapshot format version\0",
-        -13 => b"trailing bytes after the snapshot\0",
-        -14 => b"checksum mismatch (corrupt snapshot)\0",
-        -15 => b"payload could not be decoded\0",
-        -16 => b"unknown task\0",
-        -17 => b"dimension out of range\0",
-        -18 => b"array length disagrees with the dims\0",
-        -19 => b"NaN or infinite number in the snapshot\0",
-        -20 => b"non-positive bandwidth, ridge, sigma_init or alpha0\0",
-        -21 => b"action bounds not ordered\0",
-        -22 => b"snapshot dims differ from the storage's\0",
-        -24 => b"unsupported snapshot header flags\0",
-        -25 => b"snapshot larger than the format's maximum\0",
-        -26 => b"malformed index grid\0",
-        -27 => b"index cell table does not span the points\0",
-        -28 => b"index cell table out of order\0",
-        -30 => b"support point outside its index cell\0",
-        -31 => b"snapshot identity too long\0",
-        -32 => b"snapshot is not signed\0",
-        -33 => b"snapshot signed by another key\0",
-        -34 => b"snapshot signature does not verify\0",
-        _ => b"unknown error\0",
-    };
-    s.as_ptr()
+    codes::message(code).as_ptr()
 }
-
-macro_rules! c_api {
-    ($slot:ident, $s:literal, $a:literal, $size:ident, $align:ident, $load:ident, $eval:ident) => {
-        #[repr(C)]
-        struct $slot {
-            tag: u32,
-            // The snapshot bytes stay the caller's: the policy reads them in place, so they
-            // must outlive every use of the storage (see lawer.h).
-            policy: Policy<'static, $s, $a>,
-        }
-
-        /// Bytes of storage the policy of these dims needs.
-        #[no_mangle]
-        pub extern "C" fn $size() -> usize {
-            size_of::<$slot>()
-        }
-
-        /// Alignment the storage needs.
-        #[no_mangle]
-        pub extern "C" fn $align() -> usize {
-            align_of::<$slot>()
-        }
-
-        /// Loads and validates `len` snapshot bytes into `storage` (`storage_len` bytes).
-        /// Returns `LAWER_OK` or a negative code; on error the storage holds no policy.
-        ///
-        /// # Safety
-        /// `storage` must point to `storage_len` writable bytes and `snapshot` to `len`
-        /// readable bytes, or be null (which is reported).
-        #[no_mangle]
-        pub unsafe extern "C" fn $load(
-            storage: *mut u8,
-            storage_len: usize,
-            snapshot: *const u8,
-            len: usize,
-        ) -> i32 {
-            if storage.is_null()
-                || snapshot.is_null()
-                || storage_len < size_of::<$slot>()
-                || (storage as usize) % align_of::<$slot>() != 0
-            {
-                return LAWER_E_ARGUMENT;
-            }
-            let slot = storage as *mut $slot;
-            // SAFETY: the caller guarantees `len` readable bytes at `snapshot` that stay valid
-            // and unchanged while the storage is used (lawer.h).
-            let bytes: &'static [u8] = unsafe { core::slice::from_raw_parts(snapshot, len) };
-            // SAFETY: the storage is checked non-null, large and aligned enough; the tag is
-            // written first so that a failed load leaves it unloaded.
-            unsafe { core::ptr::addr_of_mut!((*slot).tag).write(0) };
-            match Policy::<$s, $a>::load(bytes) {
-                Ok(policy) => {
-                    // SAFETY: as above.
-                    unsafe { slot.write($slot { tag: TAG, policy }) };
-                    LAWER_OK
-                }
-                Err(e) => code(e),
-            }
-        }
-
-        /// Evaluates the policy in `storage` at `state` (`S` floats): writes the mean
-        /// action and its std (`A` floats each) and the total kernel weight. `std` and
-        /// `kernel_weight` may be null.
-        ///
-        /// # Safety
-        /// `storage` must be what a `load` call was given; `state`, `mean` (and `std` unless
-        /// null) must point to `S` / `A` floats, `kernel_weight` to one float unless null.
-        #[no_mangle]
-        pub unsafe extern "C" fn $eval(
-            storage: *const u8,
-            state: *const f32,
-            mean: *mut f32,
-            std: *mut f32,
-            kernel_weight: *mut f32,
-        ) -> i32 {
-            if storage.is_null()
-                || state.is_null()
-                || mean.is_null()
-                || (storage as usize) % align_of::<$slot>() != 0
-            {
-                return LAWER_E_ARGUMENT;
-            }
-            // SAFETY: the caller passes the storage it loaded; the tag guards the rest.
-            let slot = unsafe { &*(storage as *const $slot) };
-            if slot.tag != TAG {
-                return LAWER_E_NOT_LOADED;
-            }
-            let mut s = [0.0f32; $s];
-            // SAFETY: the caller guarantees S readable floats.
-            s.copy_from_slice(unsafe { core::slice::from_raw_parts(state, $s) });
-            match slot.policy.evaluate(&s) {
-                Ok(out) => {
-                    // SAFETY: the caller guarantees A writable floats (one for the weight).
-                    unsafe {
-                        core::slice::from_raw_parts_mut(mean, $a).copy_from_slice(&out.mean);
-                        if !std.is_null() {
-                            core::slice::from_raw_parts_mut(std, $a).copy_from_slice(&out.std);
-                        }
-                        if !kernel_weight.is_null() {
-                            kernel_weight.write(out.kernel_weight);
-                        }
-                    }
-                    LAWER_OK
-                }
-                Err(_) => LAWER_E_STATE,
-            }
-        }
-    };
-}
-
-c_api!(
-    SlotP2x1,
-    2,
-    1,
-    lawer_p2x1_storage_size,
-    lawer_p2x1_storage_align,
-    lawer_p2x1_load,
-    lawer_p2x1_evaluate
-);
-c_api!(
-    SlotP4x1,
-    4,
-    1,
-    lawer_p4x1_storage_size,
-    lawer_p4x1_storage_align,
-    lawer_p4x1_load,
-    lawer_p4x1_evaluate
-);
-c_api!(
-    SlotP4x2,
-    4,
-    2,
-    lawer_p4x2_storage_size,
-    lawer_p4x2_storage_align,
-    lawer_p4x2_load,
-    lawer_p4x2_evaluate
-);
-c_api!(
-    SlotP6x3,
-    6,
-    3,
-    lawer_p6x3_storage_size,
-    lawer_p6x3_storage_align,
-    lawer_p6x3_load,
-    lawer_p6x3_evaluate
-);
 
 #[cfg(target_os = "none")]
 #[panic_handler]

@@ -334,9 +334,28 @@ fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
         report["final_return"].as_f64().unwrap(),
     );
     assert!((a - b).abs() <= 0.02 * b.abs(), "refit {a} vs trained {b}");
-    assert_eq!(
+    // The same policy, value for value; only the identity (how it was made) differs.
+    let (refit, trained) = (
         std::fs::read(fitted.join("policy.lawer")).unwrap(),
         std::fs::read(dir.join("policy.lawer")).unwrap(),
+    );
+    let (refit, mut trained) = (
+        lawer_shared::snapshot::parse(&refit).unwrap(),
+        lawer_shared::snapshot::parse(&trained).unwrap(),
+    );
+    assert!(
+        refit.identity.settings.starts_with("fit data="),
+        "{:?}",
+        refit.identity
+    );
+    assert!(
+        trained.identity.settings.contains("seed=3"),
+        "{:?}",
+        trained.identity
+    );
+    trained.identity = refit.identity;
+    assert_eq!(
+        refit, trained,
         "refitting the exported policy's data reproduces its snapshot"
     );
 
