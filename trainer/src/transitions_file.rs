@@ -1,10 +1,13 @@
 //! Transition files: the batch data `lawer fit` learns from and `lawer train --save-data`
 //! writes.
 //!
-//! A header line names the columns, then one transition per line: `S` state values, `A`
-//! action values, the reward, `S` next-state values and `terminal` (0 or 1), separated by
-//! commas or whitespace. Lines are read one at a time, so a file is never held in memory
-//! whole; every problem is reported with its line and column.
+//! A header line names the columns, then one transition per line, separated by commas or
+//! whitespace. The header decides which column is which, in any order ([`Columns`]): the
+//! state columns (`s0`, `s1`, .. unless named otherwise), the action columns (`a0`, ..), the
+//! reward (`r` or `reward`), the next state (`next_` and the state column's name) and
+//! `terminal` (or `done`, 0 or 1). A header that does not name exactly these columns is
+//! refused with the columns expected and found. Lines are read one at a time, so a file is
+//! never held in memory whole; every problem is reported with its line and column.
 
 use crate::history::Transition;
 use std::fmt;
@@ -43,6 +46,83 @@ pub fn header(s: usize, a: usize) -> String {
     cols.join(",")
 }
 
+/// The names of a file's columns: state and action columns by name; the reward, next-state
+/// and terminal columns follow from them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Columns {
+    /// The state columns, in state order.
+    pub state: Vec<String>,
+    /// The action columns, in action order.
+    pub action: Vec<String>,
+}
+
+impl Columns {
+    /// The names `lawer` writes: `s0..`, `a0..`.
+    pub fn standard(s: usize, a: usize) -> Self {
+        Columns {
+            state: (0..s).map(|k| format!("s{k}")).collect(),
+            action: (0..a).map(|k| format!("a{k}")).collect(),
+        }
+    }
+
+    /// Every column in transition order (state, action, reward, next state, terminal), each
+    /// with the names it may have.
+    fn expected(&self) -> Vec<Vec<String>> {
+        let mut cols: Vec<Vec<String>> = self.state.iter().map(|n| vec![n.clone()]).collect();
+        cols.extend(self.action.iter().map(|n| vec![n.clone()]));
+        cols.push(vec!["r".into(), "reward".into()]);
+        cols.extend(self.state.iter().map(|n| vec![format!("next_{n}")]));
+        cols.push(vec!["terminal".into(), "done".into()]);
+        cols
+    }
+
+    /// For each column in transition order, its position in `header`; or why the header does
+    /// not match.
+    fn locate(&self, header: &[&str]) -> Result<Vec<usize>, String> {
+        let found: Vec<String> = header.iter().map(|h| h.trim().to_lowercase()).collect();
+        let expected = self.expected();
+        let mut order = Vec::with_capacity(expected.len());
+        let mut missing = Vec::new();
+        for names in &expected {
+            let hits: Vec<usize> = (0..found.len())
+                .filter(|&i| names.iter().any(|n| n.to_lowercase() == found[i]))
+                .collect();
+            match hits.as_slice() {
+                [i] => order.push(*i),
+                [] => missing.push(names.join("|")),
+                _ => return Err(format!("column {} appears more than once", names[0])),
+            }
+        }
+        let unexpected: Vec<&str> = (0..found.len())
+            .filter(|i| !order.contains(i))
+            .map(|i| header[i].trim())
+            .collect();
+        if missing.is_empty() && unexpected.is_empty() {
+            return Ok(order);
+        }
+        let names: Vec<String> = expected.iter().map(|n| n.join("|")).collect();
+        Err(format!(
+            "the header does not name the expected columns: expected {} (any order), found {}{}{}",
+            names.join(","),
+            header
+                .iter()
+                .map(|h| h.trim())
+                .collect::<Vec<_>>()
+                .join(","),
+            if missing.is_empty() {
+                String::new()
+            } else {
+                format!("; missing {}", missing.join(","))
+            },
+            if unexpected.is_empty() {
+                String::new()
+            } else {
+                format!("; unexpected {}", unexpected.join(","))
+            },
+        ))
+    }
+}
+
 /// Writes transitions as CSV (values printed so that they read back bit for bit).
 pub fn write<const S: usize, const A: usize>(
     out: &mut impl Write,
@@ -68,16 +148,28 @@ fn split(line: &str) -> Vec<&str> {
     }
 }
 
-/// Reads transitions with `S` state and `A` action dims, checking every value: the column
-/// count, numbers, finiteness, actions within `[low, high]`, `terminal` in {0, 1}.
+/// Reads transitions with `S` state and `A` action dims and the standard column names
+/// ([`read_columns`]).
 pub fn read<const S: usize, const A: usize>(
     input: impl BufRead,
     low: &[f64; A],
     high: &[f64; A],
 ) -> Result<Vec<Transition<S, A>>, FileError> {
+    read_columns(input, &Columns::standard(S, A), low, high)
+}
+
+/// Reads transitions with `S` state and `A` action dims whose header names `columns` (in any
+/// order), checking every value: the header, the column count, numbers, finiteness, actions
+/// within `[low, high]`, `terminal` in {0, 1}.
+pub fn read_columns<const S: usize, const A: usize>(
+    input: impl BufRead,
+    columns: &Columns,
+    low: &[f64; A],
+    high: &[f64; A],
+) -> Result<Vec<Transition<S, A>>, FileError> {
     let width = 2 * S + A + 2;
     let mut out = Vec::new();
-    let mut header_seen = false;
+    let mut order: Option<Vec<usize>> = None;
     for (i, line) in input.lines().enumerate() {
         let n = i + 1;
         let line = line.map_err(|e| FileError {
@@ -89,6 +181,24 @@ pub fn read<const S: usize, const A: usize>(
             continue;
         }
         let cols = split(&line);
+        if order.is_none() {
+            if cols.iter().all(|c| c.parse::<f64>().is_ok()) {
+                return Err(FileError {
+                    line: n,
+                    column: 0,
+                    message: format!(
+                        "the first line must be a header naming the columns, e.g. {}",
+                        header(S, A)
+                    ),
+                });
+            }
+            order = Some(columns.locate(&cols).map_err(|message| FileError {
+                line: n,
+                column: 0,
+                message,
+            })?);
+            continue;
+        }
         if cols.len() != width {
             return Err(FileError {
                 line: n,
@@ -101,21 +211,13 @@ pub fn read<const S: usize, const A: usize>(
                 ),
             });
         }
-        if !header_seen {
-            header_seen = true;
-            if cols.iter().all(|c| c.parse::<f64>().is_ok()) {
-                return Err(FileError {
-                    line: n,
-                    column: 0,
-                    message: format!(
-                        "the first line must be a header naming the columns, e.g. {}",
-                        header(S, A)
-                    ),
-                });
-            }
-            continue;
-        }
-        out.push(row::<S, A>(&cols, n, low, high)?);
+        out.push(row::<S, A>(
+            &cols,
+            order.as_deref().unwrap_or(&[]),
+            n,
+            low,
+            high,
+        )?);
     }
     if out.is_empty() {
         return Err(FileError {
@@ -127,25 +229,29 @@ pub fn read<const S: usize, const A: usize>(
     Ok(out)
 }
 
-/// One data line `n` of `width = 2 S + A + 2` columns as a transition, every value checked.
+/// One data line `n` of `width = 2 S + A + 2` columns as a transition, every value checked;
+/// `order[c]` is the file column of transition value `c` (errors name file columns).
 fn row<const S: usize, const A: usize>(
     cols: &[&str],
+    order: &[usize],
     n: usize,
     low: &[f64; A],
     high: &[f64; A],
 ) -> Result<Transition<S, A>, FileError> {
     let width = 2 * S + A + 2;
     let mut v = vec![0.0; width];
-    for (c, text) in cols.iter().enumerate() {
+    for (c, &file_column) in order.iter().enumerate() {
+        let text = cols.get(file_column).copied().unwrap_or("");
+        let c_file = file_column + 1;
         let x: f64 = text.parse().map_err(|_| FileError {
             line: n,
-            column: c + 1,
+            column: c_file,
             message: format!("'{text}' is not a number"),
         })?;
         if !x.is_finite() {
             return Err(FileError {
                 line: n,
-                column: c + 1,
+                column: c_file,
                 message: format!("'{text}' is not finite"),
             });
         }
@@ -165,7 +271,7 @@ fn row<const S: usize, const A: usize>(
         if t.a[k] < low[k] || t.a[k] > high[k] {
             return Err(FileError {
                 line: n,
-                column: S + k + 1,
+                column: order.get(S + k).map_or(0, |c| c + 1),
                 message: format!(
                     "action {} outside the bounds [{}, {}]",
                     t.a[k], low[k], high[k]
@@ -181,7 +287,7 @@ fn row<const S: usize, const A: usize>(
     } else {
         return Err(FileError {
             line: n,
-            column: width,
+            column: order.get(width - 1).map_or(0, |c| c + 1),
             message: format!("terminal must be 0 or 1, got {term}"),
         });
     };
@@ -212,13 +318,13 @@ mod tests {
             vec![t, t]
         );
         // Whitespace-separated input works too.
-        let ws = "s0 s1 a r n0 n1 term\n0 1 2 -1 0.5 1.5 0\n";
+        let ws = "s0 s1 a0 reward next_s0 next_s1 done\n0 1 2 -1 0.5 1.5 0\n";
         assert_eq!(read2(ws).unwrap()[0].a, [2.0]);
     }
 
     #[test]
     fn every_problem_names_its_line_and_column() {
-        let h = "s0,s1,a0,r,n0,n1,terminal\n";
+        let h = "s0,s1,a0,r,next_s0,next_s1,terminal\n";
         let cases = [
             (format!("{h}1,2,3\n"), "line 2: 3 columns"),
             (
@@ -243,10 +349,49 @@ mod tests {
                 "1,2,3,4,5,6,0\n".to_string(),
                 "line 1: the first line must be a header",
             ),
+            (
+                "s0,s1,a0,r,n0,n1,terminal\n1,2,3,4,5,6,0\n".to_string(),
+                "line 1: the header does not name the expected columns: expected s0,s1,a0,r|reward,next_s0,next_s1,terminal|done (any order), found s0,s1,a0,r,n0,n1,terminal; missing next_s0,next_s1; unexpected n0,n1",
+            ),
+            (
+                "s0,s0,a0,r,next_s0,next_s1,terminal\n".to_string(),
+                "line 1: column s0 appears more than once",
+            ),
+            (
+                "s0,s1,a0,r,next_s0,next_s1,terminal,extra\n".to_string(),
+                "line 1: the header does not name the expected columns",
+            ),
         ];
         for (text, want) in cases {
             let e = read2(&text).unwrap_err().to_string();
             assert!(e.starts_with(want), "{e:?} should start with {want:?}");
         }
+    }
+
+    /// The header decides: the same data with the columns in another order (and the reward
+    /// and terminal under their other names) reads as the same transitions, and a value error
+    /// names the file's column.
+    #[test]
+    fn columns_are_found_by_name_in_any_order() {
+        let plain = "s0,s1,a0,r,next_s0,next_s1,terminal\n0.1,-2,1.5,-0.3,0.2,-1.9,0\n0.4,1,-1,-0.1,0.5,1.1,1\n";
+        let shuffled = "terminal,next_s1,A0,s1,reward,s0,next_s0\n0,-1.9,1.5,-2,-0.3,0.1,0.2\n1,1.1,-1,1,-0.1,0.4,0.5\n";
+        assert_eq!(read2(plain).unwrap(), read2(shuffled).unwrap());
+        let bad = "terminal,next_s1,a0,s1,reward,s0,next_s0\n0,-1.9,9,-2,-0.3,0.1,0.2\n";
+        let e = read2(bad).unwrap_err().to_string();
+        assert!(e.starts_with("line 2, column 3: action 9 outside"), "{e}");
+        // Named columns: theta, omega, torque.
+        let named = "omega,theta,torque,r,next_theta,next_omega,done\n-2,0.1,1.5,-0.3,0.2,-1.9,0\n1,0.4,-1,-0.1,0.5,1.1,1\n";
+        let cols = Columns {
+            state: vec!["theta".into(), "omega".into()],
+            action: vec!["torque".into()],
+        };
+        let t = read_columns::<2, 1>(named.as_bytes(), &cols, &[-5.0], &[5.0]).unwrap();
+        assert_eq!(t, read2(plain).unwrap());
+        // The same file with the standard names expected is refused, naming both sides.
+        let e = read2(named).unwrap_err().to_string();
+        assert!(
+            e.contains("expected s0,s1,a0") && e.contains("found omega,theta,torque"),
+            "{e}"
+        );
     }
 }

@@ -372,7 +372,7 @@ fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
     assert!(check["transitions"].as_u64().unwrap() > 1000);
 
     let bad = dir.join("bad.csv");
-    let h = "s0,s1,a0,r,n0,n1,terminal\n";
+    let h = "s0,s1,a0,r,next_s0,next_s1,terminal\n";
     for (text, needle) in [
         (format!("{h}1,2,3\n"), "line 2: 3 columns"),
         (format!("{h}1,2,x,4,5,6,0\n"), "line 2, column 3"),
@@ -403,7 +403,7 @@ fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
 
 /// A 1-D integrator `s' = s + 0.2 a`, `r = -s^2`, states and actions spread evenly.
 fn integrator_csv(path: &Path) {
-    let mut text = String::from("pos,force,reward,next_pos,done\n");
+    let mut text = String::from("s0,a0,reward,next_s0,done\n");
     let mut x: u64 = 12345;
     for _ in 0..3000 {
         let mut uniform = || {
@@ -548,7 +548,7 @@ fn fit_learns_a_custom_system_from_its_dims_alone() {
         ),
         (
             &["--state-dims", "2", "--action-bounds", "-1:1"],
-            "line 1: 5 columns",
+            "line 1: the header does not name the expected columns: expected s0,s1,a0",
         ),
         (&[], "give --task"),
     ] {
@@ -738,4 +738,93 @@ fn experiment_resumes_shards_and_reports() {
     );
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&capped_dir);
+}
+
+/// The header decides which column is which: the saved training data with its columns
+/// shuffled (and renamed through --state/--action) fits the same policy; a header naming
+/// other columns exits 2 with the columns expected and found.
+#[test]
+fn fit_reads_columns_by_name() {
+    let dir = tmpdir("columns");
+    let data = dir.join("data.csv");
+    let out = lawer(&[
+        "sample",
+        "pendulum",
+        "--out",
+        data.to_str().unwrap(),
+        "--episodes",
+        "6",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let text = std::fs::read_to_string(&data).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header,
+        ["s0", "s1", "a0", "r", "next_s0", "next_s1", "terminal"]
+    );
+    // omega, theta, torque, ... in another order and under other names.
+    let order = [6, 4, 3, 2, 1, 5, 0];
+    let names = [
+        "done",
+        "next_theta",
+        "reward",
+        "torque",
+        "omega",
+        "next_omega",
+        "theta",
+    ];
+    let mut shuffled = names.join(",") + "\n";
+    for line in lines {
+        let v: Vec<&str> = line.split(',').collect();
+        shuffled += &(order.iter().map(|&i| v[i]).collect::<Vec<_>>().join(",") + "\n");
+    }
+    let renamed = dir.join("renamed.csv");
+    std::fs::write(&renamed, shuffled).unwrap();
+    let fit = |file: &Path, extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "fit",
+            "--data",
+            file.to_str().unwrap(),
+            "--task",
+            "pendulum",
+            "--iterations",
+            "10",
+            "--bandwidth",
+            "paper",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        lawer(&args)
+    };
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    json(&fit(&data, &[], &a));
+    json(&fit(
+        &renamed,
+        &["--state", "theta,omega", "--action", "torque"],
+        &b,
+    ));
+    let payload = |d: &Path| {
+        let bytes = std::fs::read(d.join("policy.lawer")).unwrap();
+        let mut p = lawer_shared::snapshot::parse(&bytes).unwrap();
+        p.identity.settings = "";
+        format!("{p:?}")
+    };
+    assert_eq!(
+        payload(&a),
+        payload(&b),
+        "the same policy from either column order"
+    );
+    // The renamed file without the names: refused, naming what was expected and found.
+    assert_bad_input(
+        &fit(&renamed, &[], &dir.join("c")),
+        "expected s0,s1,a0,r|reward,next_s0,next_s1,terminal|done (any order), found done,next_theta",
+    );
+    assert_bad_input(
+        &fit(&renamed, &["--state", "theta"], &dir.join("c")),
+        "--state names 1 columns",
+    );
 }

@@ -12,7 +12,7 @@ use crate::problem::Problem;
 use crate::tasks::{dispatch_dims, DimsJob, TaskJob};
 use crate::tasks::{MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
 use crate::train::evaluate;
-use crate::transitions_file;
+use crate::transitions_file::{self, Columns};
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
 use serde_json::{json, Value};
@@ -22,9 +22,18 @@ use std::time::Instant;
 /// `lawer fit --data FILE`.
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
-    /// CSV or whitespace-separated transitions with a header: s.., a.., r, s'.., terminal.
+    /// CSV or whitespace-separated transitions whose header names the columns, in any
+    /// order: state (s0, s1, ..), action (a0, ..), r (or reward), next_<state column> and
+    /// terminal (or done).
     #[arg(long)]
     pub data: PathBuf,
+    /// The state columns' names in the header, in state order (default s0,s1,..); the
+    /// next-state columns are next_NAME.
+    #[arg(long, value_delimiter = ',')]
+    pub state: Vec<String>,
+    /// The action columns' names in the header, in action order (default a0,a1,..).
+    #[arg(long, value_delimiter = ',')]
+    pub action: Vec<String>,
     /// A built-in task whose dims, bounds, kernels, gamma and L apply, and whose plant
     /// evaluates the result.
     #[arg(long, value_parser = plumbing::task,
@@ -99,6 +108,8 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         out: out.clone(),
         check: args.check,
         json: args.json,
+        state_columns: args.state.clone(),
+        action_columns: args.action.clone(),
     };
     if let Some(id) = args.task {
         create_dir(&out)?;
@@ -148,6 +159,27 @@ struct FitJob {
     out: PathBuf,
     check: bool,
     json: bool,
+    state_columns: Vec<String>,
+    action_columns: Vec<String>,
+}
+
+impl FitJob {
+    /// The column names for `S` x `A` dims: the given ones, or the standard `s0.., a0..`.
+    fn columns<const S: usize, const A: usize>(&self) -> Result<Columns, CliError> {
+        let standard = Columns::standard(S, A);
+        let pick = |given: &[String], n: usize, default: Vec<String>, flag: &str| match given.len()
+        {
+            0 => Ok(default),
+            k if k == n => Ok(given.to_vec()),
+            k => Err(CliError::input(format!(
+                "--{flag} names {k} columns, the problem has {n}"
+            ))),
+        };
+        Ok(Columns {
+            state: pick(&self.state_columns, S, standard.state, "state")?,
+            action: pick(&self.action_columns, A, standard.action, "action")?,
+        })
+    }
 }
 
 /// A custom problem as given on the command line; dims are checked by the dispatch.
@@ -210,10 +242,15 @@ impl FitJob {
         plant: Option<&dyn Fn(&LawerPolicy<S, A>) -> f64>,
     ) -> Result<(), CliError> {
         let start = Instant::now();
+        let columns = self.columns::<S, A>()?;
         let reader = std::io::BufReader::new(self.file);
-        let transitions =
-            transitions_file::read::<S, A>(reader, &problem.action_low, &problem.action_high)
-                .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())))?;
+        let transitions = transitions_file::read_columns::<S, A>(
+            reader,
+            &columns,
+            &problem.action_low,
+            &problem.action_high,
+        )
+        .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())))?;
         let n = transitions.len();
         if self.check {
             let summary =
