@@ -91,12 +91,24 @@ pub fn fitted_q_iteration(
     iterations: usize,
     final_values: bool,
 ) -> Vec<f64> {
+    fitted_q_iteration_with(bellman, learner, iterations, final_values, |_| ())
+}
+
+/// [`fitted_q_iteration`], calling `done(k)` after iteration `k` (progress for long fits).
+pub fn fitted_q_iteration_with(
+    bellman: &Bellman<'_>,
+    learner: &mut impl FittedQ,
+    iterations: usize,
+    final_values: bool,
+    mut done: impl FnMut(usize),
+) -> Vec<f64> {
     let mut v = vec![0.0; learner.queries()];
     for k in 0..iterations {
         learner.fit(k, &bellman.targets(&v));
         if final_values || k + 1 < iterations {
             v = learner.values(k, &v);
         }
+        done(k);
     }
     v
 }

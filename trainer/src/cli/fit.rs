@@ -4,6 +4,7 @@
 
 use super::kernels::{self, Bandwidth};
 use super::plumbing::{self, builtin, create_dir, write_atomic, write_json, CliError};
+use super::progress;
 use crate::bandwidth;
 use crate::lawer;
 use crate::params::LawerParams;
@@ -164,6 +165,33 @@ struct FitJob {
 }
 
 impl FitJob {
+    /// Sets the kernels of `problem` as `--bandwidth` says (choosing them on `data` for
+    /// `auto`); returns the bandwidth report.
+    fn kernels<const S: usize, const A: usize, const SA: usize>(
+        &self,
+        problem: &mut Problem<S, A>,
+        data: &[crate::history::Transition<S, A>],
+        iterations: usize,
+    ) -> Result<Value, CliError> {
+        let (angle_mask, gamma) = (problem.angle_mask, problem.gamma);
+        self.bandwidth.apply(problem, || {
+            let spinner = progress::spinner(format!(
+                "{} transitions: choosing the kernels by leave-one-out error",
+                data.len()
+            ));
+            let selected = bandwidth::select::<S, A, SA>(
+                &self.config,
+                data,
+                angle_mask,
+                gamma,
+                iterations,
+                bandwidth::ROUNDS,
+            );
+            spinner.finish_and_clear();
+            selected
+        })
+    }
+
     /// The column names for `S` x `A` dims: the given ones, or the standard `s0.., a0..`.
     fn columns<const S: usize, const A: usize>(&self) -> Result<Columns, CliError> {
         let standard = Columns::standard(S, A);
@@ -243,14 +271,17 @@ impl FitJob {
     ) -> Result<(), CliError> {
         let start = Instant::now();
         let columns = self.columns::<S, A>()?;
-        let reader = std::io::BufReader::new(self.file);
+        let reading = progress::spinner(format!("reading {}", self.path.display()));
+        let reader = std::io::BufReader::new(&self.file);
         let transitions = transitions_file::read_columns::<S, A>(
             reader,
             &columns,
             &problem.action_low,
             &problem.action_high,
         )
-        .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())))?;
+        .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())));
+        reading.finish_and_clear();
+        let transitions = transitions?;
         let n = transitions.len();
         if self.check {
             let summary =
@@ -262,18 +293,13 @@ impl FitJob {
             }
             return Ok(());
         }
-        let (angle_mask, gamma) = (problem.angle_mask, problem.gamma);
-        let bandwidth_report = self.bandwidth.apply(&mut problem, || {
-            bandwidth::select::<S, A, SA>(
-                &self.config,
-                &transitions,
-                angle_mask,
-                gamma,
-                iterations,
-                bandwidth::ROUNDS,
-            )
-        })?;
-        let mut policy = lawer::fit::<S, A, SA>(&self.config, &problem, &transitions, iterations);
+        let bandwidth_report = self.kernels::<S, A, SA>(&mut problem, &transitions, iterations)?;
+        let bar = progress::bar(iterations, "fit", "FQI iterations");
+        let mut policy =
+            lawer::fit_with::<S, A, SA>(&self.config, &problem, &transitions, iterations, |_| {
+                bar.inc(1)
+            });
+        bar.finish_and_clear();
         policy.settings = format!(
             "fit data={} transitions={n} task={} tau={} L={iterations} {} gamma={}",
             self.path

@@ -101,36 +101,7 @@ impl DimsJob for InspectJob {
         if self.json {
             println!("{summary}");
         } else {
-            println!(
-                "{} snapshot v{}: {} bytes, state dims {S}, action dims {A}, {m} support points, policy RAM {ram} bytes (read from the snapshot in place)",
-                self.task.name(),
-                snapshot::VERSION,
-                self.bytes.len()
-            );
-            println!(
-                "index: {cells} cells ({}), {occupied} occupied, points per cell max {max_per_cell}, mean {mean_per_cell:.1}; cut-off d^2 <= {}: {:.1} points read, {:.1} within, per evaluation at the support states",
-                grid.count.map(|c| c.to_string()).join(" x "),
-                rt.cutoff(),
-                visits.0,
-                visits.1
-            );
-            println!(
-                "identity: {}{}{}",
-                identity.trainer,
-                if identity.settings.is_empty() {
-                    ""
-                } else {
-                    "; "
-                },
-                identity.settings
-            );
-            println!("content digest (SHA-256 of the payload): {digest}");
-            match &signer {
-                Some(k) => {
-                    println!("signed: trailer names public key {k} (check it with `lawer verify`)")
-                }
-                None => println!("unsigned"),
-            }
+            print_text(&summary);
         }
         Ok(())
     }
@@ -152,4 +123,48 @@ fn visits_at_support<const S: usize, const A: usize>(rt: &Policy<'_, S, A>) -> (
     }
     let n = m.max(1) as f64;
     (read as f64 / n, within as f64 / n)
+}
+
+/// The summary of `lawer inspect` as text.
+fn print_text(v: &serde_json::Value) {
+    let ix = &v["index"];
+    let dims: Vec<String> = ix["cells_per_dim"]
+        .as_array()
+        .map(|a| a.iter().map(|c| c.to_string()).collect())
+        .unwrap_or_default();
+    println!(
+        "{} snapshot v{}: {} bytes, state dims {}, action dims {}, {} support points, policy RAM {} bytes (read from the snapshot in place)",
+        v["task"].as_str().unwrap_or(""),
+        v["format_version"],
+        v["bytes"],
+        v["state_dim"],
+        v["action_dim"],
+        v["support_points"],
+        v["policy_ram_bytes"]
+    );
+    println!(
+        "index: {} cells ({}), {} occupied, points per cell max {}, mean {:.1}; cut-off d^2 <= {}: {:.1} points read, {:.1} within, per evaluation at the support states",
+        ix["cells"],
+        dims.join(" x "),
+        ix["occupied_cells"],
+        ix["points_per_cell_max"],
+        ix["points_per_occupied_cell_mean"].as_f64().unwrap_or(0.0),
+        v["cutoff"],
+        ix["points_read_per_evaluation_mean"].as_f64().unwrap_or(0.0),
+        ix["points_within_cutoff_mean"].as_f64().unwrap_or(0.0)
+    );
+    let (trainer, settings) = (
+        v["identity"]["trainer"].as_str().unwrap_or(""),
+        v["identity"]["settings"].as_str().unwrap_or(""),
+    );
+    let sep = if settings.is_empty() { "" } else { "; " };
+    println!("identity: {trainer}{sep}{settings}");
+    println!(
+        "content digest (SHA-256 of the payload): {}",
+        v["content_digest"].as_str().unwrap_or("")
+    );
+    match v["signed_by"].as_str() {
+        Some(k) => println!("signed: trailer names public key {k} (check it with `lawer verify`)"),
+        None => println!("unsigned"),
+    }
 }

@@ -11,6 +11,7 @@ mod inspect;
 mod kernels;
 mod keygen;
 mod plumbing;
+mod progress;
 mod report;
 mod run;
 mod sample;

@@ -133,6 +133,31 @@ struct TrainJob {
     json: bool,
 }
 
+impl TrainJob {
+    /// The settings the snapshot's identity records (task, seed, collections, tau, L,
+    /// kernels, forgetting, export).
+    fn identity<const S: usize, const A: usize>(
+        &self,
+        task: TaskId,
+        task_l: usize,
+        problem: &Problem<S, A>,
+    ) -> String {
+        let c = &self.config;
+        format!(
+            "task={} seed={} cycles={} tau={} L={} {} per_cell={} max_transitions={} export={:?}",
+            task.name(),
+            c.seed,
+            c.cycles,
+            c.lawer.tau,
+            c.iterations.unwrap_or(task_l),
+            problem.kernels_setting(),
+            c.forgetting.per_cell,
+            c.forgetting.max_total,
+            c.export
+        )
+    }
+}
+
 impl TaskJob for TrainJob {
     type Output = Result<(), CliError>;
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
@@ -143,12 +168,10 @@ impl TaskJob for TrainJob {
         self.config.forgetting.max_total = self.max_transitions.unwrap_or(settings.max_transitions);
         let mut problem = Problem::of(task, settings);
         let bandwidth_report = self.bandwidth.apply(&mut problem, || {
-            let spinner = indicatif::ProgressBar::new_spinner();
-            spinner.set_message(format!(
+            let spinner = super::progress::spinner(format!(
                 "{}: choosing the kernels on exploring data",
                 task.id().name()
             ));
-            spinner.enable_steady_tick(std::time::Duration::from_millis(200));
             let sel = select_for_task::<T, S, A, SA>(
                 task,
                 settings,
@@ -159,7 +182,7 @@ impl TaskJob for TrainJob {
             spinner.finish_and_clear();
             sel
         })?;
-        let bar = progress_bar(self.config.cycles, task.id().name());
+        let bar = super::progress::bar(self.config.cycles, task.id().name(), "collections");
         let outcome = train_on::<T, S, A, SA>(task, settings, &problem, &self.config, |c| {
             bar.set_message(format!(
                 "return {:.1}, {} transitions",
@@ -169,18 +192,7 @@ impl TaskJob for TrainJob {
         });
         bar.finish_and_clear();
         let mut trained = outcome.policy.clone();
-        trained.settings = format!(
-            "task={} seed={} cycles={} tau={} L={} {} per_cell={} max_transitions={} export={:?}",
-            task.id().name(),
-            self.config.seed,
-            self.config.cycles,
-            self.config.lawer.tau,
-            self.config.iterations.unwrap_or(settings.fqi_iterations),
-            problem.kernels_setting(),
-            self.config.forgetting.per_cell,
-            self.config.forgetting.max_total,
-            self.config.export
-        );
+        trained.settings = self.identity(task.id(), settings.fqi_iterations, &problem);
         let exported = match self.budget {
             Some(m) => compact(&trained, m),
             None => trained,
@@ -250,18 +262,4 @@ fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
         report["snapshot_bytes"],
         policy_path.display()
     );
-}
-
-/// The collections' progress bar of task `name`.
-fn progress_bar(cycles: usize, name: &'static str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(cycles as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} {prefix} [{bar:30}] {pos}/{len} collections {msg} ({elapsed})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_prefix(name);
-    bar
 }

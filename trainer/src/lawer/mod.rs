@@ -23,7 +23,7 @@ pub mod dense;
 pub mod moments;
 pub mod sparse;
 
-use crate::fqi::{fitted_q_iteration, Rewards};
+use crate::fqi::{fitted_q_iteration_with, Rewards};
 use crate::history::Transition;
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
@@ -249,15 +249,27 @@ pub fn run_fqi<const S: usize, const A: usize, const SA: usize>(
     params: &LawerParams,
     gamma: f64,
     data: &[Transition<S, A>],
+    kernels: (&Kernel<f64, S>, &Kernel<f64, A>),
+    iterations: usize,
+) -> (FqiOutcome, Vec<f64>) {
+    run_fqi_with::<S, A, SA>(params, gamma, data, kernels, iterations, |_| ())
+}
+
+/// [`run_fqi`], calling `done(k)` after FQI iteration `k`.
+pub fn run_fqi_with<const S: usize, const A: usize, const SA: usize>(
+    params: &LawerParams,
+    gamma: f64,
+    data: &[Transition<S, A>],
     (state_kernel, action_kernel): (&Kernel<f64, S>, &Kernel<f64, A>),
     iterations: usize,
+    done: impl FnMut(usize),
 ) -> (FqiOutcome, Vec<f64>) {
     let queries = Queries::of(data);
     let (sk, ak) = (state_kernel, action_kernel);
     let mut lawer = SparseLawer::new::<A, SA>(*params, gamma, data, &queries, sk, ak);
     let rewards = Rewards::of(data);
     let bellman = rewards.bellman(&queries.next, gamma);
-    fitted_q_iteration(&bellman, &mut lawer, iterations, true);
+    fitted_q_iteration_with(&bellman, &mut lawer, iterations, true, done);
     let out = lawer.outcome();
     let targets = bellman.targets(&out.v);
     (out, targets)
@@ -271,8 +283,19 @@ pub fn fit<const S: usize, const A: usize, const SA: usize>(
     data: &[Transition<S, A>],
     iterations: usize,
 ) -> LawerPolicy<S, A> {
+    fit_with::<S, A, SA>(params, problem, data, iterations, |_| ())
+}
+
+/// [`fit`], calling `done(k)` after FQI iteration `k`.
+pub fn fit_with<const S: usize, const A: usize, const SA: usize>(
+    params: &LawerParams,
+    problem: &Problem<S, A>,
+    data: &[Transition<S, A>],
+    iterations: usize,
+    done: impl FnMut(usize),
+) -> LawerPolicy<S, A> {
     let kernels = (&problem.state_kernel(), &problem.action_kernel());
-    let (out, _) = run_fqi::<S, A, SA>(params, problem.gamma, data, kernels, iterations);
+    let (out, _) = run_fqi_with::<S, A, SA>(params, problem.gamma, data, kernels, iterations, done);
     let support = data
         .iter()
         .zip(out.log_weights)
