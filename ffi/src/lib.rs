@@ -34,21 +34,14 @@ macro_rules! shapes {
         }
 
         impl AnyPolicy {
-            /// Loads `bytes` as a policy of `s` x `a` dims (verified against `trusted` if given).
-            fn load(bytes: &'static [u8], s: usize, a: usize, trusted: Option<&[u8; PUBLIC_KEY_LEN]>) -> Result<Self, i32> {
+            /// Decodes a checked (and, if asked, verified) `frame` as a policy of `s` x `a` dims.
+            fn load(frame: snapshot::Frame<'static>, s: usize, a: usize) -> Result<Self, i32> {
                 match (s, a) {
-                    $(($s, $a) => match trusted {
-                        Some(key) => Policy::<$s, $a>::load_signed(bytes, key),
-                        None => Policy::<$s, $a>::load(bytes),
-                    }
-                    .map(AnyPolicy::$variant)
-                    .map_err(snapshot_code),)*
+                    $(($s, $a) => Policy::<$s, $a>::from_frame(frame)
+                        .map(AnyPolicy::$variant)
+                        .map_err(snapshot_code),)*
                     // A shape without code here: the snapshot's own errors come first.
                     _ => {
-                        let frame = snapshot::frame(bytes).map_err(snapshot_code)?;
-                        if let Some(key) = trusted {
-                            lawer_runtime::signature::verify(&frame, key).map_err(snapshot_code)?;
-                        }
                         snapshot::decode(frame.payload).map_err(snapshot_code)?;
                         Err(E_UNSUPPORTED_SHAPE)
                     }
@@ -168,14 +161,21 @@ unsafe fn load(
     let bytes: &'static [u8] = unsafe { core::slice::from_raw_parts(snapshot, len) };
     // The payload's first bytes are the task, state and action dims (postcard writes a u8 as
     // one byte); the load below validates everything, those included.
-    let dims = match snapshot::frame(bytes) {
-        Ok(f) => match f.payload {
-            [_, s, a, ..] => (*s as usize, *a as usize),
-            _ => return E_DECODE,
-        },
+    // Framed (CRC) once, verified once, decoded once.
+    let frame = match snapshot::frame(bytes) {
+        Ok(f) => f,
         Err(e) => return snapshot_code(e),
     };
-    match AnyPolicy::load(bytes, dims.0, dims.1, trusted) {
+    if let Some(key) = trusted {
+        if let Err(e) = lawer_runtime::signature::verify(&frame, key) {
+            return snapshot_code(e);
+        }
+    }
+    let dims = match frame.payload {
+        [_, s, a, ..] => (*s as usize, *a as usize),
+        _ => return E_DECODE,
+    };
+    match AnyPolicy::load(frame, dims.0, dims.1) {
         Ok(policy) => {
             let shape = (dims.0 as u32) | (dims.1 as u32) << 8;
             let value = Slot {

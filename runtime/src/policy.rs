@@ -45,8 +45,10 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
         Self::from_frame(snapshot::frame(bytes)?)
     }
 
-    /// Decodes and validates a checked frame (see [`Policy::load`]).
-    pub(crate) fn from_frame(frame: snapshot::Frame<'a>) -> Result<Self, SnapshotError> {
+    /// Decodes and validates a frame checked by [`snapshot::frame`] (the rest of
+    /// [`Policy::load`]), for a caller that already framed the bytes (to verify them, or to
+    /// read their dims).
+    pub fn from_frame(frame: snapshot::Frame<'a>) -> Result<Self, SnapshotError> {
         let raw = frame.payload;
         let payload = snapshot::decode(raw)?;
         let params = payload.params::<f32, S, A>()?;
