@@ -3,7 +3,7 @@
 use super::plumbing::{self, read_snapshot, write_atomic, CliError};
 use crate::compact::compact;
 use crate::policy::LawerPolicy;
-use crate::tasks::{dispatch, dispatch_dims, DimsJob, TaskJob};
+use crate::tasks::{dispatch, DimsJob, TaskJob};
 use crate::train::evaluate;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
@@ -54,11 +54,7 @@ pub fn run(args: CompactArgs) -> Result<(), CliError> {
         Ok(done) => return done,
         Err(job) => job,
     };
-    dispatch_dims(s, a, job).unwrap_or_else(|_| {
-        Err(CliError::input(format!(
-            "{s} state and {a} action dims are not supported by this build"
-        )))
-    })
+    plumbing::for_dims(s, a, job)
 }
 
 struct CompactJob {

@@ -2,7 +2,7 @@
 //! snapshots, and the value parsers clap checks arguments with. Nothing outside `cli` uses it.
 
 use crate::params::ParamsError;
-use crate::tasks::{dispatch, TaskJob};
+use crate::tasks::{dispatch, dispatch_dims, DimsJob, TaskJob};
 use lawer_shared::TaskId;
 use std::fmt;
 use std::path::Path;
@@ -170,6 +170,19 @@ pub fn angle_dims(dims: &[usize], state_dims: usize) -> Result<Vec<usize>, CliEr
         seen.push(k);
     }
     Ok(seen)
+}
+
+/// Runs `job` for `s` state and `a` action dims, or says that this build has no code for them.
+pub fn for_dims<J: DimsJob<Output = Result<(), CliError>>>(
+    s: usize,
+    a: usize,
+    job: J,
+) -> Result<(), CliError> {
+    dispatch_dims(s, a, job).unwrap_or_else(|_| {
+        Err(CliError::input(format!(
+            "{s} state and {a} action dims are not supported by this build"
+        )))
+    })
 }
 
 #[cfg(test)]

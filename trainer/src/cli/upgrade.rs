@@ -1,9 +1,9 @@
 //! `lawer upgrade`: a snapshot of an older format rewritten in the current one (same policy,
 //! values unchanged, the spatial index added).
 
-use super::plumbing::{read_snapshot, write_atomic, CliError};
+use super::plumbing::{self, read_snapshot, write_atomic, CliError};
 use crate::policy::LawerPolicy;
-use crate::tasks::{dispatch_dims, DimsJob};
+use crate::tasks::DimsJob;
 use lawer_shared::snapshot;
 use std::path::PathBuf;
 
@@ -31,11 +31,7 @@ pub fn run(args: UpgradeArgs) -> Result<(), CliError> {
         args.snapshot.with_file_name(format!("{stem}-v2.lawer"))
     });
     let job = UpgradeJob { bytes, out };
-    dispatch_dims(s, a, job).unwrap_or_else(|_| {
-        Err(CliError::input(format!(
-            "{s} state and {a} action dims are not supported by this build"
-        )))
-    })
+    plumbing::for_dims(s, a, job)
 }
 
 struct UpgradeJob {
