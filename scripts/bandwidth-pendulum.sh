@@ -15,14 +15,14 @@ dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 for s in 1 2 3 4 5; do
   $L sample pendulum --episodes 80 --seed $s --out "$dir/x$s.csv" >/dev/null
-  $L fit --data "$dir/x$s.csv" --task pendulum --out "$dir/xp$s" --json >"$dir/xp$s.json"
-  $L fit --data "$dir/x$s.csv" --task pendulum --bandwidth auto --out "$dir/xa$s" --json >"$dir/xa$s.json"
-  $L fit --data "$dir/x$s.csv" --state-dims 2 --action-bounds -5:5 --angle-dims 0 --iterations 150 \
+  $L fit --data "$dir/x$s.csv" --task pendulum --per-cell 0 --out "$dir/xp$s" --json >"$dir/xp$s.json"
+  $L fit --data "$dir/x$s.csv" --task pendulum --per-cell 0 --bandwidth auto --out "$dir/xa$s" --json >"$dir/xa$s.json"
+  $L fit --data "$dir/x$s.csv" --state-dims 2 --action-bounds -5:5 --angle-dims 0 --iterations 150 --per-cell 0 \
     --out "$dir/xc$s" --json >"$dir/xc$s.json"
   $L run "$dir/xc$s/policy.lawer" --task pendulum --json >"$dir/xr$s.json"
   $L train pendulum --seed $s --cycles 20 --save-data "$dir/t$s.csv" --out "$dir/t$s" --json >"$dir/t$s.json"
-  $L fit --data "$dir/t$s.csv" --task pendulum --out "$dir/tp$s" --json >"$dir/tp$s.json"
-  $L fit --data "$dir/t$s.csv" --task pendulum --bandwidth auto --out "$dir/ta$s" --json >"$dir/ta$s.json"
+  $L fit --data "$dir/t$s.csv" --task pendulum --per-cell 0 --out "$dir/tp$s" --json >"$dir/tp$s.json"
+  $L fit --data "$dir/t$s.csv" --task pendulum --per-cell 0 --bandwidth auto --out "$dir/ta$s" --json >"$dir/ta$s.json"
 done
 python3 - "$dir" > docs/bandwidth.md <<'PY'
 import json, statistics, sys
@@ -31,7 +31,7 @@ def load(name): return json.load(open(f"{d}/{name}.json"))
 def D(b): return f"({b['state'][0]:.1f}, {b['state'][1]:.2f}; {b['action'][0]:.2f})"
 print("# Bandwidth selection on the pendulum\n")
 print("`bash scripts/bandwidth-pendulum.sh` regenerates this page. `lawer fit` (150 FQI iterations,")
-print("tau 4) refits batch data with the paper's kernel D = diag(30, 3), D_A = 2, and with the kernel")
+print("tau 4, every transition: `--per-cell 0`, no thinning) refits batch data with the paper's kernel D = diag(30, 3), D_A = 2, and with the kernel")
 print("chosen from the data (`--bandwidth auto`: leave-one-out error of the eq. 13 smoother, one round")
 print("on one-step targets and two on Bellman targets; trainer/src/bandwidth.rs). Kernel widths are")
 print("1/sqrt(D). Returns are exploration-free from the fixed start (optimum about -169.5).\n")

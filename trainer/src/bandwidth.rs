@@ -173,14 +173,9 @@ pub fn loo_error<const S: usize, const A: usize, const SA: usize>(
     errors.iter().sum::<f64>() / (m * ys.len()) as f64
 }
 
-/// The grid search of the module docs for target columns `ys`; `round` tags the candidates.
-pub fn search<const S: usize, const A: usize, const SA: usize>(
-    config: &LawerParams,
-    data: &[Transition<S, A>],
-    angle: [bool; S],
-    ys: &[Vec<f64>],
-    round: usize,
-) -> Selection<S, A> {
+/// The search's starting point: `1 / var` of every state and action dim of `data` (1 for a
+/// constant dim).
+pub fn base<const S: usize, const A: usize>(data: &[Transition<S, A>]) -> ([f64; S], [f64; A]) {
     let base = |values: &dyn Fn(&Transition<S, A>) -> f64| {
         let sd = spread(data.iter().map(values));
         if sd > 1e-12 {
@@ -189,8 +184,29 @@ pub fn search<const S: usize, const A: usize, const SA: usize>(
             1.0
         }
     };
-    let base_s: [f64; S] = std::array::from_fn(|k| base(&|t| t.s[k]));
-    let base_a: [f64; A] = std::array::from_fn(|k| base(&|t| t.a[k]));
+    (
+        std::array::from_fn(|k| base(&|t| t.s[k])),
+        std::array::from_fn(|k| base(&|t| t.a[k])),
+    )
+}
+
+/// Multiplier of [`base`] for the state kernel that thins a large file before the kernels are
+/// chosen (`lawer fit --bandwidth auto`, [`crate::thinning`]). With cells of 0.5 scaled units
+/// a provisional cell is a sixteenth of each dim's standard deviation: on `lawer sample`
+/// pendulum data 0.14 rad and 0.30 rad/s, finer than the paper's kernel widths `D^-1/2`
+/// (0.18 rad, 0.58 rad/s). The pilot only has to show the selection the data's scales; the
+/// final thinning, with the chosen kernel, decides what the fit keeps.
+pub const PROVISIONAL_MULTIPLIER: f64 = 64.0;
+
+/// The grid search of the module docs for target columns `ys`; `round` tags the candidates.
+pub fn search<const S: usize, const A: usize, const SA: usize>(
+    config: &LawerParams,
+    data: &[Transition<S, A>],
+    angle: [bool; S],
+    ys: &[Vec<f64>],
+    round: usize,
+) -> Selection<S, A> {
+    let (base_s, base_a) = base(data);
     let mut tried = Vec::new();
     let mut score = |state: [f64; S], action: [f64; A]| {
         let e = loo_error::<S, A, SA>(config, data, angle, ys, &state, &action);

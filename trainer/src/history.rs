@@ -81,7 +81,7 @@ impl<const S: usize, const A: usize> Dataset<S, A> {
     /// Applies local forgetting; returns how many transitions were removed.
     pub fn forget(&mut self, kernel: &Kernel<f64, S>, rule: &Forgetting) -> usize {
         let before = self.items.len();
-        let mut per_cell: HashMap<Vec<i64>, usize> = HashMap::new();
+        let mut per_cell: HashMap<[i64; S], usize> = HashMap::new();
         let mut keep = vec![false; self.items.len()];
         let mut kept = 0usize;
         // Newest first, so the oldest in each crowded cell are the ones dropped.
@@ -89,16 +89,9 @@ impl<const S: usize, const A: usize> Dataset<S, A> {
             if kept >= rule.max_total {
                 break;
             }
-            let key: Vec<i64> = (0..S)
-                .map(|k| {
-                    let mut x = item.t.s[k];
-                    if kernel.angle[k] {
-                        x = lawer_shared::angle::wrap(x);
-                    }
-                    (x * kernel.scale[k] / rule.cell).floor() as i64
-                })
-                .collect();
-            let n = per_cell.entry(key).or_insert(0);
+            let n = per_cell
+                .entry(cell_of(kernel, &item.t.s, rule.cell))
+                .or_insert(0);
             if *n < rule.per_cell {
                 *n += 1;
                 keep[i] = true;
@@ -112,6 +105,19 @@ impl<const S: usize, const A: usize> Dataset<S, A> {
         });
         before - self.items.len()
     }
+}
+
+/// The cell of state `s` in a grid of side `cell` in the kernel's scaled units (angles wrapped
+/// first): the unit of local forgetting, here and in batch thinning ([`crate::thinning`]).
+pub fn cell_of<const S: usize>(kernel: &Kernel<f64, S>, s: &[f64; S], cell: f64) -> [i64; S] {
+    std::array::from_fn(|k| {
+        let mut x = s[k];
+        if kernel.angle[k] {
+            x = lawer_shared::angle::wrap(x);
+        }
+        // `as` saturates: a huge state lands in the outermost cell, never wraps around.
+        (x * kernel.scale[k] / cell).floor() as i64
+    })
 }
 
 #[cfg(test)]

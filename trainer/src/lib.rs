@@ -9,13 +9,16 @@
 //! - [`policy`]: the eq. 15 policy in `f64` (the shared implementation) and its export;
 //! - [`history`] and [`collect`]: the history with local forgetting (section 4.1), and data
 //!   collection with the stochastic policy;
-//! - [`train`]: the online loop of collections and FQI runs;
+//! - [`train`]: the online loop of collections and FQI runs; [`starts`]: the start states a
+//!   policy is judged from;
 //! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR in the same FQI loop;
 //! - [`problem`]: dims, bounds, kernels and discount of a task or of logged data;
 //! - [`bandwidth`]: choosing the kernel `D` from data by leave-one-out error;
 //! - [`compact`]: a policy with a support budget for microcontrollers;
 //! - [`flight`]: a snapshot flown by the `f32` runtime on the host;
-//! - [`transitions_file`]: batch data files (`lawer fit`, `lawer train --save-data`);
+//! - [`transitions_file`] and [`npz`]: batch data files, CSV and numpy (`lawer fit`,
+//!   `lawer train --save-data`); [`thinning`]: local forgetting applied to batch data;
+//!   [`batch`]: a file read and thinned as it streams;
 //! - [`experiment`] and [`report`]: trials of every algorithm, their aggregation and figures;
 //! - [`bench`] and [`fixtures`]: the sparse-against-dense benchmark and the checked-in
 //!   fixtures;
@@ -30,6 +33,7 @@
 
 pub mod bandwidth;
 pub mod baselines;
+pub mod batch;
 pub mod bench;
 pub mod cli;
 pub mod collect;
@@ -41,12 +45,15 @@ pub mod fqi;
 pub mod history;
 pub mod lawer;
 pub mod neighbours;
+pub mod npz;
 pub mod params;
 pub mod policy;
 pub mod problem;
 pub mod report;
 pub mod signing;
 pub mod snapshot;
+pub mod starts;
 pub mod tasks;
+pub mod thinning;
 pub mod train;
 pub mod transitions_file;

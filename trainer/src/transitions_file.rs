@@ -8,6 +8,9 @@
 //! `terminal` (or `done`, 0 or 1). A header that does not name exactly these columns is
 //! refused with the columns expected and found. Lines are read one at a time, so a file is
 //! never held in memory whole; every problem is reported with its line and column.
+//!
+//! numpy archives (`.npz`, [`crate::npz::transitions`]) hold the same transitions as five
+//! named arrays.
 
 use crate::history::Transition;
 use std::fmt;
@@ -167,20 +170,41 @@ pub fn read_columns<const S: usize, const A: usize>(
     low: &[f64; A],
     high: &[f64; A],
 ) -> Result<Vec<Transition<S, A>>, FileError> {
-    let width = 2 * S + A + 2;
     let mut out = Vec::new();
+    read_columns_into(input, columns, low, high, |t| out.push(t))?;
+    Ok(out)
+}
+
+/// [`read_columns`], handing each transition to `sink` as soon as its line is checked (so a
+/// caller that thins or counts never holds the file's rows); returns how many there were.
+pub fn read_columns_into<const S: usize, const A: usize>(
+    mut input: impl BufRead,
+    columns: &Columns,
+    low: &[f64; A],
+    high: &[f64; A],
+    mut sink: impl FnMut(Transition<S, A>),
+) -> Result<usize, FileError> {
+    let width = 2 * S + A + 2;
+    let mut count = 0usize;
     let mut order: Option<Vec<usize>> = None;
-    for (i, line) in input.lines().enumerate() {
-        let n = i + 1;
-        let line = line.map_err(|e| FileError {
-            line: n,
-            column: 0,
-            message: format!("cannot read: {e}"),
-        })?;
+    let mut line = String::new();
+    for n in 1.. {
+        line.clear();
+        match input.read_line(&mut line) {
+            Ok(0) => break,
+            Ok(_) => {}
+            Err(e) => {
+                return Err(FileError {
+                    line: n,
+                    column: 0,
+                    message: format!("cannot read: {e}"),
+                })
+            }
+        }
         if line.trim().is_empty() {
             continue;
         }
-        let cols = split(&line);
+        let cols = split(line.trim_end_matches(['\n', '\r']));
         if order.is_none() {
             if cols.iter().all(|c| c.parse::<f64>().is_ok()) {
                 return Err(FileError {
@@ -211,22 +235,23 @@ pub fn read_columns<const S: usize, const A: usize>(
                 ),
             });
         }
-        out.push(row::<S, A>(
+        sink(row::<S, A>(
             &cols,
             order.as_deref().unwrap_or(&[]),
             n,
             low,
             high,
         )?);
+        count += 1;
     }
-    if out.is_empty() {
+    if count == 0 {
         return Err(FileError {
             line: 0,
             column: 0,
             message: "no transitions in the file".into(),
         });
     }
-    Ok(out)
+    Ok(count)
 }
 
 /// One data line `n` of `width = 2 S + A + 2` columns as a transition, every value checked;

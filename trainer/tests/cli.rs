@@ -78,6 +78,22 @@ fn train_inspect_run_follow_the_contract() {
     let on_disk: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
     assert_eq!(on_disk["final_return"], report["final_return"]);
+    // The exported policy from the fixed start (the same episode as final_return) and from
+    // the 8 other fixed starts.
+    let starts = &report["returns_from_starts"];
+    assert_eq!(starts["fixed"], report["final_return"]);
+    let others: Vec<f64> = starts["others"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(others.len(), 8);
+    let worst = others
+        .iter()
+        .copied()
+        .fold(starts["fixed"].as_f64().unwrap(), f64::min);
+    assert_eq!(starts["worst"].as_f64(), Some(worst));
     let snap = dir.join("policy.lawer");
     let bytes = std::fs::read(&snap).unwrap();
     assert_eq!(
@@ -826,5 +842,127 @@ fn fit_reads_columns_by_name() {
     assert_bad_input(
         &fit(&renamed, &["--state", "theta"], &dir.join("c")),
         "--state names 1 columns",
+    );
+}
+
+/// An `.npz` written by numpy (`np.savez` and `np.savez_compressed`, fixtures/batch) fits the
+/// same policy as the CSV it was made from; an archive without an array, with a wrong shape,
+/// truncated, or given CSV column names exits 2 saying what is wrong.
+#[test]
+fn fit_reads_numpy_archives() {
+    let dir = tmpdir("npz");
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/batch");
+    let fit = |file: &Path, extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "fit",
+            "--data",
+            file.to_str().unwrap(),
+            "--task",
+            "pendulum",
+            "--iterations",
+            "10",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        lawer(&args)
+    };
+    let payload = |d: &Path| {
+        let bytes = std::fs::read(d.join("policy.lawer")).unwrap();
+        let mut p = lawer_shared::snapshot::parse(&bytes).unwrap();
+        p.identity.settings = "";
+        format!("{p:?}")
+    };
+    let csv = json(&fit(
+        &fixtures.join("pendulum-600.csv"),
+        &[],
+        &dir.join("csv"),
+    ));
+    assert_eq!(csv["transitions"], 600);
+    for name in ["pendulum-600.npz", "pendulum-600-compressed.npz"] {
+        let out = dir.join(name);
+        let npz = json(&fit(&fixtures.join(name), &[], &out));
+        assert_eq!(npz["transitions"], 600, "{name}");
+        assert_eq!(npz["transitions_kept"], csv["transitions_kept"], "{name}");
+        assert_eq!(npz["return"], csv["return"], "{name}");
+        assert_eq!(payload(&out), payload(&dir.join("csv")), "{name}");
+    }
+    let bad = dir.join("bad");
+    assert_bad_input(
+        &fit(&fixtures.join("no-terminals.npz"), &[], &bad),
+        "no terminals array: expected observations,actions,rewards,next_observations,terminals",
+    );
+    assert_bad_input(
+        &fit(&fixtures.join("bad-shape.npz"), &[], &bad),
+        "actions has shape [10, 2], expected (N, 1)",
+    );
+    let bytes = std::fs::read(fixtures.join("pendulum-600.npz")).unwrap();
+    let truncated = dir.join("truncated.npz");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    assert_bad_input(
+        &fit(&truncated, &[], &bad),
+        "truncated.npz: not a zip archive",
+    );
+    assert_bad_input(
+        &fit(
+            &fixtures.join("pendulum-600.npz"),
+            &["--state", "theta,omega"],
+            &bad,
+        ),
+        "--state and --action name CSV columns",
+    );
+}
+
+/// Batch thinning (the local forgetting of section 4.1 applied to the file): a cap per cell
+/// bounds what the fit keeps, `--per-cell 0` keeps every transition, and the report and the
+/// snapshot's settings say which.
+#[test]
+fn fit_thins_dense_data_by_a_cap_per_cell() {
+    let dir = tmpdir("thin");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/batch/pendulum-600.csv");
+    let fit = |per_cell: &str, out: &str| {
+        json(&lawer(&[
+            "fit",
+            "--data",
+            data.to_str().unwrap(),
+            "--task",
+            "pendulum",
+            "--iterations",
+            "5",
+            "--per-cell",
+            per_cell,
+            "--out",
+            dir.join(out).to_str().unwrap(),
+            "--json",
+        ]))
+    };
+    let all = fit("0", "all");
+    assert_eq!(
+        (all["transitions"].clone(), all["transitions_kept"].clone()),
+        (600.into(), 600.into())
+    );
+    assert!(all["thinning"].is_null());
+    let one = fit("1", "one");
+    let cells = one["thinning"]["cells"].as_u64().unwrap();
+    assert_eq!(
+        one["transitions_kept"].as_u64(),
+        Some(cells),
+        "one per visited cell"
+    );
+    assert!(cells < 600);
+    let two = fit("2", "two");
+    let kept = two["transitions_kept"].as_u64().unwrap();
+    assert!(kept > cells && kept <= 2 * cells, "{kept} vs {cells} cells");
+    assert_eq!(two["support_points"].as_u64(), Some(kept));
+    let snapshot = std::fs::read(dir.join("two/policy.lawer")).unwrap();
+    let settings = lawer_shared::snapshot::parse(&snapshot)
+        .unwrap()
+        .identity
+        .settings
+        .to_string();
+    assert!(
+        settings.contains("cell=0.5 per-cell=2 seed=0 strata=true"),
+        "{settings}"
     );
 }

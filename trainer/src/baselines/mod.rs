@@ -1,7 +1,7 @@
 //! The paper's baselines (section 5): FQI where `max_a Q(s', a)` is found by cross-entropy
 //! search ([`ce`]) and `Q` is regressed by extra-trees ([`extra_trees`], CE-Tree), a 2x10
 //! net trained by Rprop ([`net`], CE-Net) or LWR over `[1, s, a]` (eq. 13, CE-LWR). They
-//! share LAWER's data handling ([`crate::data`]: history, local forgetting); their data is
+//! share LAWER's data handling ([`crate::history`]: history, local forgetting); their data is
 //! collected with the greedy CE action plus `N(0, 1)` noise, clipped to the bounds.
 //!
 //! Baseline policies are evaluated on the host only; snapshots are LAWER's alone (a CE

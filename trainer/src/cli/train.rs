@@ -9,8 +9,8 @@ use crate::flight::fly;
 use crate::params::{Export, Forgetting, LawerParams, TrainParams, MAX_HISTORY_CAP};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
+use crate::train::train_on;
 use crate::train::CycleReport;
-use crate::train::{evaluate, train_on};
 use lawer_shared::settings::{TaskSettings, DEFAULT_MAX_TRANSITIONS};
 use lawer_shared::{Task, TaskId};
 use serde_json::{json, Value};
@@ -197,7 +197,7 @@ impl TaskJob for TrainJob {
             Some(m) => compact(&trained, m),
             None => trained,
         };
-        let final_return = evaluate(task, &exported);
+        let from_starts = crate::starts::returns_from_starts(task, &exported);
         let bytes = exported.to_snapshot();
         if let Some(path) = &self.save_data {
             let data: Vec<_> = outcome.exported_data.transitions().copied().collect();
@@ -210,7 +210,6 @@ impl TaskJob for TrainJob {
         write_atomic(&policy_path, &bytes)?;
         // The main job: the exported snapshot, loaded and flown by the f32 runtime.
         let ep = fly(&bytes, task, None, None).map_err(|e| CliError::other(e.to_string()))?;
-        let last_return = outcome.cycles.last().map(|c| c.return_).unwrap_or(f64::NAN);
         let report = json!({
             "task": task.id().name(),
             "algorithm": "lawer",
@@ -218,11 +217,12 @@ impl TaskJob for TrainJob {
             "tau": self.config.lawer.tau,
             "bandwidth": bandwidth_report,
             "cycles": outcome.cycles,
-            "final_return": final_return,
+            "final_return": from_starts.fixed,
+            "returns_from_starts": from_starts,
             "exported_cycle": outcome.exported_cycle,
             "export": self.config.export.name(),
             "exported_full_return": outcome.exported_return,
-            "last_cycle_return": last_return,
+            "last_cycle_return": outcome.cycles.last().map_or(f64::NAN, |c| c.return_),
             "budget": self.budget,
             "runtime_return": ep.total_return,
             "train_seconds": outcome.seconds,

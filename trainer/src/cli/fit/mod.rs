@@ -2,18 +2,19 @@
 //! for a built-in task (whose plant then evaluates the result) or for a custom one given by
 //! its dims, action bounds and angle dims.
 
+mod input;
+
 use super::kernels::{self, Bandwidth};
 use super::plumbing::{self, builtin, create_dir, write_atomic, write_json, CliError};
 use super::progress;
-use crate::bandwidth;
 use crate::lawer;
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
+use crate::starts::{returns_from_starts, StartReturns};
 use crate::tasks::{dispatch_dims, DimsJob, TaskJob};
 use crate::tasks::{MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
-use crate::train::evaluate;
-use crate::transitions_file::{self, Columns};
+use crate::thinning::Thinning;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
 use serde_json::{json, Value};
@@ -25,7 +26,8 @@ use std::time::Instant;
 pub struct FitArgs {
     /// CSV or whitespace-separated transitions whose header names the columns, in any
     /// order: state (s0, s1, ..), action (a0, ..), r (or reward), next_<state column> and
-    /// terminal (or done).
+    /// terminal (or done); or a numpy .npz with the arrays observations, actions, rewards,
+    /// next_observations and terminals.
     #[arg(long)]
     pub data: PathBuf,
     /// The state columns' names in the header, in state order (default s0,s1,..); the
@@ -68,6 +70,19 @@ pub struct FitArgs {
     /// Output folder (default: out/fit-TASK, out/fit-custom).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Transitions kept per cell of the state kernel's grid (batch thinning, the paper's
+    /// local forgetting applied to the file: docs/batch.md); 0 keeps every transition.
+    #[arg(long, default_value_t = Thinning::default().per_cell)]
+    pub per_cell: usize,
+    /// Side of the thinning grid's cells in scaled state units.
+    #[arg(long, default_value_t = Thinning::default().cell, value_parser = plumbing::positive)]
+    pub cell: f64,
+    /// Seed of the thinning's choice within a crowded cell.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Choose a cell's transitions at random, without spreading them over action strata.
+    #[arg(long)]
+    pub no_strata: bool,
     /// Only read and validate the file; fit nothing.
     #[arg(long)]
     pub check: bool,
@@ -111,6 +126,12 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         json: args.json,
         state_columns: args.state.clone(),
         action_columns: args.action.clone(),
+        thinning: (args.per_cell > 0).then_some(Thinning {
+            cell: args.cell,
+            per_cell: args.per_cell,
+            seed: args.seed,
+            stratify: !args.no_strata,
+        }),
     };
     if let Some(id) = args.task {
         create_dir(&out)?;
@@ -162,52 +183,7 @@ struct FitJob {
     json: bool,
     state_columns: Vec<String>,
     action_columns: Vec<String>,
-}
-
-impl FitJob {
-    /// Sets the kernels of `problem` as `--bandwidth` says (choosing them on `data` for
-    /// `auto`); returns the bandwidth report.
-    fn kernels<const S: usize, const A: usize, const SA: usize>(
-        &self,
-        problem: &mut Problem<S, A>,
-        data: &[crate::history::Transition<S, A>],
-        iterations: usize,
-    ) -> Result<Value, CliError> {
-        let (angle_mask, gamma) = (problem.angle_mask, problem.gamma);
-        self.bandwidth.apply(problem, || {
-            let spinner = progress::spinner(format!(
-                "{} transitions: choosing the kernels by leave-one-out error",
-                data.len()
-            ));
-            let selected = bandwidth::select::<S, A, SA>(
-                &self.config,
-                data,
-                angle_mask,
-                gamma,
-                iterations,
-                bandwidth::ROUNDS,
-            );
-            spinner.finish_and_clear();
-            selected
-        })
-    }
-
-    /// The column names for `S` x `A` dims: the given ones, or the standard `s0.., a0..`.
-    fn columns<const S: usize, const A: usize>(&self) -> Result<Columns, CliError> {
-        let standard = Columns::standard(S, A);
-        let pick = |given: &[String], n: usize, default: Vec<String>, flag: &str| match given.len()
-        {
-            0 => Ok(default),
-            k if k == n => Ok(given.to_vec()),
-            k => Err(CliError::input(format!(
-                "--{flag} names {k} columns, the problem has {n}"
-            ))),
-        };
-        Ok(Columns {
-            state: pick(&self.state_columns, S, standard.state, "state")?,
-            action: pick(&self.action_columns, A, standard.action, "action")?,
-        })
-    }
+    thinning: Option<Thinning>,
 }
 
 /// A custom problem as given on the command line; dims are checked by the dispatch.
@@ -232,7 +208,7 @@ impl TaskJob for FitJob {
     ) -> Self::Output {
         let iterations = self.iterations.unwrap_or(settings.fqi_iterations);
         let problem = Problem::of(task, settings);
-        self.fit::<S, A, SA>(problem, iterations, Some(&|p| evaluate(task, p)))
+        self.fit::<S, A, SA>(problem, iterations, Some(&|p| returns_from_starts(task, p)))
     }
 }
 
@@ -262,72 +238,64 @@ impl DimsJob for CustomFit {
 }
 
 impl FitJob {
-    /// Reads and validates the file, sets the kernels, runs FQI by AWR and exports.
+    /// Reads and validates the file (thinned as it streams where the kernel is known), sets
+    /// the kernels, runs FQI by AWR and exports.
     fn fit<const S: usize, const A: usize, const SA: usize>(
         self,
         mut problem: Problem<S, A>,
         iterations: usize,
-        plant: Option<&dyn Fn(&LawerPolicy<S, A>) -> f64>,
+        plant: Option<&dyn Fn(&LawerPolicy<S, A>) -> StartReturns>,
     ) -> Result<(), CliError> {
         let start = Instant::now();
-        let columns = self.columns::<S, A>()?;
-        let reading = progress::spinner(format!("reading {}", self.path.display()));
-        let reader = std::io::BufReader::new(&self.file);
-        let transitions = transitions_file::read_columns::<S, A>(
-            reader,
-            &columns,
-            &problem.action_low,
-            &problem.action_high,
-        )
-        .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())));
-        reading.finish_and_clear();
-        let transitions = transitions?;
-        let n = transitions.len();
+        // The task's or the given kernels are known before reading: set them now, so the
+        // thinning can run while the file streams.
+        let chosen_later = self.bandwidth == Bandwidth::Select;
+        let known = if chosen_later {
+            None
+        } else {
+            Some(self.kernels::<S, A, SA>(&mut problem, &[], iterations)?)
+        };
+        let thin_now = self
+            .thinning
+            .filter(|_| !chosen_later && !self.check)
+            .map(|rule| (problem.state_kernel(), rule));
+        let batch = self.read::<S, A>(&problem, thin_now)?;
+        let n = batch.read;
         if self.check {
-            let summary =
-                json!({"data": self.path.display().to_string(), "transitions": n, "valid": true});
-            if self.json {
-                println!("{summary}");
-            } else {
-                println!("{}: {n} valid transitions", self.path.display());
-            }
+            self.print_valid(n);
             return Ok(());
         }
-        let bandwidth_report = self.kernels::<S, A, SA>(&mut problem, &transitions, iterations)?;
+        let (transitions, cells, bandwidth_report) = match known {
+            Some(report) => (batch.transitions, batch.cells, report),
+            None => self.choose_kernels::<S, A, SA>(&mut problem, batch.transitions, iterations)?,
+        };
         let bar = progress::bar(iterations, "fit", "FQI iterations");
         let mut policy =
             lawer::fit_with::<S, A, SA>(&self.config, &problem, &transitions, iterations, |_| {
                 bar.inc(1)
             });
         bar.finish_and_clear();
-        policy.settings = format!(
-            "fit data={} transitions={n} task={} tau={} L={iterations} {} gamma={}",
-            self.path
-                .file_name()
-                .map(|f| f.to_string_lossy())
-                .unwrap_or_default(),
-            problem.id.name(),
-            self.config.tau,
-            problem.kernels_setting(),
-            problem.gamma
-        );
+        policy.settings = self.settings(n, iterations, &problem);
         let seconds = start.elapsed().as_secs_f64();
         let bytes = policy.to_snapshot();
         let snapshot_path = self.out.join("policy.lawer");
         write_atomic(&snapshot_path, &bytes)?;
-        let return_ = plant.map(|f| f(&policy));
+        let returns = plant.map(|f| f(&policy));
         let report = json!({
             "task": problem.id.name(),
             "algorithm": "lawer-fit",
             "data": self.path.display().to_string(),
             "transitions": n,
+            "thinning": self.thinning.map(|t| json!({"cell": t.cell, "per_cell": t.per_cell, "seed": t.seed, "strata": t.stratify, "cells": cells})),
+            "transitions_kept": transitions.len(),
             "state_dim": S,
             "action_dim": A,
             "iterations": iterations,
             "tau": self.config.tau,
             "gamma": problem.gamma,
             "bandwidth": bandwidth_report,
-            "return": return_,
+            "return": returns.as_ref().map(|r| r.fixed),
+            "returns_from_starts": returns,
             "fit_seconds": seconds,
             "snapshot_bytes": bytes.len(),
             "support_points": policy.support.len(),
@@ -339,6 +307,43 @@ impl FitJob {
             print_summary(&report, &snapshot_path);
         }
         Ok(())
+    }
+
+    /// The `--check` answer: the file is valid, with `n` transitions.
+    fn print_valid(&self, n: usize) {
+        let summary =
+            json!({"data": self.path.display().to_string(), "transitions": n, "valid": true});
+        if self.json {
+            println!("{summary}");
+        } else {
+            println!("{}: {n} valid transitions", self.path.display());
+        }
+    }
+
+    /// The snapshot's settings string: how this fit was made.
+    fn settings<const S: usize, const A: usize>(
+        &self,
+        n: usize,
+        iterations: usize,
+        problem: &Problem<S, A>,
+    ) -> String {
+        let thinning = self.thinning.map_or("per-cell=all".to_string(), |t| {
+            format!(
+                "cell={} per-cell={} seed={} strata={}",
+                t.cell, t.per_cell, t.seed, t.stratify
+            )
+        });
+        format!(
+            "fit data={} transitions={n} {thinning} task={} tau={} L={iterations} {} gamma={}",
+            self.path
+                .file_name()
+                .map(|f| f.to_string_lossy())
+                .unwrap_or_default(),
+            problem.id.name(),
+            self.config.tau,
+            problem.kernels_setting(),
+            problem.gamma
+        )
     }
 }
 
@@ -355,7 +360,12 @@ fn print_summary(report: &Value, snapshot: &std::path::Path) {
         bw["action"],
     );
     match report["return"].as_f64() {
-        Some(r) => println!("  exploration-free return {r:.2} on the task's plant"),
+        Some(r) => println!(
+            "  exploration-free return {r:.2} on the task's plant (from {} other starts: mean {:.2}, worst {:.2})",
+            report["returns_from_starts"]["others"].as_array().map_or(0, Vec::len),
+            report["returns_from_starts"]["mean"].as_f64().unwrap_or(f64::NAN),
+            report["returns_from_starts"]["worst"].as_f64().unwrap_or(f64::NAN),
+        ),
         None => println!("  custom task: no built-in plant to evaluate on"),
     }
     println!(

@@ -1,0 +1,193 @@
+//! Batch data as `lawer fit` takes it in: a CSV or `.npz` file of logged transitions
+//! ([`crate::transitions_file`]), thinned while it streams when the state kernel is known
+//! ([`crate::thinning`]), so that only the transitions the fit keeps are ever held.
+
+use crate::history::Transition;
+use crate::thinning::{Thinner, Thinning};
+use crate::transitions_file::{self, Columns, FileError};
+use lawer_shared::kernel::Kernel;
+use std::io::BufRead;
+
+/// The formats `lawer fit` reads, told apart by the file's first bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Text: a header naming the columns, one transition per line.
+    Csv,
+    /// A numpy archive (a zip file) of the five arrays of [`crate::npz::transitions::NPZ_ARRAYS`].
+    Npz,
+}
+
+impl Format {
+    /// `.npz` when `start` is a zip file's signature, otherwise CSV.
+    pub fn sniff(start: &[u8]) -> Self {
+        if start.starts_with(b"PK\x03\x04") || start.starts_with(b"PK\x05\x06") {
+            Format::Npz
+        } else {
+            Format::Csv
+        }
+    }
+}
+
+/// What was read and what was kept.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Batch<const S: usize, const A: usize> {
+    /// The transitions the fit uses (all of them without thinning).
+    pub transitions: Vec<Transition<S, A>>,
+    /// Transitions in the file.
+    pub read: usize,
+    /// The file's format.
+    pub format: Format,
+    /// Cells of the thinning grid the data visit (`None` without thinning).
+    pub cells: Option<usize>,
+}
+
+/// Where the transitions go as they are read.
+enum Sink<const S: usize, const A: usize> {
+    All(Vec<Transition<S, A>>),
+    Thin(Box<Thinner<S, A>>),
+}
+
+impl<const S: usize, const A: usize> Sink<S, A> {
+    fn push(&mut self, t: Transition<S, A>) {
+        match self {
+            Sink::All(v) => v.push(t),
+            Sink::Thin(thin) => thin.push(t),
+        }
+    }
+}
+
+/// Reads `input` (CSV with header `columns`, or `.npz`, whichever its first bytes say),
+/// checking every value against the action bounds; with `thin`, each transition goes
+/// through the thinning under that state kernel as soon as it is read.
+pub fn load<const S: usize, const A: usize>(
+    mut input: impl BufRead,
+    columns: &Columns,
+    (low, high): (&[f64; A], &[f64; A]),
+    thin: Option<(Kernel<f64, S>, Thinning)>,
+) -> Result<Batch<S, A>, FileError> {
+    let mut sink = match thin {
+        Some((kernel, rule)) => Sink::Thin(Box::new(Thinner::new(kernel, (*low, *high), rule))),
+        None => Sink::All(Vec::new()),
+    };
+    let start = input.fill_buf().map_err(|e| FileError {
+        line: 0,
+        column: 0,
+        message: format!("cannot read: {e}"),
+    })?;
+    let format = Format::sniff(start);
+    let read = match format {
+        Format::Csv => {
+            transitions_file::read_columns_into(input, columns, low, high, |t| sink.push(t))?
+        }
+        Format::Npz => {
+            let mut bytes = Vec::new();
+            input.read_to_end(&mut bytes).map_err(|e| FileError {
+                line: 0,
+                column: 0,
+                message: format!("cannot read: {e}"),
+            })?;
+            crate::npz::transitions::read_npz(&bytes, low, high, |t| sink.push(t))?
+        }
+    };
+    Ok(match sink {
+        Sink::All(transitions) => Batch {
+            transitions,
+            read,
+            format,
+            cells: None,
+        },
+        Sink::Thin(thin) => Batch {
+            cells: Some(thin.cells()),
+            read,
+            format,
+            transitions: thin.finish(),
+        },
+    })
+}
+
+/// Thins transitions already in memory (the kernel was chosen after reading).
+pub fn thin<const S: usize, const A: usize>(
+    data: &[Transition<S, A>],
+    kernel: Kernel<f64, S>,
+    bounds: ([f64; A], [f64; A]),
+    rule: Thinning,
+) -> (Vec<Transition<S, A>>, usize) {
+    let mut thinner = Thinner::new(kernel, bounds, rule);
+    data.iter().for_each(|t| thinner.push(*t));
+    let cells = thinner.cells();
+    (thinner.finish(), cells)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn open(name: &str) -> std::io::BufReader<std::fs::File> {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/batch/");
+        std::io::BufReader::new(std::fs::File::open(format!("{path}{name}")).unwrap())
+    }
+
+    fn load2(
+        name: &str,
+        thin: Option<(Kernel<f64, 2>, Thinning)>,
+    ) -> Result<Batch<2, 1>, FileError> {
+        load::<2, 1>(
+            open(name),
+            &Columns::standard(2, 1),
+            (&[-5.0], &[5.0]),
+            thin,
+        )
+    }
+
+    #[test]
+    fn csv_and_npz_hold_the_same_transitions() {
+        let csv = load2("pendulum-600.csv", None).unwrap();
+        assert_eq!((csv.read, csv.format), (600, Format::Csv));
+        for name in ["pendulum-600.npz", "pendulum-600-compressed.npz"] {
+            let npz = load2(name, None).unwrap();
+            assert_eq!(npz.format, Format::Npz);
+            assert_eq!(npz.transitions, csv.transitions, "{name}");
+        }
+    }
+
+    #[test]
+    fn bad_archives_name_what_is_wrong() {
+        let e = load2("no-terminals.npz", None).unwrap_err().to_string();
+        assert!(
+            e.contains("no terminals array") && e.contains("found observations"),
+            "{e}"
+        );
+        let e = load2("bad-shape.npz", None).unwrap_err().to_string();
+        assert!(
+            e.contains("actions has shape [10, 2], expected (N, 1)"),
+            "{e}"
+        );
+        let e = load::<2, 1>(
+            open("pendulum-600.npz"),
+            &Columns::standard(2, 1),
+            (&[-1.0], &[1.0]),
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("outside the bounds [-1, 1]"), "{e}");
+    }
+
+    #[test]
+    fn thinning_while_streaming_equals_thinning_afterwards() {
+        let kernel = Kernel::from_bandwidth(&[30.0, 3.0], [true, false]);
+        let rule = Thinning {
+            cell: 0.5,
+            per_cell: 2,
+            seed: 0,
+            stratify: true,
+        };
+        let all = load2("pendulum-600.csv", None).unwrap();
+        let streamed = load2("pendulum-600.npz", Some((kernel, rule))).unwrap();
+        let (after, cells) = thin(&all.transitions, kernel, ([-5.0], [5.0]), rule);
+        assert_eq!(streamed.transitions, after);
+        assert_eq!(streamed.cells, Some(cells));
+        assert_eq!(streamed.read, 600);
+        assert!(after.len() < 600, "the exploring data revisit cells");
+    }
+}

@@ -1,0 +1,380 @@
+//! Thinning of batch data: the paper's local forgetting (section 4.1) applied to logged
+//! transitions as they stream in, so that `lawer fit` costs a bounded amount per kernel-sized
+//! region of the state space, whatever the length of the log.
+//!
+//! Why: an FQI run by AWR costs, per transition, the neighbours within the kernel's cut-off
+//! (eq. 13's hat-matrix row, eq. 14's regression, the neighbour lists of
+//! [`crate::lawer::sparse`]). Their number grows with the density of the data, so time and
+//! memory grow with the square of a log that keeps revisiting the same states. A cap per cell
+//! bounds the density: the neighbours of a point are at most `per_cell` times the cells within
+//! the cut-off, and the cost becomes linear in the transitions kept, which the reachable state
+//! space bounds.
+//!
+//! What it keeps: in every cell of side [`Thinning::cell`] in the state kernel's scaled units
+//! (angles wrapped; the grid of [`crate::history::cell_of`], as the online forgetting uses), at
+//! most [`Thinning::per_cell`] transitions. A cell with no more than that keeps all of them,
+//! so data that already obey the cap (an online run's history, forgotten on the same grid)
+//! pass unchanged. A crowded cell keeps a spread of actions: its transitions are binned into
+//! action strata ([`Thinning::stratify`]; with 4 per cell and one action dim, the quarters of
+//! the range) and taken round by round, one per stratum, and within a stratum a uniform
+//! pseudo-random choice: those whose content hash ([`content_hash`], salted by
+//! [`Thinning::seed`]) is smallest (bottom-k sampling). The choice depends on the values and
+//! the seed alone, not on the order of the rows, so a shuffled file keeps the same
+//! transitions; they come out in the order of the stream. Another seed is another equally
+//! likely choice: the spread of the returns over seeds is the thinning's own variance
+//! (docs/batch.md).
+//!
+//! What it gives up: the repeated visits beyond `per_cell` in a cell. They make the local
+//! regressions of eqs. 13-14 less noisy, but a cell of side 0.5 (scaled) is a quarter of the
+//! kernel's unit width, so a capped cell still feeds each regression `per_cell` points per
+//! cell over the dozens of cells within the cut-off. docs/batch.md measures the effect on the
+//! return.
+
+use crate::history::{cell_of, Transition};
+use lawer_shared::kernel::Kernel;
+use std::collections::HashMap;
+
+/// The thinning rule: a cap per cell of the state kernel's scaled grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thinning {
+    /// Cell side in scaled state units (the online forgetting's default is 0.5).
+    pub cell: f64,
+    /// Transitions kept per cell (at least 1).
+    pub per_cell: usize,
+    /// Salt of the content hash: which of a crowded cell's transitions are kept.
+    pub seed: u64,
+    /// Whether a cell's transitions are chosen across action strata (`m` equal bins of each
+    /// action dim, the largest `m` with `m^A <= per_cell`), so that the kept actions of a cell
+    /// spread over the bounds instead of falling where chance puts them.
+    pub stratify: bool,
+}
+
+impl Default for Thinning {
+    /// Cells of 0.5 scaled units with 4 transitions each, as the online forgetting.
+    fn default() -> Self {
+        Thinning {
+            cell: 0.5,
+            per_cell: 4,
+            seed: 0,
+            stratify: true,
+        }
+    }
+}
+
+/// A stream of transitions thinned by a [`Thinning`] rule: [`Thinner::push`] each one, then
+/// [`Thinner::finish`]. Memory is bounded by the cells times `per_cell` candidates per
+/// stratum, not by the stream.
+#[derive(Clone, Debug)]
+pub struct Thinner<const S: usize, const A: usize> {
+    kernel: Kernel<f64, S>,
+    rule: Thinning,
+    strata: Strata<A>,
+    cells: HashMap<[i64; S], Vec<Stratum<S, A>>>,
+    seen: usize,
+}
+
+/// One action stratum of a cell: its smallest-hash candidates (at most `per_cell`), each with
+/// its hash and its position in the stream.
+#[derive(Clone, Debug)]
+struct Stratum<const S: usize, const A: usize> {
+    index: u32,
+    candidates: Vec<(u64, usize, Transition<S, A>)>,
+}
+
+/// The action strata of a cell: `m` equal bins per action dim over the bounds, the largest
+/// `m` with `m^A <= per_cell` (1 without stratification).
+#[derive(Clone, Copy, Debug)]
+struct Strata<const A: usize> {
+    low: [f64; A],
+    high: [f64; A],
+    bins: u32,
+}
+
+impl<const A: usize> Strata<A> {
+    fn new(low: [f64; A], high: [f64; A], rule: &Thinning) -> Self {
+        let mut bins = 1u32;
+        if rule.stratify {
+            while ((bins + 1) as usize)
+                .checked_pow(A as u32)
+                .is_some_and(|n| n <= rule.per_cell)
+            {
+                bins += 1;
+            }
+        }
+        Strata { low, high, bins }
+    }
+
+    /// The stratum of action `a` (actions are within the bounds; a bound's own value goes to
+    /// the outermost bin).
+    fn of(&self, a: &[f64; A]) -> u32 {
+        let mut index = 0u32;
+        for k in 0..A {
+            let width = self.high[k] - self.low[k];
+            let x = if width > 0.0 {
+                (a[k] - self.low[k]) / width
+            } else {
+                0.0
+            };
+            let bin = ((x * f64::from(self.bins)) as u32).min(self.bins - 1);
+            index = index * self.bins + bin;
+        }
+        index
+    }
+}
+
+impl<const S: usize, const A: usize> Thinner<S, A> {
+    /// An empty stream over the grid of `kernel` (the state kernel of the fit), with the
+    /// action bounds `(low, high)` for the strata.
+    ///
+    /// # Panics
+    /// If `rule.per_cell` is 0 or `rule.cell` is not positive (the CLI checks both).
+    pub fn new(kernel: Kernel<f64, S>, bounds: ([f64; A], [f64; A]), rule: Thinning) -> Self {
+        assert!(
+            rule.per_cell >= 1 && rule.cell > 0.0,
+            "invalid thinning rule"
+        );
+        Thinner {
+            kernel,
+            rule,
+            strata: Strata::new(bounds.0, bounds.1, &rule),
+            cells: HashMap::new(),
+            seen: 0,
+        }
+    }
+
+    /// Offers one transition: it becomes a candidate of its cell's stratum while the stratum
+    /// has room, or in place of the stratum's largest hash when its own hash is smaller.
+    pub fn push(&mut self, t: Transition<S, A>) {
+        let (hash, position) = (content_hash(&t, self.rule.seed), self.seen);
+        self.seen += 1;
+        let index = self.strata.of(&t.a);
+        let cell = self
+            .cells
+            .entry(cell_of(&self.kernel, &t.s, self.rule.cell))
+            .or_default();
+        let stratum = match cell.iter().position(|s| s.index == index) {
+            Some(i) => &mut cell[i],
+            None => {
+                cell.push(Stratum {
+                    index,
+                    candidates: Vec::with_capacity(1),
+                });
+                cell.last_mut().expect("just pushed")
+            }
+        };
+        let c = &mut stratum.candidates;
+        if c.len() < self.rule.per_cell {
+            c.push((hash, position, t));
+            return;
+        }
+        // Full: replace the largest hash if this one is smaller (ties keep the first-come,
+        // and equal hashes are equal transitions).
+        let worst = (0..c.len()).max_by_key(|&i| c[i].0);
+        if let Some(w) = worst.filter(|&w| hash < c[w].0) {
+            c[w] = (hash, position, t);
+        }
+    }
+
+    /// Transitions offered so far.
+    pub fn seen(&self) -> usize {
+        self.seen
+    }
+
+    /// State cells visited so far.
+    pub fn cells(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// The kept transitions, in stream order: every cell's candidates where they are at most
+    /// `per_cell`, else `per_cell` of them taken round by round across its strata (each round
+    /// the next-smallest hash of every stratum, the smallest hashes first).
+    pub fn finish(self) -> Vec<Transition<S, A>> {
+        let per_cell = self.rule.per_cell;
+        let mut kept: Vec<(usize, Transition<S, A>)> = Vec::new();
+        for (_, mut strata) in self.cells {
+            let total: usize = strata.iter().map(|s| s.candidates.len()).sum();
+            if total <= per_cell {
+                kept.extend(
+                    strata
+                        .iter()
+                        .flat_map(|s| s.candidates.iter().map(|c| (c.1, c.2))),
+                );
+                continue;
+            }
+            strata
+                .iter_mut()
+                .for_each(|s| s.candidates.sort_by_key(|c| c.0));
+            let mut taken = 0;
+            for round in 0.. {
+                let mut this_round: Vec<&(u64, usize, Transition<S, A>)> = strata
+                    .iter()
+                    .filter_map(|s| s.candidates.get(round))
+                    .collect();
+                this_round.sort_by_key(|c| c.0);
+                for c in this_round.into_iter().take(per_cell - taken) {
+                    kept.push((c.1, c.2));
+                    taken += 1;
+                }
+                if taken == per_cell {
+                    break;
+                }
+            }
+        }
+        kept.sort_unstable_by_key(|k| k.0);
+        kept.into_iter().map(|k| k.1).collect()
+    }
+}
+
+/// A 64-bit hash of every value of a transition salted by `seed` (SplitMix64's finaliser over
+/// the bits), the same on every platform: a transition's rank in its cell.
+pub fn content_hash<const S: usize, const A: usize>(t: &Transition<S, A>, seed: u64) -> u64 {
+    let mix = |mut z: u64| {
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let values = t.s.iter().chain(&t.a).chain([&t.r]).chain(&t.next);
+    let mut h = mix(seed ^ 0x9e37_79b9_7f4a_7c15) ^ u64::from(t.terminal);
+    for v in values {
+        h = mix(h
+            .wrapping_add(v.to_bits())
+            .wrapping_add(0x9e37_79b9_7f4a_7c15));
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(theta: f64, omega: f64, a: f64) -> Transition<2, 1> {
+        Transition {
+            s: [theta, omega],
+            a: [a],
+            r: -theta * theta,
+            next: [theta + 0.01, omega],
+            terminal: false,
+        }
+    }
+
+    const BOUNDS: ([f64; 1], [f64; 1]) = ([-5.0], [5.0]);
+
+    fn kernel() -> Kernel<f64, 2> {
+        Kernel::from_bandwidth(&[30.0, 3.0], [true, false])
+    }
+
+    #[test]
+    fn each_cell_keeps_at_most_the_cap_and_sparse_cells_keep_all() {
+        let rule = Thinning {
+            cell: 0.5,
+            per_cell: 3,
+            seed: 0,
+            stratify: false,
+        };
+        let mut thin = Thinner::new(kernel(), BOUNDS, rule);
+        // 50 transitions in one cell (theta within 0.001 rad, omega 0.1), 2 in two others.
+        for i in 0..50 {
+            thin.push(t(0.1 + i as f64 * 2e-5, 0.1, i as f64 / 50.0));
+        }
+        thin.push(t(1.0, 0.1, 0.0));
+        thin.push(t(1.0, 5.0, 0.0));
+        assert_eq!((thin.seen(), thin.cells()), (52, 3));
+        let kept = thin.finish();
+        assert_eq!(kept.len(), 5);
+        assert_eq!(kept.iter().filter(|x| x.s[0] < 0.5).count(), 3);
+    }
+
+    #[test]
+    fn the_kept_set_does_not_depend_on_the_order_of_the_rows() {
+        let rows: Vec<_> = (0..400)
+            .map(|i| {
+                t(
+                    (i % 37) as f64 * 0.011,
+                    (i % 11) as f64 * 0.07,
+                    i as f64 * 1e-3,
+                )
+            })
+            .collect();
+        let rule = Thinning {
+            cell: 0.5,
+            per_cell: 4,
+            seed: 0,
+            stratify: false,
+        };
+        let mut forward = Thinner::new(kernel(), BOUNDS, rule);
+        rows.iter().for_each(|r| forward.push(*r));
+        let mut backward = Thinner::new(kernel(), BOUNDS, rule);
+        rows.iter().rev().for_each(|r| backward.push(*r));
+        let sorted = |mut v: Vec<Transition<2, 1>>| {
+            v.sort_by(|x, y| x.a[0].total_cmp(&y.a[0]));
+            v
+        };
+        let (f, b) = (forward.finish(), backward.finish());
+        assert!(f.len() < rows.len());
+        assert_eq!(
+            b,
+            f.iter().rev().copied().collect::<Vec<_>>(),
+            "stream order"
+        );
+        let f = sorted(f);
+        assert_eq!(f, sorted(b), "the same set");
+        // Another seed: as many kept, another choice.
+        let mut salted = Thinner::new(kernel(), BOUNDS, Thinning { seed: 1, ..rule });
+        rows.iter().for_each(|r| salted.push(*r));
+        let s = sorted(salted.finish());
+        assert_eq!(s.len(), f.len());
+        assert_ne!(s, f);
+    }
+
+    #[test]
+    fn angles_are_wrapped_before_the_cell_is_chosen() {
+        let rule = Thinning {
+            cell: 0.5,
+            per_cell: 1,
+            seed: 0,
+            stratify: false,
+        };
+        let mut thin = Thinner::new(kernel(), BOUNDS, rule);
+        thin.push(t(0.001, 0.0, 0.0));
+        thin.push(t(0.001 + 2.0 * std::f64::consts::PI, 0.0, 1.0));
+        assert_eq!(thin.cells(), 1);
+        assert_eq!(thin.finish().len(), 1);
+    }
+
+    #[test]
+    fn strata_spread_a_cell_s_actions_over_the_bounds() {
+        let rule = Thinning {
+            cell: 0.5,
+            per_cell: 4,
+            seed: 0,
+            stratify: true,
+        };
+        // One cell, 200 actions crowded at -5..-3 and 20 spread over the range.
+        let mut thin = Thinner::new(kernel(), BOUNDS, rule);
+        for i in 0..200 {
+            thin.push(t(0.1, 0.1, -5.0 + 2.0 * i as f64 / 200.0));
+        }
+        for i in 0..20 {
+            thin.push(t(0.1, 0.1, -5.0 + 10.0 * i as f64 / 19.0));
+        }
+        let mut kept: Vec<f64> = thin.finish().iter().map(|x| x.a[0]).collect();
+        kept.sort_by(f64::total_cmp);
+        assert_eq!(kept.len(), 4);
+        // One in each quarter of [-5, 5] (5.0 itself in the last).
+        for (q, a) in kept.iter().enumerate() {
+            let lo = -5.0 + 2.5 * q as f64;
+            assert!(*a >= lo && *a <= lo + 2.5, "{kept:?}");
+        }
+        // Two action dims with 4 per cell: 2 x 2 strata, one each.
+        let strata = Strata::new([0.0, 0.0], [1.0, 1.0], &rule);
+        assert_eq!(strata.bins, 2);
+        assert_eq!(strata.of(&[0.9, 0.1]), 2);
+        let strata = Strata::new([0.0; 3], [1.0; 3], &rule);
+        assert_eq!(strata.bins, 1, "2^3 > 4: no strata");
+        // A cell within the cap keeps everything, whatever its strata: 3 alike actions.
+        let mut thin = Thinner::new(kernel(), BOUNDS, rule);
+        let rows = [t(0.1, 0.1, -4.9), t(0.1, 0.1, -4.8), t(0.1, 0.1, -4.7)];
+        rows.iter().for_each(|r| thin.push(*r));
+        assert_eq!(thin.finish(), rows.to_vec());
+    }
+}
