@@ -21,6 +21,16 @@ cargo build --release -q --features signed
 cargo run --release -q --features signed >"$logs/signed.log" 2>&1 || true
 readelf -S -W "$elf" >"$logs/signed.sections"
 cp ../../fixtures/signed/pendulum.lawer "$logs/signed.lawer"
+# A core without an FPU: the same firmware for thumbv7m-none-eabi (f32 in software) on QEMU
+# mps2-an385 (Cortex-M3), with the fixture and with M = 1024.
+m3elf=target/thumbv7m-none-eabi/release/lawer-firmware
+for f in pendulum budgets/pendulum-m1024; do
+  b=m3-$(basename "$f")
+  LAWER_FIXTURE=$f cargo build --release -q --target thumbv7m-none-eabi
+  LAWER_FIXTURE=$f cargo run --release -q --target thumbv7m-none-eabi >"$logs/$b.log" 2>&1 || true
+  readelf -S -W "$m3elf" >"$logs/$b.sections"
+  cp "../../fixtures/$f.lawer" "$logs/$b.lawer"
+done
 python3 - "$logs" ../../docs/firmware.md <<'PY'
 import re, sys, os
 logs, out = sys.argv[1:3]
@@ -123,7 +133,22 @@ text += ["", "Instructions are counted with SysTick under `qemu -icount shift=0`
          "if one instruction took one cycle), beside the validation every load does. Its stack",
          "(the curve arithmetic) is what raises the signed firmware's RAM; the 4 KiB target is the",
          "unsigned fixture firmware's.", "",
-         "Raw firmware output (signed):", "", "```", slog.strip(), "```", ""]
+         "Raw firmware output (signed):", "", "```", slog.strip(), "```", "",
+         "## A core without an FPU (Cortex-M3, f32 in software)", "",
+         "The same firmware built for `thumbv7m-none-eabi` and flown on QEMU `mps2-an385`",
+         "(Cortex-M3, no FPU): every f32 operation and the kernel's exponential run in software",
+         "(compiler-builtins' soft-float routines). Same snapshots, same closed loop.", "",
+         "| M | core | instructions per evaluation | flash bytes | RAM bytes | return |",
+         "| ---: | --- | ---: | ---: | ---: | ---: |"]
+for n, m3 in [("pendulum", "m3-pendulum"), ("pendulum-m1024", "m3-pendulum-m1024")]:
+    a, b = rows[n], figures(m3)
+    if not b["upright"]:
+        print(b["log"]); sys.exit(f"{m3}: the soft-float flight does not pass")
+    text.append(f"| {a['support']} | M4F (f32 FPU) | {a['instr']} | {a['flash']} | {a['static'] + a['stack']} | {a['ret']} |")
+    text.append(f"| {b['support']} | M3 (soft f32) | {b['instr']} | {b['flash']} | {b['static'] + b['stack']} | {b['ret']} |")
+    text.append(f"| | M3 / M4F | {b['instr'] / a['instr']:.1f}x | | | |")
+text += ["", "Soft float costs about 25 times the instructions of the FPU. A fixed-point evaluation",
+         "for such cores is not in this build yet.", ""]
 open(out, "w").write("\n".join(text))
 print("\n".join(text))
 PY
