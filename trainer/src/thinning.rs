@@ -81,8 +81,11 @@ struct Stratum<const S: usize, const A: usize> {
     candidates: Vec<(u64, usize, Transition<S, A>)>,
 }
 
+/// The most strata per action dim.
+const MAX_BINS: u32 = 64;
+
 /// The action strata of a cell: `m` equal bins per action dim over the bounds, the largest
-/// `m` with `m^A <= per_cell` (1 without stratification).
+/// `m <= 64` with `m^A <= per_cell` (1 without stratification).
 #[derive(Clone, Copy, Debug)]
 struct Strata<const A: usize> {
     low: [f64; A],
@@ -94,9 +97,12 @@ impl<const A: usize> Strata<A> {
     fn new(low: [f64; A], high: [f64; A], rule: &Thinning) -> Self {
         let mut bins = 1u32;
         if rule.stratify {
-            while ((bins + 1) as usize)
-                .checked_pow(A as u32)
-                .is_some_and(|n| n <= rule.per_cell)
+            // At most MAX_BINS per dim: finer strata than that buy nothing and a huge
+            // `per_cell` must not make this loop long.
+            while bins < MAX_BINS
+                && ((bins + 1) as usize)
+                    .checked_pow(A as u32)
+                    .is_some_and(|n| n <= rule.per_cell)
             {
                 bins += 1;
             }
@@ -371,6 +377,11 @@ mod tests {
         assert_eq!(strata.of(&[0.9, 0.1]), 2);
         let strata = Strata::new([0.0; 3], [1.0; 3], &rule);
         assert_eq!(strata.bins, 1, "2^3 > 4: no strata");
+        let huge = Thinning {
+            per_cell: usize::MAX,
+            ..rule
+        };
+        assert_eq!(Strata::new([0.0], [1.0], &huge).bins, MAX_BINS);
         // A cell within the cap keeps everything, whatever its strata: 3 alike actions.
         let mut thin = Thinner::new(kernel(), BOUNDS, rule);
         let rows = [t(0.1, 0.1, -4.9), t(0.1, 0.1, -4.8), t(0.1, 0.1, -4.7)];
