@@ -349,8 +349,15 @@ impl FitJob {
 
 fn print_summary(report: &Value, snapshot: &std::path::Path) {
     let bw = &report["bandwidth"];
+    let kept = match report["thinning"]["cells"].as_u64() {
+        Some(cells) => format!(
+            " (kept {} in {cells} cells, at most {} per cell)",
+            report["transitions_kept"], report["thinning"]["per_cell"]
+        ),
+        None => String::new(),
+    };
     println!(
-        "{}: fitted {} transitions in {} FQI iterations ({:.1} s); D = {} {}, D_A = {}",
+        "{}: fitted {} transitions{kept} in {} FQI iterations ({:.1} s); D = {} {}, D_A = {}",
         report["task"].as_str().unwrap_or("?"),
         report["transitions"],
         report["iterations"],
@@ -361,7 +368,7 @@ fn print_summary(report: &Value, snapshot: &std::path::Path) {
     );
     match report["return"].as_f64() {
         Some(r) => println!(
-            "  exploration-free return {r:.2} on the task's plant (from {} other starts: mean {:.2}, worst {:.2})",
+            "  exploration-free return {r:.2} on the task's plant (over it and {} other starts: mean {:.2}, worst {:.2})",
             report["returns_from_starts"]["others"].as_array().map_or(0, Vec::len),
             report["returns_from_starts"]["mean"].as_f64().unwrap_or(f64::NAN),
             report["returns_from_starts"]["worst"].as_f64().unwrap_or(f64::NAN),
