@@ -69,11 +69,9 @@ pub fn load<const S: usize, const A: usize>(
         Some((kernel, rule)) => Sink::Thin(Box::new(Thinner::new(kernel, (*low, *high), rule))),
         None => Sink::All(Vec::new()),
     };
-    let start = input.fill_buf().map_err(|e| FileError {
-        line: 0,
-        column: 0,
-        message: format!("cannot read: {e}"),
-    })?;
+    let start = input
+        .fill_buf()
+        .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
     let format = Format::sniff(start);
     let read = match format {
         Format::Csv => {
@@ -81,11 +79,9 @@ pub fn load<const S: usize, const A: usize>(
         }
         Format::Npz => {
             let mut bytes = Vec::new();
-            input.read_to_end(&mut bytes).map_err(|e| FileError {
-                line: 0,
-                column: 0,
-                message: format!("cannot read: {e}"),
-            })?;
+            input
+                .read_to_end(&mut bytes)
+                .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
             crate::npz::transitions::read_npz(&bytes, low, high, |t| sink.push(t))?
         }
     };

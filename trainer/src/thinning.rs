@@ -265,18 +265,23 @@ mod tests {
 
     const BOUNDS: ([f64; 1], [f64; 1]) = ([-5.0], [5.0]);
 
+    /// Cells of 0.5, seed 0.
+    fn rule(per_cell: usize, stratify: bool) -> Thinning {
+        Thinning {
+            cell: 0.5,
+            per_cell,
+            seed: 0,
+            stratify,
+        }
+    }
+
     fn kernel() -> Kernel<f64, 2> {
         Kernel::from_bandwidth(&[30.0, 3.0], [true, false])
     }
 
     #[test]
     fn each_cell_keeps_at_most_the_cap_and_sparse_cells_keep_all() {
-        let rule = Thinning {
-            cell: 0.5,
-            per_cell: 3,
-            seed: 0,
-            stratify: false,
-        };
+        let rule = rule(3, false);
         let mut thin = Thinner::new(kernel(), BOUNDS, rule);
         // 50 transitions in one cell (theta within 0.001 rad, omega 0.1), 2 in two others.
         for i in 0..50 {
@@ -301,12 +306,7 @@ mod tests {
                 )
             })
             .collect();
-        let rule = Thinning {
-            cell: 0.5,
-            per_cell: 4,
-            seed: 0,
-            stratify: false,
-        };
+        let rule = rule(4, false);
         let mut forward = Thinner::new(kernel(), BOUNDS, rule);
         rows.iter().for_each(|r| forward.push(*r));
         let mut backward = Thinner::new(kernel(), BOUNDS, rule);
@@ -334,12 +334,7 @@ mod tests {
 
     #[test]
     fn angles_are_wrapped_before_the_cell_is_chosen() {
-        let rule = Thinning {
-            cell: 0.5,
-            per_cell: 1,
-            seed: 0,
-            stratify: false,
-        };
+        let rule = rule(1, false);
         let mut thin = Thinner::new(kernel(), BOUNDS, rule);
         thin.push(t(0.001, 0.0, 0.0));
         thin.push(t(0.001 + 2.0 * std::f64::consts::PI, 0.0, 1.0));
@@ -349,12 +344,7 @@ mod tests {
 
     #[test]
     fn strata_spread_a_cell_s_actions_over_the_bounds() {
-        let rule = Thinning {
-            cell: 0.5,
-            per_cell: 4,
-            seed: 0,
-            stratify: true,
-        };
+        let rule = rule(4, true);
         // One cell, 200 actions crowded at -5..-3 and 20 spread over the range.
         let mut thin = Thinner::new(kernel(), BOUNDS, rule);
         for i in 0..200 {

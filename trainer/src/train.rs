@@ -2,7 +2,7 @@
 //! stochastic policy, forget locally, run FQI by AWR on the history, rebuild the policy,
 //! evaluate it exploration-free from the fixed start; repeat.
 
-use crate::collect::{collect, evaluation_episode};
+use crate::collect::collect;
 use crate::history::Dataset;
 use crate::lawer;
 use crate::params::{Export, TrainParams};
@@ -45,12 +45,13 @@ pub struct TrainOutcome<const S: usize, const A: usize> {
     pub seconds: f64,
 }
 
-/// The exploration-free return of `policy` from the task's fixed start.
+/// The exploration-free return of `policy` from the task's fixed start (the paper's figure;
+/// [`crate::starts`] gives the others).
 pub fn evaluate<T: Task<S, A>, const S: usize, const A: usize>(
     task: &T,
     policy: &LawerPolicy<S, A>,
 ) -> f64 {
-    evaluation_episode(task, policy).iter().map(|t| t.r).sum()
+    crate::starts::return_from(task, policy, task.fixed_start())
 }
 
 /// Trains LAWER on `task` with the kernels of its `settings` (the paper's `D`, `D_A`); `progress`

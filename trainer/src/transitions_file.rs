@@ -39,6 +39,17 @@ impl fmt::Display for FileError {
 
 impl std::error::Error for FileError {}
 
+impl FileError {
+    /// A problem with the file as a whole (no line or column to point at).
+    pub fn whole(message: impl Into<String>) -> Self {
+        FileError {
+            line: 0,
+            column: 0,
+            message: message.into(),
+        }
+    }
+}
+
 /// The header `lawer` writes for `S` state and `A` action dims.
 pub fn header(s: usize, a: usize) -> String {
     let mut cols: Vec<String> = (0..s).map(|k| format!("s{k}")).collect();
@@ -245,11 +256,7 @@ pub fn read_columns_into<const S: usize, const A: usize>(
         count += 1;
     }
     if count == 0 {
-        return Err(FileError {
-            line: 0,
-            column: 0,
-            message: "no transitions in the file".into(),
-        });
+        return Err(FileError::whole("no transitions in the file"));
     }
     Ok(count)
 }

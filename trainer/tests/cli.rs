@@ -37,6 +37,15 @@ fn json(out: &Output) -> serde_json::Value {
     serde_json::from_str(&text).unwrap()
 }
 
+/// The snapshot in `dir`, decoded, without the settings string (which names the data file):
+/// what two fits of the same data in different files must agree on.
+fn policy_without_identity(dir: &Path) -> String {
+    let bytes = std::fs::read(dir.join("policy.lawer")).unwrap();
+    let mut p = lawer_shared::snapshot::parse(&bytes).unwrap();
+    p.identity.settings = "";
+    format!("{p:?}")
+}
+
 fn train_small(dir: &Path) -> serde_json::Value {
     let d = dir.to_str().unwrap();
     json(&lawer(&[
@@ -823,15 +832,9 @@ fn fit_reads_columns_by_name() {
         &["--state", "theta,omega", "--action", "torque"],
         &b,
     ));
-    let payload = |d: &Path| {
-        let bytes = std::fs::read(d.join("policy.lawer")).unwrap();
-        let mut p = lawer_shared::snapshot::parse(&bytes).unwrap();
-        p.identity.settings = "";
-        format!("{p:?}")
-    };
     assert_eq!(
-        payload(&a),
-        payload(&b),
+        policy_without_identity(&a),
+        policy_without_identity(&b),
         "the same policy from either column order"
     );
     // The renamed file without the names: refused, naming what was expected and found.
@@ -868,12 +871,6 @@ fn fit_reads_numpy_archives() {
         args.extend_from_slice(extra);
         lawer(&args)
     };
-    let payload = |d: &Path| {
-        let bytes = std::fs::read(d.join("policy.lawer")).unwrap();
-        let mut p = lawer_shared::snapshot::parse(&bytes).unwrap();
-        p.identity.settings = "";
-        format!("{p:?}")
-    };
     let csv = json(&fit(
         &fixtures.join("pendulum-600.csv"),
         &[],
@@ -886,7 +883,11 @@ fn fit_reads_numpy_archives() {
         assert_eq!(npz["transitions"], 600, "{name}");
         assert_eq!(npz["transitions_kept"], csv["transitions_kept"], "{name}");
         assert_eq!(npz["return"], csv["return"], "{name}");
-        assert_eq!(payload(&out), payload(&dir.join("csv")), "{name}");
+        assert_eq!(
+            policy_without_identity(&out),
+            policy_without_identity(&dir.join("csv")),
+            "{name}"
+        );
     }
     let bad = dir.join("bad");
     assert_bad_input(

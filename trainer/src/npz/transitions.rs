@@ -26,12 +26,7 @@ pub fn read_npz<const S: usize, const A: usize>(
     high: &[f64; A],
     mut sink: impl FnMut(Transition<S, A>),
 ) -> Result<usize, FileError> {
-    let whole = |message: String| FileError {
-        line: 0,
-        column: 0,
-        message,
-    };
-    let arrays = super::parse(bytes).map_err(|e| whole(e.0))?;
+    let arrays = super::parse(bytes).map_err(|e| FileError::whole(e.0))?;
     let array = |names: &[&str], width: usize| npz_array(&arrays, names, width);
     let obs = array(&["observations"], S)?;
     let actions = array(&["actions"], A)?;
@@ -41,7 +36,7 @@ pub fn read_npz<const S: usize, const A: usize>(
     let n = obs.shape[0];
     for a in [actions, rewards, next, terminals] {
         if a.shape[0] != n {
-            return Err(whole(format!(
+            return Err(FileError::whole(format!(
                 "{} has {} rows, observations has {n}",
                 a.name, a.shape[0]
             )));
@@ -52,7 +47,10 @@ pub fn read_npz<const S: usize, const A: usize>(
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(whole(format!("{}[{i}, {k}] = {x} is not finite", a.name)))
+            Err(FileError::whole(format!(
+                "{}[{i}, {k}] = {x} is not finite",
+                a.name
+            )))
         }
     };
     for i in 0..n {
@@ -70,7 +68,7 @@ pub fn read_npz<const S: usize, const A: usize>(
         for k in 0..A {
             t.a[k] = value(actions, i, k, A)?;
             if t.a[k] < low[k] || t.a[k] > high[k] {
-                return Err(whole(format!(
+                return Err(FileError::whole(format!(
                     "actions[{i}, {k}] = {} is outside the bounds [{}, {}]",
                     t.a[k], low[k], high[k]
                 )));
@@ -79,7 +77,7 @@ pub fn read_npz<const S: usize, const A: usize>(
         let x = value(terminals, i, 0, 1)?;
         t.terminal = x == 1.0;
         if x != 0.0 && x != 1.0 {
-            return Err(whole(format!(
+            return Err(FileError::whole(format!(
                 "{}[{i}] = {x}: a terminal must be 0 or 1",
                 terminals.name
             )));
@@ -87,7 +85,7 @@ pub fn read_npz<const S: usize, const A: usize>(
         sink(t);
     }
     if n == 0 {
-        return Err(whole("no transitions in the archive".into()));
+        return Err(FileError::whole("no transitions in the archive"));
     }
     Ok(n)
 }
@@ -99,14 +97,9 @@ fn npz_array<'a>(
     names: &[&str],
     width: usize,
 ) -> Result<&'a Array, FileError> {
-    let whole = |message: String| FileError {
-        line: 0,
-        column: 0,
-        message,
-    };
     let Some(a) = arrays.iter().find(|a| names.contains(&a.name.as_str())) else {
         let found: Vec<&str> = arrays.iter().map(|a| a.name.as_str()).collect();
-        return Err(whole(format!(
+        return Err(FileError::whole(format!(
             "the archive has no {} array: expected {} (d3rlpy/Minari names), found {}",
             names[0],
             NPZ_ARRAYS.join(","),
@@ -116,7 +109,7 @@ fn npz_array<'a>(
     match a.shape.as_slice() {
         [_, w] if *w == width => Ok(a),
         [_] if width == 1 => Ok(a),
-        s => Err(whole(format!(
+        s => Err(FileError::whole(format!(
             "{} has shape {s:?}, expected (N, {width})",
             a.name
         ))),
