@@ -74,7 +74,9 @@ for n, label in [(40000, "40k"), (1000000, "1M")]:
 print()
 for label, (ret, mean) in summary.items():
     print(f"- {label}, seeds 0-4: median return {ret:.2f}, median mean-of-9-starts {mean:.2f}")
-pairs = [(load(f"n{n}") if s == 0 else load(f"s{n}-{s}") for n in (40000, 1000000)) for s in range(5)]
+def run(n, s):
+    return load(f"n{n}") if s == 0 else load(f"s{n}-{s}")
+pairs = [(run(40000, s), run(1000000, s)) for s in range(5)]
 wins = [s for s, (a, b) in enumerate(pairs) if b["return"] >= a["return"]]
 print(f"- the 1M fit returns at least as much as the 40k fit with the same seed on {len(wins)} of 5 "
       f"seeds ({', '.join(map(str, wins)) or 'none'})")
@@ -87,14 +89,15 @@ An FQI run by AWR pays, per transition, for the neighbours within the kernel's c
 13's hat-matrix row, eq. 14's local regression, the neighbour lists kept for all L
 iterations. A log that keeps revisiting the same states makes every point's neighbourhood
 denser, so time and memory grow with the square of its length (the 40k row without thinning
-above). `lawer fit` therefore thins the file as it streams (trainer/src/thinning.rs), the
+above). `lawer fit` therefore thins the file as it streams (trainer/src/thinning/), the
 paper's local forgetting (section 4.1) applied to batch data:
 
 - the state space is cut into cells of `--cell` (0.5) in the kernel's scaled units (half the
-  kernel's unit width; angles wrapped), the grid the online forgetting uses;
-- a cell keeps at most `--per-cell` (4) transitions. A cell with no more keeps them all, so
-  the history of an online run (forgotten on the same grid) passes unchanged and refits to the
-  same policy;
+  kernel's unit width); an angle's circle is cut into a whole number of equal cells (69 for
+  the pendulum, 0.091 rad each) with a face at the seam +-pi (trainer/src/thinning/grid.rs);
+- a cell keeps at most `--per-cell` (4) transitions. A cell with no more keeps them all;
+- a file that no cell of the online forgetting's own grid holds more than 4 of (the history an
+  online run saves) passes whole and refits to the policy the run had;
 - a crowded cell keeps a spread of actions: its transitions fall into action strata (the
   quarters of the torque range for 4 per cell) and are taken one per stratum, round by round;
   within a stratum, those with the smallest content hash, a uniform pseudo-random choice that
@@ -102,6 +105,13 @@ paper's local forgetting (section 4.1) applied to batch data:
 - the neighbours of a point are then at most 4 per cell over the cells within the cut-off, so
   the cost per kept transition is bounded and the number kept is bounded by the cells the data
   visit (7,960 for a million random-torque transitions).
+
+Why the circle grid: the online forgetting's grid (`history::cell_of`, kept as it is because
+docs/results.md measures it) floors the wrapped angle from 0, so the cell across +-pi is cut
+into two fragments of 0.037 rad, each with its own cap. That is the pendulum's start state:
+a thinned million-transition log, where every cell is full, held twice the density at the
+bottom that it held anywhere else, and at seed 0 its policy returned -271.15 against -218.37
+for 40k (the previous version of this page). With equal cells the density is even.
 
 What it gives up: the repeated visits beyond 4 per cell. The pendulum is deterministic, so a
 repeat carries no new information about the dynamics; on a noisy plant they would average the
@@ -124,7 +134,7 @@ these columns exits 2 with the columns expected and found. `.npz` files (told ap
 first bytes) hold the arrays `observations` (N x S), `actions` (N x A), `rewards` (N),
 `next_observations` (N x S) and `terminals` (N, bool or 0/1; Minari's `terminations` is taken
 too), as `np.savez` or `np.savez_compressed` write them; other arrays are ignored. The reader
-(trainer/src/npz.rs) checks the zip structure, every CRC and every `.npy` header, and takes
+(trainer/src/npz/) checks the zip structure, every CRC and every `.npy` header, and takes
 floats, integers and bools in either byte order and C or Fortran order. fixtures/batch holds a
 600-transition CSV and the archives numpy made from it (`fixtures/batch/make_npz.py`); the
 tests fit them to the same policy.

@@ -11,18 +11,23 @@
 //! space bounds.
 //!
 //! What it keeps: in every cell of side [`Thinning::cell`] in the state kernel's scaled units
-//! (angles wrapped; the grid of [`crate::history::cell_of`], as the online forgetting uses), at
-//! most [`Thinning::per_cell`] transitions. A cell with no more than that keeps all of them,
-//! so data that already obey the cap (an online run's history, forgotten on the same grid)
-//! pass unchanged. A crowded cell keeps a spread of actions: its transitions are binned into
-//! action strata ([`Thinning::stratify`]; with 4 per cell and one action dim, the quarters of
-//! the range) and taken round by round, one per stratum, and within a stratum a uniform
-//! pseudo-random choice: those whose content hash ([`content_hash`], salted by
-//! [`Thinning::seed`]) is smallest (bottom-k sampling). The choice depends on the values and
-//! the seed alone, not on the order of the rows, so a shuffled file keeps the same
-//! transitions; they come out in the order of the stream. Another seed is another equally
-//! likely choice: the spread of the returns over seeds is the thinning's own variance
-//! (docs/batch.md).
+//! (angles wrapped, a whole number of equal cells around each circle: [`grid`]), at most
+//! [`Thinning::per_cell`] transitions. A cell with no more than that keeps all of them. A
+//! crowded cell keeps a spread of actions: its transitions are binned into action strata
+//! ([`Thinning::stratify`]; with 4 per cell and one action dim, the quarters of the range)
+//! and taken round by round, one per stratum, and within a stratum a uniform pseudo-random
+//! choice: those whose content hash ([`content_hash`], salted by [`Thinning::seed`]) is
+//! smallest (bottom-k sampling). The choice depends on the values and the seed alone, not on
+//! the order of the rows, so a shuffled file keeps the same transitions; they come out in the
+//! order of the stream. Another seed is another equally likely choice: the spread of the
+//! returns over seeds is the thinning's own variance (docs/batch.md).
+//!
+//! Data that were forgotten already: a stream in which no cell of the online forgetting's own
+//! grid ([`crate::history::cell_of`]) holds more than `per_cell` transitions (the history an
+//! online run saves) passes whole, so it refits to the policy the run had. The two grids
+//! differ at the seam of each angle ([`grid`] says why), so without this rule such a history
+//! would lose a few transitions there. Telling it apart costs a count per online cell and the
+//! rows seen until the first cell overflows, at most `per_cell` per cell.
 //!
 //! What it gives up: the repeated visits beyond `per_cell` in a cell. They make the local
 //! regressions of eqs. 13-14 less noisy, but a cell of side 0.5 (scaled) is a quarter of the
@@ -30,7 +35,10 @@
 //! cell over the dozens of cells within the cut-off. docs/batch.md measures the effect on the
 //! return.
 
+pub mod grid;
+
 use crate::history::{cell_of, Transition};
+use grid::cell_on_circle;
 use lawer_shared::kernel::Kernel;
 use std::collections::HashMap;
 
@@ -71,6 +79,15 @@ pub struct Thinner<const S: usize, const A: usize> {
     strata: Strata<A>,
     cells: HashMap<[i64; S], Vec<Stratum<S, A>>>,
     seen: usize,
+    forgotten: Option<Forgotten<S, A>>,
+}
+
+/// While no cell of the online forgetting's grid holds more than `per_cell` of the stream:
+/// the count per such cell and every row so far, which [`Thinner::finish`] then keeps whole.
+#[derive(Clone, Debug, Default)]
+struct Forgotten<const S: usize, const A: usize> {
+    counts: HashMap<[i64; S], usize>,
+    rows: Vec<Transition<S, A>>,
 }
 
 /// One action stratum of a cell: its smallest-hash candidates (at most `per_cell`), each with
@@ -145,18 +162,31 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
             strata: Strata::new(bounds.0, bounds.1, &rule),
             cells: HashMap::new(),
             seen: 0,
+            forgotten: Some(Forgotten::default()),
         }
     }
 
     /// Offers one transition: it becomes a candidate of its cell's stratum while the stratum
     /// has room, or in place of the stratum's largest hash when its own hash is smaller.
     pub fn push(&mut self, t: Transition<S, A>) {
+        if let Some(f) = &mut self.forgotten {
+            let count = f
+                .counts
+                .entry(cell_of(&self.kernel, &t.s, self.rule.cell))
+                .or_default();
+            *count += 1;
+            if *count > self.rule.per_cell {
+                self.forgotten = None;
+            } else {
+                f.rows.push(t);
+            }
+        }
         let (hash, position) = (content_hash(&t, self.rule.seed), self.seen);
         self.seen += 1;
         let index = self.strata.of(&t.a);
         let cell = self
             .cells
-            .entry(cell_of(&self.kernel, &t.s, self.rule.cell))
+            .entry(cell_on_circle(&self.kernel, &t.s, self.rule.cell))
             .or_default();
         let stratum = match cell.iter().position(|s| s.index == index) {
             Some(i) => &mut cell[i],
@@ -191,10 +221,21 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
         self.cells.len()
     }
 
-    /// The kept transitions, in stream order: every cell's candidates where they are at most
-    /// `per_cell`, else `per_cell` of them taken round by round across its strata (each round
-    /// the next-smallest hash of every stratum, the smallest hashes first).
+    /// Whether the stream so far obeys the online forgetting's cap on its own grid, so that
+    /// [`Thinner::finish`] keeps it whole.
+    pub fn forgotten_already(&self) -> bool {
+        self.forgotten.is_some()
+    }
+
+    /// The kept transitions, in stream order: the whole stream if it was forgotten already
+    /// (no cell of the online grid over `per_cell`); else every cell's candidates where they
+    /// are at most `per_cell`, and `per_cell` of them taken round by round across its strata
+    /// (each round the next-smallest hash of every stratum, the smallest hashes first) where
+    /// they are more.
     pub fn finish(self) -> Vec<Transition<S, A>> {
+        if let Some(f) = self.forgotten {
+            return f.rows;
+        }
         let per_cell = self.rule.per_cell;
         let mut kept: Vec<(usize, Transition<S, A>)> = Vec::new();
         for (_, mut strata) in self.cells {
@@ -330,6 +371,39 @@ mod tests {
         let s = sorted(salted.finish());
         assert_eq!(s.len(), f.len());
         assert_ne!(s, f);
+    }
+
+    #[test]
+    fn a_stream_forgotten_on_the_online_grid_passes_whole_until_a_cell_overflows() {
+        let kernel = kernel();
+        let w = 2.0 * std::f64::consts::PI / grid::cells_around(kernel.scale[0], 0.5) as f64;
+        let pi = std::f64::consts::PI;
+        // Two sides of the online grid's seam fragment, one cell of the circle grid.
+        let (a, b) = ([-pi + 0.2 * w, 0.1], [-pi + 0.8 * w, 0.1]);
+        assert_ne!(cell_of(&kernel, &a, 0.5), cell_of(&kernel, &b, 0.5));
+        assert_eq!(
+            cell_on_circle(&kernel, &a, 0.5),
+            cell_on_circle(&kernel, &b, 0.5)
+        );
+        let rows: Vec<_> = (0..8)
+            .map(|i| {
+                let s = if i % 2 == 0 { a } else { b };
+                t(s[0] + i as f64 * 1e-4, s[1], i as f64)
+            })
+            .collect();
+        let mut thin = Thinner::new(kernel, BOUNDS, rule(4, false));
+        rows.iter().for_each(|r| thin.push(*r));
+        assert!(thin.forgotten_already());
+        assert_eq!(thin.cells(), 1);
+        assert_eq!(thin.finish(), rows, "4 per online cell: kept whole");
+        // One online cell over the cap anywhere: the circle grid rules everywhere.
+        let mut thin = Thinner::new(kernel, BOUNDS, rule(4, false));
+        rows.iter().for_each(|r| thin.push(*r));
+        (0..5).for_each(|i| thin.push(t(1.0, 2.0 + i as f64 * 1e-4, 0.0)));
+        assert!(!thin.forgotten_already());
+        let kept = thin.finish();
+        assert_eq!(kept.len(), 8);
+        assert_eq!(kept.iter().filter(|x| x.s[0] < 0.0).count(), 4);
     }
 
     #[test]
