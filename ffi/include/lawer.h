@@ -5,7 +5,9 @@
  * lawer_storage_size() bytes aligned to lawer_storage_align(), passed with its length to
  * every call. lawer_load() validates a snapshot into it (lawer_load_signed() also requires an
  * Ed25519 signature by a given public key), lawer_shape() says its dims, lawer_evaluate()
- * evaluates it. The policy evaluates straight from the snapshot bytes (in flash, say): they
+ * evaluates it. An f32 snapshot and a fixed-point one (lawer compact --quantize: integer
+ * arithmetic per support point, for cores without an FPU) load and evaluate through the same
+ * calls; the header flag of the snapshot says which. The policy evaluates straight from the snapshot bytes (in flash, say): they
  * must stay valid and unchanged while the storage is used, and the caller must not write the
  * storage between lawer_load() and lawer_unload(). Nothing allocates.
  *
@@ -55,6 +57,8 @@ extern "C" {
 #define LAWER_E_UNSIGNED (-32)           /* lawer_load_signed was given an unsigned snapshot */
 #define LAWER_E_OTHER_KEY (-33)          /* snapshot signed by another key than the trusted one */
 #define LAWER_E_SIGNATURE (-34)          /* signature does not verify: the snapshot was changed after signing */
+#define LAWER_E_SCALE (-35)              /* fixed-point snapshot: a scale is out of the range its integer arithmetic allows */
+#define LAWER_E_CODE_RANGE (-36)         /* fixed-point snapshot: a support point's code lies outside the grid */
 
 /* Bytes of storage a policy needs, whatever its shape. */
 size_t lawer_storage_size(void);

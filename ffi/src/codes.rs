@@ -58,6 +58,8 @@ codes! {
     E_UNSIGNED = -32, "E_UNSIGNED", "lawer_load_signed was given an unsigned snapshot";
     E_OTHER_KEY = -33, "E_OTHER_KEY", "snapshot signed by another key than the trusted one";
     E_SIGNATURE = -34, "E_SIGNATURE", "signature does not verify: the snapshot was changed after signing";
+    E_SCALE = -35, "E_SCALE", "fixed-point snapshot: a scale is out of the range its integer arithmetic allows";
+    E_CODE_RANGE = -36, "E_CODE_RANGE", "fixed-point snapshot: a support point's code lies outside the grid";
 }
 
 /// What `lawer_error_message` says of a code no function returns.
@@ -95,6 +97,10 @@ pub fn snapshot_code(e: SnapshotError) -> i32 {
         S::Unsigned => E_UNSIGNED,
         S::SignedByOtherKey => E_OTHER_KEY,
         S::BadSignature => E_SIGNATURE,
+        S::BadScale { .. } => E_SCALE,
+        S::CodeOutOfRange { .. } => E_CODE_RANGE,
+        // lawer_load picks the loader by the header's flag, so it never meets these two.
+        S::Quantized | S::NotQuantized => E_UNNAMED,
         S::BufferTooSmall => E_UNNAMED,
         _ => E_UNNAMED,
     }

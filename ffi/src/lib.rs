@@ -4,7 +4,8 @@
 //! The caller owns the storage: it asks for [`lawer_storage_size`] and
 //! [`lawer_storage_align`], hands a buffer and its length to [`lawer_load`] (or
 //! [`lawer_load_signed`], which accepts only a snapshot signed by a given key) with the
-//! snapshot bytes, reads the shape with [`lawer_shape`], and evaluates with
+//! snapshot bytes (an `f32` snapshot or a fixed-point one from `lawer compact --quantize`,
+//! whichever its header says), reads the shape with [`lawer_shape`], and evaluates with
 //! [`lawer_evaluate`], passing the lengths of its state and action arrays. The policy reads
 //! the snapshot bytes in place, so they must stay valid and unchanged while the storage is
 //! used. Every misuse the library can detect is an error code, never undefined behaviour: a
@@ -20,7 +21,7 @@ pub mod codes;
 
 use codes::*;
 use core::mem::{align_of, size_of};
-use lawer_runtime::Policy;
+use lawer_runtime::{Policy, QuantizedPolicy};
 use lawer_shared::snapshot::{self, PUBLIC_KEY_LEN};
 
 /// Written first in loaded storage ("LAWP").
@@ -28,21 +29,28 @@ const MAGIC: u32 = 0x4C41_5750;
 
 macro_rules! shapes {
     ($($variant:ident = ($s:literal, $a:literal)),* $(,)?) => {
-        /// A loaded policy of any supported shape.
+        /// A loaded policy of any supported shape, f32 or fixed point.
         enum AnyPolicy {
-            $($variant(Policy<'static, $s, $a>),)*
+            $($variant(Kind<Policy<'static, $s, $a>, QuantizedPolicy<'static, $s, $a>>),)*
         }
 
         impl AnyPolicy {
             /// Decodes a checked (and, if asked, verified) `frame` as a policy of `s` x `a` dims.
             fn load(frame: snapshot::Frame<'static>, s: usize, a: usize) -> Result<Self, i32> {
-                match (s, a) {
-                    $(($s, $a) => Policy::<$s, $a>::from_frame(frame)
-                        .map(AnyPolicy::$variant)
+                match (s, a, frame.quantized) {
+                    $(($s, $a, false) => Policy::<$s, $a>::from_frame(frame)
+                        .map(|p| AnyPolicy::$variant(Kind::F32(p)))
+                        .map_err(snapshot_code),
+                    ($s, $a, true) => QuantizedPolicy::<$s, $a>::from_frame(frame)
+                        .map(|p| AnyPolicy::$variant(Kind::Fixed(p)))
                         .map_err(snapshot_code),)*
                     // A shape without code here: the snapshot's own errors come first.
-                    _ => {
-                        snapshot::decode(frame.payload).map_err(snapshot_code)?;
+                    (_, _, quantized) => {
+                        if quantized {
+                            lawer_shared::quant::decode(frame.payload).map_err(snapshot_code)?;
+                        } else {
+                            snapshot::decode(frame.payload).map_err(snapshot_code)?;
+                        }
                         Err(E_UNSUPPORTED_SHAPE)
                     }
                 }
@@ -60,7 +68,11 @@ macro_rules! shapes {
                 match self {
                     $(AnyPolicy::$variant(p) => {
                         let s: [f32; $s] = state.try_into().map_err(|_| E_SHAPE)?;
-                        let out = p.evaluate(&s).map_err(|_| E_STATE)?;
+                        let out = match p {
+                            Kind::F32(p) => p.evaluate(&s),
+                            Kind::Fixed(p) => p.evaluate(&s),
+                        }
+                        .map_err(|_| E_STATE)?;
                         mean.iter_mut().zip(out.mean).for_each(|(m, v)| *m = v);
                         if let Some(std) = std {
                             std.iter_mut().zip(out.std).for_each(|(m, v)| *m = v);
@@ -71,6 +83,12 @@ macro_rules! shapes {
             }
         }
     };
+}
+
+/// The two kinds of policy of one shape.
+enum Kind<F, Q> {
+    F32(F),
+    Fixed(Q),
 }
 
 shapes!(

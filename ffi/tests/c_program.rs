@@ -3,7 +3,8 @@
 //! Rust runtime bit for bit), `api.c` exercises every error code of the header (misuse from
 //! C, and one prepared snapshot per snapshot error made here).
 
-use lawer_runtime::Policy;
+use lawer_runtime::{Policy, QuantizedPolicy};
+use lawer_shared::quant::{self, QuantPayload};
 use lawer_shared::snapshot::{self, encode, encoded_len, F32s, Payload, U32s, HEADER_LEN};
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -30,7 +31,10 @@ fn compile(name: &str) -> PathBuf {
         .max_by_key(|e| e.metadata().and_then(|m| m.modified()).ok())
         .map(|e| e.path())
         .expect("staticlib liblawer_ffi-*.a built beside the test");
-    let out = std::env::temp_dir().join(format!("lawer-{name}-{}", std::process::id()));
+    // One executable per call: tests compiling the same program run in parallel.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let out = std::env::temp_dir().join(format!("lawer-{name}-{}-{call}", std::process::id()));
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let status = Command::new(&cc)
         .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-O2", "-I"])
@@ -81,6 +85,32 @@ fn a_c_program_flies_the_fixture_like_the_rust_runtime() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), states.len());
     let rust = Policy::<2, 1>::load(&bytes).unwrap();
+    for (s, line) in states.iter().zip(lines) {
+        let v: Vec<f32> = line
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let r = rust.evaluate(s).unwrap();
+        assert_eq!(v, [r.mean[0], r.std[0], r.kernel_weight], "at {s:?}");
+    }
+}
+
+#[test]
+fn a_c_program_flies_the_fixed_point_fixture_like_the_rust_runtime() {
+    let exe = compile("fly");
+    let fixture = manifest().join("../fixtures/quantized/pendulum.lawer");
+    let bytes = std::fs::read(&fixture).unwrap();
+    let states: Vec<[f32; 2]> = (0..200)
+        .map(|i| [-3.1 + 0.031 * i as f32, ((i * 7) % 23) as f32 * 0.5 - 5.5])
+        .collect();
+    let input: String = states
+        .iter()
+        .map(|s| format!("{:.9e} {:.9e}\n", s[0], s[1]))
+        .collect();
+    let text = run(&exe, &[&fixture], &input);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), states.len());
+    let rust = QuantizedPolicy::<2, 1>::load(&bytes).unwrap();
     for (s, line) in states.iter().zip(lines) {
         let v: Vec<f32> = line
             .split_whitespace()
@@ -165,7 +195,7 @@ fn cases(fixture: &[u8]) -> Vec<(i32, Vec<u8>, &'static str)> {
         with!(q => q.action_low = high; q.action_high = low),
         "plain",
     );
-    push(-24, reframe(body, 2), "plain");
+    push(-24, reframe(body, 4), "plain");
     push(-25, vec![0; snapshot::MAX_SNAPSHOT_LEN + 1], "plain");
     let zero = [0u8; 4];
     let mut count = p.index.count.0.to_vec();
@@ -220,6 +250,23 @@ fn cases(fixture: &[u8]) -> Vec<(i32, Vec<u8>, &'static str)> {
         "the 7-dim snapshot is valid"
     );
     push(-8, seven, "plain");
+    // Fixed-point snapshots: the fixture, a bad scale, a code past the grid.
+    let fixed = std::fs::read(manifest().join("../fixtures/quantized/pendulum.lawer")).unwrap();
+    push(0, fixed.clone(), "plain");
+    let qbody = snapshot::frame(&fixed).unwrap().payload;
+    let q = quant::decode(qbody).unwrap();
+    let bad = QuantPayload {
+        log_weight_step: 0,
+        ..q
+    };
+    let mut out = vec![0; quant::encoded_len(&bad)];
+    let n = quant::encode(&bad, &mut out).unwrap();
+    out.truncate(n);
+    push(-35, out, "plain");
+    let mut b = qbody.to_vec();
+    let at = q.points.0.as_ptr() as usize - qbody.as_ptr() as usize;
+    b[at + 2..at + 4].copy_from_slice(&65_535u16.to_le_bytes());
+    push(-36, reframe(&b, snapshot::FLAG_QUANTIZED), "plain");
     v
 }
 

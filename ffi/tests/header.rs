@@ -82,6 +82,8 @@ fn every_loader_error_has_a_named_code() {
         S::Unsigned,
         S::SignedByOtherKey,
         S::BadSignature,
+        S::BadScale { field: "x" },
+        S::CodeOutOfRange { point: 1 },
     ];
     let mut codes = std::collections::BTreeSet::new();
     for e in all {

@@ -1,8 +1,26 @@
 //! The simulated controller loop: the policy closes the loop over a plant from
 //! [`lawer_shared`], exactly as firmware would (f32 policy, f64 plant).
 
-use crate::{EvalError, Policy};
+use crate::{EvalError, Policy, PolicyOutput, QuantizedPolicy};
 use lawer_shared::{episode, Task};
+
+/// A policy the loop can fly: the `f32` [`Policy`] or the fixed-point [`QuantizedPolicy`].
+pub trait Evaluate<const S: usize, const A: usize> {
+    /// Eq. 15 at `state`: mean action, std and total kernel weight.
+    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError>;
+}
+
+impl<const S: usize, const A: usize> Evaluate<S, A> for Policy<'_, S, A> {
+    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
+        Policy::evaluate(self, state)
+    }
+}
+
+impl<const S: usize, const A: usize> Evaluate<S, A> for QuantizedPolicy<'_, S, A> {
+    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
+        QuantizedPolicy::evaluate(self, state)
+    }
+}
 
 /// Default support threshold: a step whose total kernel weight `sum_j w_j(s)` is below this
 /// counts as outside the data (the state is farther than about one kernel width from every
@@ -25,8 +43,8 @@ pub struct Episode<const S: usize> {
 }
 
 /// Runs one exploration-free episode (mean action) of `steps` steps from `start`.
-pub fn run_episode<T, const S: usize, const A: usize>(
-    policy: &Policy<'_, S, A>,
+pub fn run_episode<T, P, const S: usize, const A: usize>(
+    policy: &P,
     task: &T,
     start: [f64; S],
     steps: usize,
@@ -34,6 +52,7 @@ pub fn run_episode<T, const S: usize, const A: usize>(
 ) -> Result<Episode<S>, EvalError>
 where
     T: Task<S, A>,
+    P: Evaluate<S, A>,
 {
     let mut ep = Episode {
         steps: 0,

@@ -6,6 +6,9 @@
 //!   them (a snapshot in flash costs no RAM), visiting only the cells of the snapshot's
 //!   spatial index within the kernel cut-off, through the same code the trainer runs in `f64`
 //!   ([`lawer_shared::policy`]). docs/runtime.md has its cost.
+//! - [`QuantizedPolicy`] does the same for a fixed-point snapshot (`lawer compact
+//!   --quantize`): integer arithmetic per support point, for cores without an FPU.
+//! - [`controller::Evaluate`] is what both have in common: the controller loop flies either.
 //! - [`signature`] (feature `signature`): `Policy::load_signed` accepts a snapshot only if
 //!   it is signed by the key the firmware was built with (Ed25519, `ed25519-dalek`).
 //! - [`controller`] closes the loop over a simulated plant from [`lawer_shared`].
@@ -24,9 +27,11 @@
 
 pub mod controller;
 mod policy;
+mod quantized;
 #[cfg(feature = "signature")]
 pub mod signature;
 
 pub use lawer_shared::policy::{EvalError, PolicyOutput};
 pub use lawer_shared::snapshot::SnapshotError;
 pub use policy::{Policy, Trace};
+pub use quantized::QuantizedPolicy;

@@ -49,6 +49,9 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
     /// [`Policy::load`]), for a caller that already framed the bytes (to verify them, or to
     /// read their dims).
     pub fn from_frame(frame: snapshot::Frame<'a>) -> Result<Self, SnapshotError> {
+        if frame.quantized {
+            return Err(SnapshotError::Quantized);
+        }
         let raw = frame.payload;
         let payload = snapshot::decode(raw)?;
         let params = payload.params::<f32, S, A>()?;

@@ -131,8 +131,8 @@ fn framing_errors_are_distinct() {
     let mid = bad.len() / 2;
     bad[mid] ^= 0x10;
     assert!(matches!(load(&bad), Err(SnapshotError::BadCrc { .. })));
-    // Header flags this build does not know (only bit 0, signed, is defined).
-    for flags in [2u16, 0x8000, 3] {
+    // Header flags this build does not know (bits 0, signed, and 1, fixed point, are defined).
+    for flags in [4u16, 0x8000, 7] {
         let mut bad = good.clone();
         bad[6..8].copy_from_slice(&flags.to_le_bytes());
         assert_eq!(
@@ -140,6 +140,12 @@ fn framing_errors_are_distinct() {
             SnapshotError::UnsupportedFlags(flags)
         );
     }
+    // Bit 1: a fixed-point payload, which this loader refuses by name.
+    let mut fixed = good.clone();
+    let body =
+        fixed.len() - lawer_shared::snapshot::HEADER_LEN - lawer_shared::snapshot::TRAILER_LEN;
+    lawer_shared::snapshot::seal(&mut fixed, body, lawer_shared::snapshot::FLAG_QUANTIZED).unwrap();
+    assert_eq!(load(&fixed).unwrap_err(), SnapshotError::Quantized);
     // The signed flag without its 96-byte trailer: the length says what is missing.
     let mut bad = good.clone();
     bad[6] = 1;

@@ -10,6 +10,7 @@
 //!   implementation that both the trainer (f64) and the runtime (f32) run.
 //! - [`real`]: `f32`/`f64` with `exp`/`ln` from `libm` in every build;
 //! - [`snapshot`]: the byte format of an exported policy (framing, schema, CRC).
+//! - [`quant`]: fixed-point policies for cores without an FPU (format and integer eq. 15).
 #![no_std]
 #![forbid(unsafe_code)]
 // Index loops read like the equations they implement.
@@ -25,6 +26,7 @@ pub mod kernel;
 pub mod pendulum;
 pub mod policy;
 pub mod puddle;
+pub mod quant;
 pub mod real;
 pub mod ridge;
 pub mod rk4;

@@ -212,6 +212,23 @@ impl<T: Real, const S: usize, const A: usize> WeightedSums<T, S, A> {
         }
     }
 
+    /// Sums formed elsewhere (the fixed-point evaluation, [`crate::quant::eval`]): the
+    /// regression, the weighted squared residuals, the log reference the weights are relative
+    /// to, and `sum_j w_j(s)`.
+    pub fn from_parts(
+        reg: LocalRidge<T, S, A>,
+        residual: [T; A],
+        log_ref: T,
+        kernel_weight: T,
+    ) -> Self {
+        WeightedSums {
+            reg,
+            residual,
+            log_ref,
+            kernel_weight,
+        }
+    }
+
     /// Whether no support point has been counted in the regression.
     pub fn is_empty(&self) -> bool {
         self.reg.mass() <= T::zero()

@@ -71,6 +71,25 @@ impl<T: RealField + Copy, const N: usize, const O: usize> LocalRidge<T, N, O> {
         }
     }
 
+    /// An accumulator holding these sums: the weight `mass`, the weighted means of the inputs
+    /// and targets and their centred co-moments `sum w (d - mean_d)(d - mean_d)^T` and
+    /// `sum w (d - mean_d)(y - mean_y)^T` (what the fixed-point evaluation forms in integers).
+    pub fn from_parts(
+        mass: T,
+        mean_d: [T; N],
+        mean_y: [T; O],
+        comoment_dd: [[T; N]; N],
+        comoment_dy: [[T; O]; N],
+    ) -> Self {
+        LocalRidge {
+            mass,
+            mean_d: SVector::from(mean_d),
+            mean_y: SVector::from(mean_y),
+            comoment_dd: SMatrix::from_fn(|r, c| comoment_dd[r][c]),
+            comoment_dy: SMatrix::from_fn(|r, c| comoment_dy[r][c]),
+        }
+    }
+
     /// The total weight pushed so far (in the current reference scale).
     pub fn mass(&self) -> T {
         self.mass

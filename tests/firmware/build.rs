@@ -1,5 +1,6 @@
 //! Puts memory.x on the linker search path and copies the snapshot the firmware flies into
-//! OUT_DIR: `fixtures/$LAWER_FIXTURE.lawer` and its `.return.txt` (default `pendulum`).
+//! OUT_DIR: `fixtures/$LAWER_FIXTURE.lawer` and its `.return.txt` (default `pendulum`), and
+//! with feature `quantized` the fixed-point copy `fixtures/quantized/NAME.lawer` and its return.
 use std::path::PathBuf;
 
 fn main() {
@@ -15,6 +16,20 @@ fn main() {
     ] {
         let src = format!("../../fixtures/{name}{from}");
         std::fs::copy(&src, out.join(to)).unwrap_or_else(|e| panic!("{src}: {e}"));
+        println!("cargo:rerun-if-changed={src}");
+    }
+    // The fixed-point fixture of the same policy (feature `quantized`).
+    let base = name.rsplit('/').next().unwrap_or(&name);
+    for (from, to) in [
+        (".lawer", "policy-q.lawer"),
+        (".return.txt", "policy-q.return.txt"),
+    ] {
+        let src = format!("../../fixtures/quantized/{base}{from}");
+        if std::env::var_os("CARGO_FEATURE_QUANTIZED").is_some() {
+            std::fs::copy(&src, out.join(to)).unwrap_or_else(|e| panic!("{src}: {e}"));
+        } else {
+            std::fs::write(out.join(to), b"").unwrap();
+        }
         println!("cargo:rerun-if-changed={src}");
     }
     // The signed fixtures and the public key the `signed` firmware trusts, as a Rust array.

@@ -31,6 +31,14 @@ for f in pendulum budgets/pendulum-m1024; do
   readelf -S -W "$m3elf" >"$logs/$b.sections"
   cp "../../fixtures/$f.lawer" "$logs/$b.lawer"
 done
+# The fixed-point copies (fixtures/quantized/) on the same M3: integer arithmetic per point.
+for f in pendulum budgets/pendulum-m1024; do
+  b=m3q-$(basename "$f")
+  LAWER_FIXTURE=$f cargo build --release -q --target thumbv7m-none-eabi --features quantized
+  LAWER_FIXTURE=$f cargo run --release -q --target thumbv7m-none-eabi --features quantized >"$logs/$b.log" 2>&1 || true
+  readelf -S -W "$m3elf" >"$logs/$b.sections"
+  cp "../../fixtures/quantized/$(basename "$f").lawer" "$logs/$b.lawer"
+done
 python3 - "$logs" ../../docs/firmware.md <<'PY'
 import re, sys, os
 logs, out = sys.argv[1:3]
@@ -147,8 +155,46 @@ for n, m3 in [("pendulum", "m3-pendulum"), ("pendulum-m1024", "m3-pendulum-m1024
     text.append(f"| {a['support']} | M4F (f32 FPU) | {a['instr']} | {a['flash']} | {a['static'] + a['stack']} | {a['ret']} |")
     text.append(f"| {b['support']} | M3 (soft f32) | {b['instr']} | {b['flash']} | {b['static'] + b['stack']} | {b['ret']} |")
     text.append(f"| | M3 / M4F | {b['instr'] / a['instr']:.1f}x | | | |")
-text += ["", "Soft float costs about 25 times the instructions of the FPU. A fixed-point evaluation",
-         "for such cores is not in this build yet.", ""]
+def fixed(name):
+    log = open(f"{logs}/{name}.log").read()
+    s = sections(f"{logs}/{name}.sections")
+    get = lambda k: s.get(k, 0)
+    def num(pattern):
+        m = re.search(pattern, log)
+        if not m:
+            print(log); sys.exit(f"{name}: no match for {pattern!r}")
+        return m.group(1)
+    r = dict(log=log.strip(), ret=num(r"fixed-point return (\S+) \("), f32=num(r"f32 policy (\S+) \("),
+             host_ppb=int(num(r"relative difference (\d+) ppb")), f32_ppb=int(num(r"differs by (\d+) ppb")),
+             instr=int(num(r"instructions per policy evaluation (\d+)")),
+             support=int(num(r"support points (\d+)")), stack=int(num(r"stack high-water (\d+)")),
+             flash=get(".vector_table") + get(".text") + get(".rodata") + get(".data"),
+             static=get(".data") + get(".bss"), snapshot=os.path.getsize(f"{logs}/{name}.lawer"))
+    if "PASS" not in log or r["host_ppb"] > 1e6 or r["f32_ppb"] > 2e7:
+        print(log); sys.exit(f"{name}: the fixed-point flight leaves its tolerance")
+    return r
+text += ["", "Soft float costs about 25 times the instructions of the FPU.", "",
+         "## Fixed point on the Cortex-M3 (`--features quantized`)", "",
+         "`lawer compact --quantize` writes the same policy with 16-bit codes and one scale per",
+         "dimension (fixtures/quantized/, made from the two snapshots above by `lawer fixtures",
+         "--quantized-only`); `QuantizedPolicy` evaluates eq. 15 with integer arithmetic per",
+         "support point and solves the local regression once per evaluation in f32",
+         "(docs/runtime.md, \"Fixed point\"). The firmware built with `--features quantized` flies",
+         "it instead of the f32 snapshot, on the same M3, and checks its return against the host's",
+         "on the same snapshot (1e-3) and the f32 policy's (2%). Flash and RAM are each firmware's",
+         "own (the fixed-point one links no f32 snapshot).", "",
+         "| M | core, evaluation | instructions per evaluation | flash bytes | RAM bytes | snapshot bytes | return |",
+         "| ---: | --- | ---: | ---: | ---: | ---: | ---: |"]
+for n, m3, q in [("pendulum", "m3-pendulum", "m3q-pendulum"), ("pendulum-m1024", "m3-pendulum-m1024", "m3q-pendulum-m1024")]:
+    a, b, c = rows[n], figures(m3), fixed(q)
+    ratio = b["instr"] / c["instr"]
+    if ratio < 10:
+        print(c["log"]); sys.exit(f"{q}: fixed point is only {ratio:.1f}x fewer instructions than soft f32")
+    text.append(f"| {a['support']} | M4F, f32 (FPU) | {a['instr']} | {a['flash']} | {a['static'] + a['stack']} | {a['snapshot']} | {a['ret']} |")
+    text.append(f"| {b['support']} | M3, f32 (soft float) | {b['instr']} | {b['flash']} | {b['static'] + b['stack']} | {b['snapshot']} | {b['ret']} |")
+    text.append(f"| {c['support']} | M3, fixed point | {c['instr']} | {c['flash']} | {c['static'] + c['stack']} | {c['snapshot']} | {c['ret']} |")
+    text.append(f"| | soft f32 / fixed point on the M3 | {ratio:.1f}x | | | | {100 * (float(c['ret']) - float(b['ret'])) / abs(float(b['ret'])):+.3f}% |")
+text += ["", "Raw firmware output (fixed point, fixture):", "", "```", fixed("m3q-pendulum")["log"], "```", ""]
 open(out, "w").write("\n".join(text))
 print("\n".join(text))
 PY

@@ -137,3 +137,45 @@ pub fn signed(snapshot: &[u8]) -> Result<Vec<(&'static str, Vec<u8>)>, FlightErr
         ("test-key.pub", public.into_bytes()),
     ])
 }
+
+/// One fixed-point fixture: the quantized snapshot, the runtime's return on it and, for the
+/// main fixture, its golden vectors.
+pub struct QuantizedFixture {
+    /// The fixed-point snapshot.
+    pub snapshot: Vec<u8>,
+    /// The runtime's return flying it (the firmware must reproduce it).
+    pub runtime_return: f64,
+    /// The runtime's return flying the `f32` snapshot it came from.
+    pub f32_return: f64,
+}
+
+/// The fixed-point fixture made from an `f32` pendulum snapshot (no compaction: the same
+/// support points, quantized).
+pub fn quantized(f32_snapshot: &[u8]) -> Result<QuantizedFixture, String> {
+    let task = Pendulum::STANDARD;
+    let policy = LawerPolicy::<2, 1>::from_snapshot(f32_snapshot).map_err(|e| e.to_string())?;
+    let snapshot = policy.to_quantized_snapshot()?;
+    let flown = |b: &[u8]| fly(b, &task, None, None).map(|e| e.total_return);
+    Ok(QuantizedFixture {
+        runtime_return: flown(&snapshot).map_err(|e| e.to_string())?,
+        f32_return: flown(f32_snapshot).map_err(|e| e.to_string())?,
+        snapshot,
+    })
+}
+
+/// The golden vectors of a fixed-point snapshot at `states` (the runtime's fixed-point
+/// evaluation, which the trainer and the firmware run the same way).
+pub fn quantized_golden(snapshot: &[u8], states: &[[f64; 2]]) -> Result<serde_json::Value, String> {
+    let q = lawer_runtime::QuantizedPolicy::<2, 1>::load(snapshot).map_err(|e| e.to_string())?;
+    let outs: Vec<_> = states
+        .iter()
+        .map(|s| q.evaluate(&s.map(|x| x as f32)).map_err(|e| e.to_string()))
+        .collect::<Result<_, _>>()?;
+    Ok(json!({
+        "task": "pendulum",
+        "states": states,
+        "mean": outs.iter().map(|o| o.mean[0]).collect::<Vec<_>>(),
+        "std": outs.iter().map(|o| o.std[0]).collect::<Vec<_>>(),
+        "kernel_weight": outs.iter().map(|o| o.kernel_weight).collect::<Vec<_>>(),
+    }))
+}

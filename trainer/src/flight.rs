@@ -2,8 +2,8 @@
 //! fixtures check a policy with, exactly as firmware would run it.
 
 use lawer_runtime::controller::{run_episode, Episode, DEFAULT_SUPPORT_THRESHOLD};
-use lawer_runtime::{EvalError, Policy};
-use lawer_shared::snapshot::SnapshotError;
+use lawer_runtime::{EvalError, Policy, QuantizedPolicy};
+use lawer_shared::snapshot::{self, SnapshotError};
 use lawer_shared::Task;
 use std::fmt;
 
@@ -36,20 +36,23 @@ impl fmt::Display for FlightError {
 impl std::error::Error for FlightError {}
 
 /// Flies `bytes` with the runtime over `task` for `steps` steps (default: the task's episode)
-/// from `start` (default: the task's fixed start).
+/// from `start` (default: the task's fixed start): an `f32` snapshot by [`Policy`], a
+/// fixed-point one by [`QuantizedPolicy`], whichever its header says.
 pub fn fly<T: Task<S, A>, const S: usize, const A: usize>(
     bytes: &[u8],
     task: &T,
     start: Option<[f64; S]>,
     steps: Option<usize>,
 ) -> Result<Episode<S>, FlightError> {
-    let rt = load_runtime::<S, A>(bytes).map_err(FlightError::Load)?;
-    run_episode(
-        &rt,
-        task,
-        start.unwrap_or_else(|| task.fixed_start()),
-        steps.unwrap_or_else(|| task.episode_steps()),
-        DEFAULT_SUPPORT_THRESHOLD,
-    )
-    .map_err(FlightError::Evaluate)
+    let start = start.unwrap_or_else(|| task.fixed_start());
+    let steps = steps.unwrap_or_else(|| task.episode_steps());
+    let frame = snapshot::frame(bytes).map_err(FlightError::Load)?;
+    let ep = if frame.quantized {
+        let q = QuantizedPolicy::<S, A>::from_frame(frame).map_err(FlightError::Load)?;
+        run_episode(&q, task, start, steps, DEFAULT_SUPPORT_THRESHOLD)
+    } else {
+        let rt = Policy::<S, A>::from_frame(frame).map_err(FlightError::Load)?;
+        run_episode(&rt, task, start, steps, DEFAULT_SUPPORT_THRESHOLD)
+    };
+    ep.map_err(FlightError::Evaluate)
 }

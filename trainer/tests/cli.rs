@@ -322,6 +322,51 @@ fn compact_shrinks_a_snapshot_within_its_budget() {
 }
 
 #[test]
+fn compact_quantize_writes_a_fixed_point_snapshot_that_run_flies() {
+    let dir = tmpdir("quantize");
+    let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/pendulum.lawer");
+    let out = dir.join("q.lawer");
+    let c = json(&lawer(&[
+        "compact",
+        fixture,
+        "--budget",
+        "512",
+        "--quantize",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(c["quantized"], true);
+    let (f32_ret, q_ret) = (
+        c["runtime_f32_return"].as_f64().unwrap(),
+        c["runtime_quantized_return"].as_f64().unwrap(),
+    );
+    assert!((q_ret - f32_ret).abs() <= 0.02 * f32_ret.abs(), "{c}");
+    let size = std::fs::metadata(&out).unwrap().len();
+    assert!(
+        size < std::fs::metadata(fixture).unwrap().len() * 6 / 10,
+        "{size}"
+    );
+    let info = json(&lawer(&["inspect", out.to_str().unwrap(), "--json"]));
+    assert_eq!(info["support_points"], 512);
+    assert!(info["format"].as_str().unwrap().contains("fixed-point"));
+    let run = json(&lawer(&[
+        "run",
+        out.to_str().unwrap(),
+        "--task",
+        "pendulum",
+        "--json",
+    ]));
+    assert_eq!(run["return"].as_f64().unwrap(), q_ret);
+    // A fixed-point snapshot is not an f32 one: compact refuses it with exit 2.
+    assert_bad_input(
+        &lawer(&["compact", out.to_str().unwrap(), "--budget", "64"]),
+        "fixed-point",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
     let dir = tmpdir("fit");
     let d = dir.to_str().unwrap();

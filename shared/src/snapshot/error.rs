@@ -18,7 +18,8 @@ pub enum SnapshotError {
     BadMagic,
     /// A format version this build does not read.
     UnknownVersion(u16),
-    /// Header flags this build does not understand (only bit 0, [`super::FLAG_SIGNED`], is defined).
+    /// Header flags this build does not understand (bits 0, [`super::FLAG_SIGNED`], and 1,
+    /// [`super::FLAG_QUANTIZED`], are defined).
     UnsupportedFlags(u16),
     /// More bytes than [`MAX_SNAPSHOT_LEN`].
     TooLarge {
@@ -105,6 +106,21 @@ pub enum SnapshotError {
     BadSignature,
     /// The output buffer is too small to encode into.
     BufferTooSmall,
+    /// A fixed-point snapshot ([`super::FLAG_QUANTIZED`]) given to an `f32` loader.
+    Quantized,
+    /// An `f32` snapshot given to the fixed-point loader.
+    NotQuantized,
+    /// A fixed-point snapshot's scale is out of the range its integer arithmetic allows, or
+    /// disagrees with the rest of the snapshot.
+    BadScale {
+        /// Which scale.
+        field: &'static str,
+    },
+    /// A fixed-point support point's code lies outside the grid.
+    CodeOutOfRange {
+        /// The point's position in the records.
+        point: usize,
+    },
 }
 
 impl fmt::Display for SnapshotError {
@@ -150,6 +166,10 @@ impl fmt::Display for SnapshotError {
             SignedByOtherKey => f.write_str("snapshot is signed by another key than the trusted one"),
             BadSignature => f.write_str("snapshot signature does not verify: the snapshot was changed after signing"),
             BufferTooSmall => f.write_str("output buffer too small for the snapshot"),
+            Quantized => f.write_str("snapshot is fixed-point (quantized): load it with the fixed-point policy (lawer_runtime::QuantizedPolicy)"),
+            NotQuantized => f.write_str("snapshot is f32, not fixed-point: load it with lawer_runtime::Policy, or make a fixed-point one with `lawer compact --quantize`"),
+            BadScale { field } => write!(f, "fixed-point snapshot: scale {field} is out of range"),
+            CodeOutOfRange { point } => write!(f, "fixed-point snapshot: support point {point} has a code outside the grid"),
         }
     }
 }

@@ -3,8 +3,8 @@
 //! verifier (`lawer_runtime`, feature `signature`) checks them.
 
 use super::{
-    SnapshotError, FLAG_SIGNED, HEADER_LEN, MAGIC, MAX_SNAPSHOT_LEN, PUBLIC_KEY_LEN, SIGNATURE_LEN,
-    SIGNATURE_TRAILER_LEN, TRAILER_LEN, VERSION,
+    SnapshotError, FLAG_QUANTIZED, FLAG_SIGNED, HEADER_LEN, MAGIC, MAX_SNAPSHOT_LEN,
+    PUBLIC_KEY_LEN, SIGNATURE_LEN, SIGNATURE_TRAILER_LEN, TRAILER_LEN, VERSION,
 };
 use sha2::{Digest, Sha256};
 
@@ -18,6 +18,9 @@ pub struct Frame<'a> {
     pub payload: &'a [u8],
     /// The signature trailer of a signed snapshot.
     pub signature: Option<SignatureTrailer<'a>>,
+    /// Whether the header says the payload is a fixed-point [`crate::quant::QuantPayload`]
+    /// ([`FLAG_QUANTIZED`]) rather than an `f32` [`super::Payload`].
+    pub quantized: bool,
 }
 
 /// The signature trailer of a signed snapshot.
@@ -51,7 +54,7 @@ pub fn frame(bytes: &[u8]) -> Result<Frame<'_>, SnapshotError> {
         return Err(SnapshotError::UnknownVersion(version));
     }
     let flags = u16::from_le_bytes([header[6], header[7]]);
-    if flags & !FLAG_SIGNED != 0 {
+    if flags & !(FLAG_SIGNED | FLAG_QUANTIZED) != 0 {
         return Err(SnapshotError::UnsupportedFlags(flags));
     }
     let signed = flags & FLAG_SIGNED != 0;
@@ -91,6 +94,7 @@ pub fn frame(bytes: &[u8]) -> Result<Frame<'_>, SnapshotError> {
     Ok(Frame {
         payload: &body[HEADER_LEN..],
         signature,
+        quantized: flags & FLAG_QUANTIZED != 0,
     })
 }
 

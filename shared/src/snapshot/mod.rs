@@ -6,6 +6,8 @@
 //! 0       4     magic "LAWR"
 //! 4       2     format version, u16 little-endian (2)
 //! 6       2     flags, u16 little-endian: bit 0 (FLAG_SIGNED) a signature trailer follows;
+//!               bit 1 (FLAG_QUANTIZED) the payload is a fixed-point policy
+//!               ([`crate::quant::QuantPayload`], its own layout) instead of [`Payload`];
 //!               every other bit 0
 //! 8       4     payload length P, u32 little-endian (at most MAX_SNAPSHOT_LEN in all)
 //! 12      P     postcard-encoded [`Payload`]
@@ -64,6 +66,8 @@ pub const DEFAULT_CUTOFF: f32 = 25.0;
 pub const TRAILER_LEN: usize = 4;
 /// Header flag: a [`SignatureTrailer`] follows the CRC.
 pub const FLAG_SIGNED: u16 = 1;
+/// Header flag: the payload is a fixed-point policy ([`crate::quant`]).
+pub const FLAG_QUANTIZED: u16 = 2;
 /// Bytes of an Ed25519 public key.
 pub const PUBLIC_KEY_LEN: usize = 32;
 /// Bytes of an Ed25519 signature.
@@ -96,7 +100,11 @@ pub fn encoded_len(payload: &Payload<'_>) -> usize {
 /// Parses and structurally validates snapshot bytes, signed or not (see the module docs for
 /// the order; a signature is not verified here).
 pub fn parse(bytes: &[u8]) -> Result<Payload<'_>, SnapshotError> {
-    decode(frame(bytes)?.payload)
+    let f = frame(bytes)?;
+    if f.quantized {
+        return Err(SnapshotError::Quantized);
+    }
+    decode(f.payload)
 }
 
 /// Decodes and validates payload bytes (the part of a snapshot [`frame`] returns).

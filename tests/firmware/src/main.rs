@@ -10,6 +10,11 @@
 //! `lawer run` on the same snapshot within 1e-3 relative, and the exhaustive evaluation's
 //! return within 1e-2. It logs the snapshot's content digest (its identity).
 //!
+//! With the `quantized` feature it flies the fixed-point copy of the snapshot instead
+//! (`fixtures/quantized/`, `QuantizedPolicy`: integer arithmetic per support point, for
+//! cores without an FPU) and checks its return against the host's on the same snapshot
+//! (1e-3) and the f32 policy's (2%).
+//!
 //! With the `signed` feature it flies the signed fixture (`fixtures/signed/`) instead, usable
 //! only after `Policy::load_signed` verified it against the public key compiled in; it first
 //! checks that the unsigned fixture, one signed by another key and one changed after signing
@@ -182,6 +187,9 @@ fn main() -> ! {
         calib_ticks
     );
 
+    // The fixed-point firmware flies its own snapshot and exits there.
+    #[cfg(feature = "quantized")]
+    quantized::fly_fixed_point(instr_per_tick);
     let policy = match load(instr_per_tick) {
         Ok(p) => p,
         Err(e) => {
@@ -252,6 +260,91 @@ fn main() -> ! {
             index_ok
         );
         exit(debug::EXIT_FAILURE)
+    }
+}
+
+/// The fixed-point copy of the snapshot, flown instead of the f32 one (feature `quantized`).
+#[cfg(feature = "quantized")]
+mod quantized {
+    use super::{
+        debug, exit, fly, hprintln, libm_abs, parse_return, ppb, stack_high_water, Fixed, Hex,
+        Pendulum, Task, HOST_RETURN,
+    };
+    use lawer_runtime::QuantizedPolicy;
+
+    /// The fixed-point snapshot, in flash.
+    static SNAPSHOT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/policy-q.lawer"));
+    /// The return the host runtime gets on it.
+    static HOST_FIXED_RETURN: &str = include_str!(concat!(env!("OUT_DIR"), "/policy-q.return.txt"));
+    /// How far its return may sit from the f32 policy's (the host's `lawer run` on the f32
+    /// snapshot it came from), relative: 2%.
+    const F32_TOLERANCE: f64 = 0.02;
+
+    /// Loads, flies and reports the fixed-point policy, then exits (it never returns): success
+    /// only if it ends upright, within 1e-3 of the host's return on the same snapshot and
+    /// within 2% of the f32 policy's return.
+    pub fn fly_fixed_point(instr_per_tick: f64) {
+        let policy = match QuantizedPolicy::<2, 1>::load(SNAPSHOT) {
+            Ok(p) => p,
+            Err(e) => {
+                hprintln!("lawer-firmware: fixed-point snapshot rejected: {}", e);
+                exit(debug::EXIT_FAILURE)
+            }
+        };
+        hprintln!(
+            "lawer-firmware: fixed-point snapshot, content digest {}",
+            Hex(&policy.content_digest())
+        );
+        let task = Pendulum::STANDARD;
+        let steps = task.episode_steps();
+        let fl = match fly(&task, |s| policy.evaluate(s)) {
+            Ok(f) => f,
+            Err(e) => {
+                hprintln!("lawer-firmware: evaluation failed: {}", e);
+                exit(debug::EXIT_FAILURE)
+            }
+        };
+        let instructions = fl.eval_ticks as f64 * instr_per_tick / steps as f64;
+        let host = parse_return(HOST_FIXED_RETURN).unwrap_or(f64::NAN);
+        let f32_host = parse_return(HOST_RETURN).unwrap_or(f64::NAN);
+        let rel_host = libm_abs(fl.total - host) / libm_abs(host);
+        let rel_f32 = libm_abs(fl.total - f32_host) / libm_abs(f32_host);
+        let upright = fl.at_goal_run >= 25;
+        hprintln!(
+            "lawer-firmware: fixed-point return {} (host {}, relative difference {} ppb), f32 policy {} (differs by {} ppb)",
+            Fixed(fl.total, 6),
+            Fixed(host, 6),
+            ppb(rel_host),
+            Fixed(f32_host, 6),
+            ppb(rel_f32)
+        );
+        hprintln!(
+            "lawer-firmware: upright for the last {} steps, low-support steps {}",
+            fl.at_goal_run,
+            fl.low_support
+        );
+        hprintln!(
+            "lawer-firmware: support points {}, snapshot {} bytes, policy RAM {} bytes (read in place from flash), stack high-water {} bytes",
+            policy.support_len(),
+            SNAPSHOT.len(),
+            QuantizedPolicy::<2, 1>::ram_bytes(),
+            stack_high_water()
+        );
+        hprintln!(
+            "lawer-firmware: instructions per policy evaluation {} (fixed point; SysTick under -icount shift=0)",
+            Fixed(instructions, 0)
+        );
+        if upright && rel_host <= 1e-3 && rel_f32 <= F32_TOLERANCE {
+            hprintln!("lawer-firmware: PASS");
+            exit(debug::EXIT_SUCCESS)
+        }
+        hprintln!(
+            "lawer-firmware: FAIL (upright: {}, within 1e-3 of the host: {}, within 2% of f32: {})",
+            upright,
+            rel_host <= 1e-3,
+            rel_f32 <= F32_TOLERANCE
+        );
+        exit(debug::EXIT_FAILURE);
     }
 }
 

@@ -2,6 +2,7 @@
 
 use super::plumbing::{self, read_snapshot, write_atomic, CliError};
 use crate::compact::compact;
+use crate::flight::fly;
 use crate::policy::LawerPolicy;
 use crate::tasks::{dispatch, DimsJob, TaskJob};
 use crate::train::evaluate;
@@ -18,7 +19,11 @@ pub struct CompactArgs {
     /// Support points to keep.
     #[arg(long, value_parser = plumbing::at_least_one)]
     pub budget: usize,
-    /// Output file (default: SNAPSHOT with `-mM` before the extension).
+    /// Write a fixed-point snapshot (16-bit codes, integer evaluation, for cores without an
+    /// FPU) instead of an `f32` one.
+    #[arg(long)]
+    pub quantize: bool,
+    /// Output file (default: SNAPSHOT with `-mM` before the extension, `-mMq` quantized).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print one JSON object on stdout.
@@ -40,14 +45,16 @@ pub fn run(args: CompactArgs) -> Result<(), CliError> {
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("policy");
+        let q = if args.quantize { "q" } else { "" };
         args.snapshot
-            .with_file_name(format!("{stem}-m{budget}.lawer"))
+            .with_file_name(format!("{stem}-m{budget}{q}.lawer"))
     });
     let job = CompactJob {
         bytes,
         budget,
         out,
         json: args.json,
+        quantize: args.quantize,
     };
     // A built-in task's plant also reports the returns; a custom one has none.
     let job = match dispatch(id, job) {
@@ -57,11 +64,15 @@ pub fn run(args: CompactArgs) -> Result<(), CliError> {
     plumbing::for_dims(s, a, job)
 }
 
+/// The runtime's return flying snapshot bytes on the task's plant (`None` if it fails).
+type Flown<'a> = dyn Fn(&[u8]) -> Option<f64> + 'a;
+
 struct CompactJob {
     bytes: Vec<u8>,
     budget: usize,
     out: PathBuf,
     json: bool,
+    quantize: bool,
 }
 
 impl TaskJob for CompactJob {
@@ -71,14 +82,15 @@ impl TaskJob for CompactJob {
         task: &T,
         _settings: &TaskSettings<S, A>,
     ) -> Self::Output {
-        self.compact::<S, A>(Some(&|p| evaluate(task, p)))
+        let flown = |bytes: &[u8]| fly(bytes, task, None, None).ok().map(|e| e.total_return);
+        self.compact::<S, A>(Some(&|p| evaluate(task, p)), Some(&flown))
     }
 }
 
 impl DimsJob for CompactJob {
     type Output = Result<(), CliError>;
     fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
-        self.compact::<S, A>(None)
+        self.compact::<S, A>(None, None)
     }
 }
 
@@ -86,12 +98,23 @@ impl CompactJob {
     fn compact<const S: usize, const A: usize>(
         self,
         plant: Option<&dyn Fn(&LawerPolicy<S, A>) -> f64>,
+        runtime: Option<&Flown<'_>>,
     ) -> Result<(), CliError> {
         let full = LawerPolicy::<S, A>::from_snapshot(&self.bytes)
             .map_err(|e| CliError::input(e.to_string()))?;
         let small = compact(&full, self.budget);
-        let bytes = small.to_snapshot();
+        let f32_bytes = small.to_snapshot();
+        let bytes = if self.quantize {
+            small
+                .to_quantized_snapshot()
+                .map_err(|e| CliError::input(format!("cannot quantize: {e}")))?
+        } else {
+            f32_bytes.clone()
+        };
         write_atomic(&self.out, &bytes)?;
+        // The runtime's returns: the f32 snapshot and, quantized, the fixed-point one.
+        let f32_return = runtime.and_then(|f| f(&f32_bytes));
+        let quantized_return = runtime.filter(|_| self.quantize).and_then(|f| f(&bytes));
         let report = json!({
             "task": full.task.name(),
             "budget": self.budget,
@@ -101,6 +124,9 @@ impl CompactJob {
             "full_bytes": self.bytes.len(),
             "full_return": plant.map(|f| f(&full)),
             "return": plant.map(|f| f(&small)),
+            "runtime_f32_return": f32_return,
+            "quantized": self.quantize,
+            "runtime_quantized_return": quantized_return,
             "out": self.out.display().to_string(),
         });
         if self.json {
@@ -113,6 +139,13 @@ impl CompactJob {
                     report["return"].as_f64().unwrap_or(f64::NAN)
                 ),
                 None => String::new(),
+            };
+            let returns = match (f32_return, quantized_return) {
+                (Some(a), Some(b)) => format!(
+                    "{returns}; runtime return f32 {a:.2}, fixed-point {b:.2} ({:+.2}%)",
+                    100.0 * (b - a) / a.abs()
+                ),
+                _ => returns,
             };
             println!(
                 "{} support points -> {} ({} -> {} bytes){returns}; wrote {}",

@@ -13,9 +13,57 @@ pub struct FixturesArgs {
     /// Rewrite only DIR/signed/ from the existing DIR/pendulum.lawer (seconds, not minutes).
     #[arg(long)]
     pub signed_only: bool,
+    /// Rewrite only DIR/quantized/ from the existing DIR/pendulum.lawer and
+    /// DIR/budgets/pendulum-m1024.lawer (seconds, not minutes).
+    #[arg(long)]
+    pub quantized_only: bool,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Writes DIR/quantized/: the fixture and the M = 1024 budget as fixed-point snapshots
+/// (`pendulum.lawer`, `pendulum-m1024.lawer`), the runtime's return on each (`.return.txt`)
+/// and the fixture's golden vectors at the f32 fixture's golden states (`pendulum.golden.json`).
+fn write_quantized(dir: &std::path::Path) -> Result<(), CliError> {
+    let out = dir.join("quantized");
+    create_dir(&out)?;
+    for (from, name) in [
+        (dir.join("pendulum.lawer"), "pendulum"),
+        (dir.join("budgets/pendulum-m1024.lawer"), "pendulum-m1024"),
+    ] {
+        let bytes = super::plumbing::read_snapshot(&from)?;
+        let q = crate::fixtures::quantized(&bytes).map_err(CliError::other)?;
+        write_atomic(&out.join(format!("{name}.lawer")), &q.snapshot)?;
+        write_atomic(
+            &out.join(format!("{name}.return.txt")),
+            format!("{:.9}\n", q.runtime_return).as_bytes(),
+        )?;
+        println!(
+            "{}: {} bytes, return {:.3} (f32 {:.3})",
+            out.join(format!("{name}.lawer")).display(),
+            q.snapshot.len(),
+            q.runtime_return,
+            q.f32_return
+        );
+        if name == "pendulum" {
+            let golden: serde_json::Value = serde_json::from_slice(
+                &std::fs::read(dir.join("pendulum.golden.json")).map_err(|e| {
+                    CliError::input(format!(
+                        "{}: {e}",
+                        dir.join("pendulum.golden.json").display()
+                    ))
+                })?,
+            )
+            .map_err(|e| CliError::input(e.to_string()))?;
+            let states: Vec<[f64; 2]> = serde_json::from_value(golden["states"].clone())
+                .map_err(|e| CliError::input(e.to_string()))?;
+            let g =
+                crate::fixtures::quantized_golden(&q.snapshot, &states).map_err(CliError::other)?;
+            write_json(&out.join("pendulum.golden.json"), &g)?;
+        }
+    }
+    Ok(())
 }
 
 /// Writes DIR/signed/ from `snapshot` ([`crate::fixtures::signed`]).
@@ -40,6 +88,9 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
         println!("wrote {}", dir.join("signed").display());
         return Ok(());
     }
+    if args.quantized_only {
+        return write_quantized(dir);
+    }
     let f = crate::fixtures::pendulum().map_err(|e| CliError::other(e.to_string()))?;
     write_atomic(&dir.join("pendulum.lawer"), &f.snapshot)?;
     write_json(&dir.join("pendulum.golden.json"), &f.golden)?;
@@ -58,6 +109,7 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
             format!("{ret:.9}\n").as_bytes(),
         )?;
     }
+    write_quantized(dir)?;
     if args.json {
         let summary = json!({
             "fixture": dir.join("pendulum.lawer").display().to_string(),

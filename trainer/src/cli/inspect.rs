@@ -21,6 +21,10 @@ pub struct InspectArgs {
 /// Runs `lawer inspect`.
 pub fn run(args: InspectArgs) -> Result<(), CliError> {
     let bytes = read_snapshot(&args.snapshot)?;
+    if snapshot::frame(&bytes).is_ok_and(|f| f.quantized) {
+        let name = args.snapshot.display().to_string();
+        return super::inspect_quantized::run(&bytes, &name, args.json);
+    }
     let payload = snapshot::parse(&bytes)
         .map_err(|e| CliError::input(format!("{}: {e}", args.snapshot.display())))?;
     let (s, a) = (payload.state_dim as usize, payload.action_dim as usize);

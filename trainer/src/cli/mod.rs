@@ -8,6 +8,7 @@ mod experiment;
 mod fit;
 mod fixtures;
 mod inspect;
+mod inspect_quantized;
 mod kernels;
 mod keygen;
 mod plumbing;

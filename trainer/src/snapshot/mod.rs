@@ -3,6 +3,7 @@
 //! upgrade` converts). The format itself is [`lawer_shared::snapshot`].
 
 pub mod index;
+pub mod quantized;
 pub mod v1;
 
 use crate::policy::LawerPolicy;

@@ -1,0 +1,107 @@
+//! A fixed-point policy evaluated straight from its snapshot's bytes, for cores without an
+//! FPU: validated once by [`QuantizedPolicy::load`], then eq. 15 in integer arithmetic per
+//! support point ([`lawer_shared::quant::eval`]; docs/firmware.md, "Fixed point").
+
+use crate::policy::Trace;
+use lawer_shared::policy::{EvalError, PolicyOutput, PolicyParams};
+use lawer_shared::quant::eval::{self, Geometry};
+use lawer_shared::quant::{self, QuantPayload};
+use lawer_shared::snapshot::{self, Identity, SnapshotError};
+use lawer_shared::TaskId;
+
+/// A loaded fixed-point policy with `S` state dims and `A` action dims, borrowing its
+/// snapshot bytes (made by `lawer compact --quantize`). Like [`crate::Policy`] it copies
+/// nothing of the support.
+#[derive(Clone, Copy, Debug)]
+pub struct QuantizedPolicy<'a, const S: usize, const A: usize> {
+    raw: &'a [u8],
+    payload: QuantPayload<'a>,
+    task: TaskId,
+    params: PolicyParams<f32, S, A>,
+    geometry: Geometry<S>,
+}
+
+impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
+    /// Validates `bytes` (the frame's checks, then every check of the fixed-point format,
+    /// then the dims `S` and `A`); an `f32` snapshot is refused with `NotQuantized`.
+    pub fn load(bytes: &'a [u8]) -> Result<Self, SnapshotError> {
+        Self::from_frame(snapshot::frame(bytes)?)
+    }
+
+    /// The rest of [`QuantizedPolicy::load`] for a frame checked by [`snapshot::frame`].
+    pub fn from_frame(frame: snapshot::Frame<'a>) -> Result<Self, SnapshotError> {
+        if !frame.quantized {
+            return Err(SnapshotError::NotQuantized);
+        }
+        let raw = frame.payload;
+        let payload = quant::decode(raw)?;
+        Ok(QuantizedPolicy {
+            task: TaskId::from_code(payload.task)
+                .ok_or(SnapshotError::UnknownTask(payload.task))?,
+            params: payload.params::<f32, S, A>()?,
+            geometry: payload.geometry::<S>()?,
+            raw,
+            payload,
+        })
+    }
+
+    /// The bytes of RAM a `QuantizedPolicy` of these dims occupies (it does not depend on `M`).
+    pub const fn ram_bytes() -> usize {
+        core::mem::size_of::<Self>()
+    }
+
+    /// The task the snapshot was trained on.
+    pub fn task(&self) -> TaskId {
+        self.task
+    }
+
+    /// The number of support points `M`.
+    pub fn support_len(&self) -> usize {
+        self.payload.support_len()
+    }
+
+    /// The policy's parameters (kernel, ridge, bounds, `sigma_init`, `alpha_0`).
+    pub fn params(&self) -> &PolicyParams<f32, S, A> {
+        &self.params
+    }
+
+    /// The decoded payload (scales, codes, the cell table).
+    pub fn payload(&self) -> &QuantPayload<'a> {
+        &self.payload
+    }
+
+    /// Where the snapshot comes from (trainer and settings).
+    pub fn identity(&self) -> Identity<'a> {
+        self.payload.identity
+    }
+
+    /// The policy's content digest, SHA-256 of the payload bytes.
+    pub fn content_digest(&self) -> [u8; 32] {
+        snapshot::content_digest(self.raw)
+    }
+
+    /// Evaluates eq. 15 at `state` in fixed point over the support points within the kernel
+    /// cut-off: mean action (within bounds), its std and the total kernel weight. Far from
+    /// the data the nearest non-empty cells answer (their weighted mean action) and the
+    /// kernel weight, about 0, says so. NaN or infinite state components give an error.
+    pub fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
+        self.evaluate_traced(state).map(|(out, _)| out)
+    }
+
+    /// [`QuantizedPolicy::evaluate`], and how it went through the index.
+    pub fn evaluate_traced(
+        &self,
+        state: &[f32; S],
+    ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
+        let (out, t) = eval::evaluate(&self.payload, &self.params, &self.geometry, state)?;
+        Ok((
+            out,
+            Trace {
+                cells: t.cells,
+                points: t.points,
+                within: t.within,
+                nearest: t.nearest,
+            },
+        ))
+    }
+}

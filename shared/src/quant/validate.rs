@@ -1,0 +1,294 @@
+//! Structural validation of a fixed-point payload (the list is in the [module docs](super)):
+//! after [`decode`] the integer evaluation cannot overflow or read out of bounds.
+
+use super::eval::Geometry;
+use super::QuantPayload;
+use crate::grid::MAX_CELLS;
+use crate::kernel::Kernel;
+use crate::policy::PolicyParams;
+use crate::real::Real;
+use crate::snapshot::{self, F32s, SnapshotError, U32s, MAX_DIM, MAX_IDENTITY_LEN};
+
+/// The largest kernel cut-off `d^2` a fixed-point snapshot may have: `d^2` in Q24 and the
+/// log weights minus it then fit 31 bits.
+pub const MAX_CUTOFF: f32 = 32.0;
+/// The most support points of a fixed-point snapshot: every weight is below 2 in Q16 and
+/// every product below 2^30, so no `i64` sum of this many can overflow.
+pub const MAX_POINTS: usize = 65_535;
+/// The largest Q24 log weight per code: `|code * step| <= 2^30`.
+pub const MAX_LOG_WEIGHT_STEP: u32 = 1 << 15;
+
+/// Parses a framed fixed-point snapshot (the frame's checks, then [`decode`]); `NotQuantized`
+/// for an `f32` one.
+pub fn parse(bytes: &[u8]) -> Result<QuantPayload<'_>, SnapshotError> {
+    let f = snapshot::frame(bytes)?;
+    if !f.quantized {
+        return Err(SnapshotError::NotQuantized);
+    }
+    decode(f.payload)
+}
+
+/// Decodes and validates the payload bytes of a fixed-point snapshot.
+pub fn decode(payload: &[u8]) -> Result<QuantPayload<'_>, SnapshotError> {
+    let (p, rest) = postcard::take_from_bytes::<QuantPayload<'_>>(payload)
+        .map_err(|_| SnapshotError::Decode)?;
+    if !rest.is_empty() {
+        return Err(SnapshotError::TrailingBytes { extra: rest.len() });
+    }
+    validate(&p)?;
+    Ok(p)
+}
+
+fn floats(
+    field: &'static str,
+    a: &F32s<'_>,
+    n: usize,
+    positive: bool,
+) -> Result<(), SnapshotError> {
+    if !a.is_whole() || a.len() != n {
+        return Err(SnapshotError::BadArrayLength {
+            field,
+            expected: n,
+            found: a.0.len() / 4,
+        });
+    }
+    if a.iter().any(|x| !x.is_finite()) {
+        return Err(SnapshotError::NonFinite { field });
+    }
+    if positive && a.iter().any(|x| x <= 0.0) {
+        return Err(SnapshotError::NonPositive { field });
+    }
+    Ok(())
+}
+
+fn words(field: &'static str, a: &U32s<'_>, n: usize) -> Result<(), SnapshotError> {
+    if !a.is_whole() || a.len() != n {
+        return Err(SnapshotError::BadArrayLength {
+            field,
+            expected: n,
+            found: a.0.len() / 4,
+        });
+    }
+    Ok(())
+}
+
+/// The task, the dims (a built-in task's own) and the angle mask: `(S, A)`.
+fn check_dims(p: &QuantPayload<'_>) -> Result<(usize, usize), SnapshotError> {
+    let task = crate::TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
+    let (s, a) = (p.state_dim as usize, p.action_dim as usize);
+    for (field, value) in [("state_dim", s), ("action_dim", a)] {
+        if value == 0 || value > MAX_DIM {
+            return Err(SnapshotError::BadDimension { field, value });
+        }
+    }
+    if let Some((ts, ta)) = task.dims() {
+        for (field, value, wanted) in [("state_dim", s, ts), ("action_dim", a, ta)] {
+            if value != wanted {
+                return Err(SnapshotError::BadDimension { field, value });
+            }
+        }
+    }
+    if u32::from(p.angle_mask) >> s != 0 {
+        return Err(SnapshotError::BadDimension {
+            field: "angle_mask",
+            value: p.angle_mask as usize,
+        });
+    }
+    Ok((s, a))
+}
+
+fn validate(p: &QuantPayload<'_>) -> Result<(), SnapshotError> {
+    let (s, a) = check_dims(p)?;
+    for (field, x) in [
+        ("ridge", p.ridge),
+        ("alpha0", p.alpha0),
+        ("cutoff", p.cutoff),
+    ] {
+        if !x.is_finite() {
+            return Err(SnapshotError::NonFinite { field });
+        }
+        if x <= 0.0 {
+            return Err(SnapshotError::NonPositive { field });
+        }
+    }
+    floats("bandwidth", &p.bandwidth, s, true)?;
+    floats("action_low", &p.action_low, a, false)?;
+    floats("action_high", &p.action_high, a, false)?;
+    floats("sigma_init", &p.sigma_init, a, true)?;
+    floats("state_origin", &p.state_origin, s, false)?;
+    floats("state_step", &p.state_step, s, true)?;
+    floats("action_offset", &p.action_offset, a, false)?;
+    floats("action_step", &p.action_step, a, true)?;
+    floats("residual_step", &p.residual_step, a, true)?;
+    words("cell_count", &p.cell_count, s)?;
+    words("codes_per_cell", &p.codes_per_cell, s)?;
+    if !p.log_weight_offset.is_finite() {
+        return Err(SnapshotError::NonFinite {
+            field: "log_weight_offset",
+        });
+    }
+    if p.log_weight_step == 0 || p.log_weight_step > MAX_LOG_WEIGHT_STEP {
+        return Err(SnapshotError::BadScale {
+            field: "log_weight_step",
+        });
+    }
+    if p.action_low
+        .iter()
+        .zip(p.action_high.iter())
+        .any(|(lo, hi)| lo > hi)
+    {
+        return Err(SnapshotError::InvalidBounds);
+    }
+    if p.identity.trainer.len() > MAX_IDENTITY_LEN || p.identity.settings.len() > MAX_IDENTITY_LEN {
+        return Err(SnapshotError::IdentityTooLong);
+    }
+    let record = p.record_len();
+    if !p.points.0.len().is_multiple_of(2 * record) {
+        let found = p.points.len();
+        return Err(SnapshotError::BadArrayLength {
+            field: "points",
+            expected: found - found % record,
+            found,
+        });
+    }
+    if p.support_len() > MAX_POINTS {
+        return Err(SnapshotError::TooLarge {
+            len: p.points.0.len(),
+        });
+    }
+    // The integer geometry (every dim's factors in range, angles spanning the circle), on
+    // a padded copy so one function checks every dim count.
+    let mut scale = [0.0f32; MAX_DIM];
+    for (k, x) in scale.iter_mut().take(s).enumerate() {
+        *x = libm::sqrtf(p.bandwidth.get(k).unwrap_or(0.0));
+    }
+    let geo = padded_geometry(p, &scale)?;
+    if p.cells() > MAX_CELLS {
+        return Err(SnapshotError::BadGrid { field: "count" });
+    }
+    validate_cells(p, &geo)
+}
+
+/// [`Geometry::derive`] over `MAX_DIM` dims, the payload's first `S`.
+fn padded_geometry(
+    p: &QuantPayload<'_>,
+    scale: &[f32; MAX_DIM],
+) -> Result<Geometry<MAX_DIM>, SnapshotError> {
+    let s = p.state_dim as usize;
+    let mut g = Geometry::<MAX_DIM>::derive_prefix(p, scale, s)?;
+    for ax in g.axes.iter_mut().skip(s) {
+        ax.count = 1;
+        ax.per_cell = 1;
+    }
+    Ok(g)
+}
+
+/// The cell table runs from 0 to `M` without decreasing, and every point's codes lie in the
+/// cell the table puts it in (an angle's below its period).
+fn validate_cells(p: &QuantPayload<'_>, g: &Geometry<MAX_DIM>) -> Result<(), SnapshotError> {
+    let (s, record, m) = (p.state_dim as usize, p.record_len(), p.support_len());
+    let cells = p.cells();
+    let table = &p.cell_start;
+    if !table.is_whole() || table.len() != cells + 1 {
+        return Err(SnapshotError::BadArrayLength {
+            field: "cell_start",
+            expected: cells + 1,
+            found: table.0.len() / 4,
+        });
+    }
+    if table.get(0) != Some(0) || table.get(cells).map(|x| x as usize) != Some(m) {
+        return Err(SnapshotError::CellTableBounds);
+    }
+    let pairs = || table.iter().zip(table.iter().skip(1)).enumerate();
+    if let Some((cell, _)) = pairs().find(|(_, (start, end))| end < start) {
+        return Err(SnapshotError::CellTableUnordered { cell });
+    }
+    for (cell, (start, end)) in pairs() {
+        // The cell's indices, last dim fastest.
+        let mut idx = [0u32; MAX_DIM];
+        let mut rest = cell;
+        for k in (0..s).rev() {
+            let n = g.axes[k].count.max(1) as usize;
+            idx[k] = (rest % n) as u32;
+            rest /= n;
+        }
+        for j in start as usize..end as usize {
+            for k in 0..s {
+                let code = p.points.get(j * record + k).unwrap_or(u16::MAX) as u32;
+                let ax = &g.axes[k];
+                let per_cell = ax.per_cell.max(1) as u32;
+                if code >= ax.count as u32 * per_cell {
+                    return Err(SnapshotError::CodeOutOfRange { point: j });
+                }
+                if code / per_cell != idx[k] {
+                    return Err(SnapshotError::PointInWrongCell { point: j });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+impl<'a> QuantPayload<'a> {
+    /// The dims `(S, A)` this payload must have, checked.
+    pub fn check_dims<const S: usize, const A: usize>(&self) -> Result<(), SnapshotError> {
+        let found = (self.state_dim as usize, self.action_dim as usize);
+        if found != (S, A) {
+            return Err(SnapshotError::DimensionMismatch {
+                expected: (S, A),
+                found,
+            });
+        }
+        Ok(())
+    }
+
+    /// Which state components are angles.
+    pub fn angles<const S: usize>(&self) -> [bool; S] {
+        core::array::from_fn(|k| k < 16 && (self.angle_mask >> k) & 1 == 1)
+    }
+
+    /// The policy's parameters in `T`.
+    pub fn params<T: Real, const S: usize, const A: usize>(
+        &self,
+    ) -> Result<PolicyParams<T, S, A>, SnapshotError> {
+        self.check_dims::<S, A>()?;
+        let get = |a: &F32s<'_>, k: usize| {
+            a.get(k)
+                .map(T::from_snapshot_f32)
+                .ok_or(SnapshotError::Decode)
+        };
+        let mut bw = [T::zero(); S];
+        for (k, b) in bw.iter_mut().enumerate() {
+            *b = get(&self.bandwidth, k)?;
+        }
+        let mut low = [T::zero(); A];
+        let mut high = [T::zero(); A];
+        let mut sigma = [T::zero(); A];
+        for k in 0..A {
+            low[k] = get(&self.action_low, k)?;
+            high[k] = get(&self.action_high, k)?;
+            sigma[k] = get(&self.sigma_init, k)?;
+        }
+        Ok(PolicyParams {
+            kernel: Kernel::from_bandwidth(&bw, self.angles()),
+            ridge: T::from_snapshot_f32(self.ridge),
+            action_low: low,
+            action_high: high,
+            sigma_init: sigma,
+            alpha0: T::from_snapshot_f32(self.alpha0),
+        })
+    }
+
+    /// The integer geometry for `S` dims (checked by the loader; `Err` only for dims other
+    /// than the payload's).
+    pub fn geometry<const S: usize>(&self) -> Result<Geometry<S>, SnapshotError> {
+        if self.state_dim as usize != S {
+            return Err(SnapshotError::Decode);
+        }
+        let mut scale = [0.0f32; S];
+        for (k, x) in scale.iter_mut().enumerate() {
+            *x = libm::sqrtf(self.bandwidth.get(k).ok_or(SnapshotError::Decode)?);
+        }
+        Geometry::derive(self, &scale)
+    }
+}
