@@ -14,8 +14,10 @@
 //! ```
 //!
 //! Seeds: the pendulum fixture, its M = 256 compaction, its signed copy, and synthetic valid
-//! snapshots of other shapes (4x1, 4x2, 6x3 and 16x1, the last with an angle in bit 15).
+//! snapshots of other shapes (4x1, 4x2, 6x3 and 16x1, the last with an angle in bit 15); one
+//! input in eight is a byte mutation of the fixed-point fixture instead ([`fixed`]).
 
+mod fixed;
 mod mutate;
 
 use lawer_runtime::{signature, Policy, SnapshotError};
@@ -70,6 +72,9 @@ fn exercise<const S: usize, const A: usize>(bytes: &[u8]) -> Result<(), Snapshot
 fn run_one(bytes: &[u8]) -> Result<(), SnapshotError> {
     if let Ok(frame) = snapshot::frame(bytes) {
         let _ = signature::verify(&frame, &[7; 32]);
+        if frame.quantized {
+            return fixed::exercise_fixed(bytes);
+        }
     }
     let payload = snapshot::parse(bytes)?;
     match (payload.state_dim, payload.action_dim) {
@@ -130,8 +135,12 @@ fn worker(t: u64, c: &Campaign<'_>) -> (u64, BTreeMap<String, u64>) {
         }
         // Input k is made from (seed, k) alone: a finding is reproducible whatever the threads.
         let mut rng = Rng(c.seed.wrapping_mul(0x1_0000_0001).wrapping_add(k));
-        let i = rng.below(c.seeds.len());
-        let input = mutate(&c.seeds[i], &c.decoded[i], &mut rng);
+        let input = if k % 8 == 7 {
+            fixed::mutate_fixed(&mut rng)
+        } else {
+            let i = rng.below(c.seeds.len());
+            mutate(&c.seeds[i], &c.decoded[i], &mut rng)
+        };
         match std::panic::catch_unwind(|| run_one(&input)) {
             Ok(r) => *counts.entry(outcome(&r)).or_default() += 1,
             Err(_) => {
@@ -172,6 +181,7 @@ fn main() {
     for s in &seeds {
         run_one(s).expect("every seed loads");
     }
+    run_one(fixed::FIXED).expect("the fixed-point fixture loads");
     let decoded: Vec<Payload<'_>> = seeds.iter().map(|s| snapshot::parse(s).unwrap()).collect();
     let campaign = Campaign {
         seeds: &seeds,
