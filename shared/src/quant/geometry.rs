@@ -29,6 +29,69 @@ pub struct Axis {
     pub reach_cells: i32,
 }
 
+impl Axis {
+    /// Dim `k`'s geometry from the payload's step and cell counts and the kernel's `scale`
+    /// along it (the cut-off checked by the caller): `BadGrid` or `BadScale` if a factor is
+    /// out of the range the arithmetic allows. The loader calls it once per dim.
+    pub fn derive(p: &QuantPayload<'_>, k: usize, scale: f32) -> Result<Self, SnapshotError> {
+        let bad = |field| SnapshotError::BadScale { field };
+        let radius = libm::sqrtf(p.cutoff) * 4096.0;
+        let (origin, step) = match (p.state_origin.get(k), p.state_step.get(k)) {
+            (Some(o), Some(s)) => (o, s),
+            _ => return Err(SnapshotError::Decode),
+        };
+        let (count, per_cell) = match (p.cell_count.get(k), p.codes_per_cell.get(k)) {
+            (Some(c), Some(w)) => (c, w),
+            _ => return Err(SnapshotError::Decode),
+        };
+        if count == 0 || per_cell == 0 || u64::from(count) * u64::from(per_cell) > 65_536 {
+            return Err(SnapshotError::BadGrid { field: "codes" });
+        }
+        let g = step * scale * 4096.0;
+        if !(MIN_GAIN..=MAX_GAIN).contains(&g) {
+            return Err(bad("state_step"));
+        }
+        let reach = (radius / g).min(65_536.0) as i32 + 1;
+        // The largest shift with gain * (reach + 1) < 2^31, so that z = d gain >> shift
+        // is one 32-bit multiply for every |d| <= reach (at least 15 bits of gain).
+        let limit = 2_147_483_648.0 / (reach as f32 + 1.0);
+        let (mut shift, mut scaled) = (0u32, g);
+        while shift < 31 && scaled * 2.0 < limit {
+            shift += 1;
+            scaled *= 2.0;
+        }
+        // Checked in integers: the f32 limit may round up.
+        let mut gain = scaled as i64;
+        while gain * (i64::from(reach) + 1) >= 1 << 31 {
+            gain -= 1;
+        }
+        if gain < 1 {
+            return Err(bad("state_step"));
+        }
+        let gain = gain as i32;
+        let mut ax = Axis {
+            origin,
+            step,
+            period: 0,
+            count: count as i32,
+            per_cell: per_cell as i32,
+            gain,
+            shift,
+            reach,
+            reach_cells: (reach + per_cell as i32 - 1) / per_cell as i32,
+        };
+        if k < 16 && (p.angle_mask >> k) & 1 == 1 {
+            ax.period = (count * per_cell) as i32;
+            let span = step * ax.period as f32;
+            let two_pi = 2.0 * core::f32::consts::PI;
+            if (origin + core::f32::consts::PI).abs() > 1e-3 || (span - two_pi).abs() > 1e-3 {
+                return Err(bad("angle_step"));
+            }
+        }
+        Ok(ax)
+    }
+}
+
 /// The integer geometry of a payload: one [`Axis`] per state dim and the cut-off in Q24.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Geometry<const S: usize> {
@@ -58,7 +121,9 @@ impl<const S: usize> Geometry<S> {
         scale: &[f32; S],
         n: usize,
     ) -> Result<Self, SnapshotError> {
-        let bad = |field| SnapshotError::BadScale { field };
+        if !(p.cutoff > 0.0 && p.cutoff <= super::MAX_CUTOFF) {
+            return Err(SnapshotError::BadScale { field: "cutoff" });
+        }
         let mut axes = [Axis {
             origin: 0.0,
             step: 1.0,
@@ -70,63 +135,8 @@ impl<const S: usize> Geometry<S> {
             reach: 0,
             reach_cells: 0,
         }; S];
-        if !(p.cutoff > 0.0 && p.cutoff <= super::MAX_CUTOFF) {
-            return Err(bad("cutoff"));
-        }
-        let radius = libm::sqrtf(p.cutoff) * 4096.0;
         for (k, ax) in axes.iter_mut().enumerate().take(n) {
-            let (origin, step) = match (p.state_origin.get(k), p.state_step.get(k)) {
-                (Some(o), Some(s)) => (o, s),
-                _ => return Err(SnapshotError::Decode),
-            };
-            let (count, per_cell) = match (p.cell_count.get(k), p.codes_per_cell.get(k)) {
-                (Some(c), Some(w)) => (c, w),
-                _ => return Err(SnapshotError::Decode),
-            };
-            if count == 0 || per_cell == 0 || u64::from(count) * u64::from(per_cell) > 65_536 {
-                return Err(SnapshotError::BadGrid { field: "codes" });
-            }
-            let g = step * scale[k] * 4096.0;
-            if !(MIN_GAIN..=MAX_GAIN).contains(&g) {
-                return Err(bad("state_step"));
-            }
-            let reach = (radius / g).min(65_536.0) as i32 + 1;
-            // The largest shift with gain * (reach + 1) < 2^31, so that z = d gain >> shift
-            // is one 32-bit multiply for every |d| <= reach (at least 15 bits of gain).
-            let limit = 2_147_483_648.0 / (reach as f32 + 1.0);
-            let (mut shift, mut scaled) = (0u32, g);
-            while shift < 31 && scaled * 2.0 < limit {
-                shift += 1;
-                scaled *= 2.0;
-            }
-            // Checked in integers: the f32 limit may round up.
-            let mut gain = scaled as i64;
-            while gain * (i64::from(reach) + 1) >= 1 << 31 {
-                gain -= 1;
-            }
-            if gain < 1 {
-                return Err(bad("state_step"));
-            }
-            let gain = gain as i32;
-            *ax = Axis {
-                origin,
-                step,
-                period: 0,
-                count: count as i32,
-                per_cell: per_cell as i32,
-                gain,
-                shift,
-                reach,
-                reach_cells: (reach + per_cell as i32 - 1) / per_cell as i32,
-            };
-            if k < 16 && (p.angle_mask >> k) & 1 == 1 {
-                ax.period = (count * per_cell) as i32;
-                let span = step * ax.period as f32;
-                let two_pi = 2.0 * core::f32::consts::PI;
-                if (origin + core::f32::consts::PI).abs() > 1e-3 || (span - two_pi).abs() > 1e-3 {
-                    return Err(bad("angle_step"));
-                }
-            }
+            *ax = Axis::derive(p, k, scale[k])?;
         }
         Ok(Geometry {
             axes,

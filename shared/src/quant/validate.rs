@@ -1,7 +1,7 @@
 //! Structural validation of a fixed-point payload (the list is in the [module docs](super)):
 //! after [`decode`] the integer evaluation cannot overflow or read out of bounds.
 
-use super::eval::Geometry;
+use super::eval::{Axis, Geometry};
 use super::QuantPayload;
 use crate::grid::MAX_CELLS;
 use crate::kernel::Kernel;
@@ -156,36 +156,22 @@ fn validate(p: &QuantPayload<'_>) -> Result<(), SnapshotError> {
             len: p.points.0.len(),
         });
     }
-    // The integer geometry (every dim's factors in range, angles spanning the circle), on
-    // a padded copy so one function checks every dim count.
-    let mut scale = [0.0f32; MAX_DIM];
-    for (k, x) in scale.iter_mut().take(s).enumerate() {
-        *x = libm::sqrtf(p.bandwidth.get(k).unwrap_or(0.0));
+    // The integer geometry: every dim's factors in range, angles spanning the circle.
+    if !(p.cutoff > 0.0 && p.cutoff <= MAX_CUTOFF) {
+        return Err(SnapshotError::BadScale { field: "cutoff" });
     }
-    let geo = padded_geometry(p, &scale)?;
+    for k in 0..s {
+        Axis::derive(p, k, libm::sqrtf(p.bandwidth.get(k).unwrap_or(0.0)))?;
+    }
     if p.cells() > MAX_CELLS {
         return Err(SnapshotError::BadGrid { field: "count" });
     }
-    validate_cells(p, &geo)
-}
-
-/// [`Geometry::derive`] over `MAX_DIM` dims, the payload's first `S`.
-fn padded_geometry(
-    p: &QuantPayload<'_>,
-    scale: &[f32; MAX_DIM],
-) -> Result<Geometry<MAX_DIM>, SnapshotError> {
-    let s = p.state_dim as usize;
-    let mut g = Geometry::<MAX_DIM>::derive_prefix(p, scale, s)?;
-    for ax in g.axes.iter_mut().skip(s) {
-        ax.count = 1;
-        ax.per_cell = 1;
-    }
-    Ok(g)
+    validate_cells(p)
 }
 
 /// The cell table runs from 0 to `M` without decreasing, and every point's codes lie in the
 /// cell the table puts it in (an angle's below its period).
-fn validate_cells(p: &QuantPayload<'_>, g: &Geometry<MAX_DIM>) -> Result<(), SnapshotError> {
+fn validate_cells(p: &QuantPayload<'_>) -> Result<(), SnapshotError> {
     let (s, record, m) = (p.state_dim as usize, p.record_len(), p.support_len());
     let cells = p.cells();
     let table = &p.cell_start;
@@ -205,22 +191,20 @@ fn validate_cells(p: &QuantPayload<'_>, g: &Geometry<MAX_DIM>) -> Result<(), Sna
     }
     for (cell, (start, end)) in pairs() {
         // The cell's indices, last dim fastest.
-        let mut idx = [0u32; MAX_DIM];
-        let mut rest = cell;
-        for k in (0..s).rev() {
-            let n = g.axes[k].count.max(1) as usize;
-            idx[k] = (rest % n) as u32;
-            rest /= n;
-        }
+        // The cell's index along each dim, last dim fastest (counts and codes per cell were
+        // checked by Axis::derive: both positive, their product at most 65,536).
         for j in start as usize..end as usize {
-            for k in 0..s {
-                let code = p.points.get(j * record + k).unwrap_or(u16::MAX) as u32;
-                let ax = &g.axes[k];
-                let per_cell = ax.per_cell.max(1) as u32;
-                if code >= ax.count as u32 * per_cell {
+            let mut rest = cell;
+            for k in (0..s).rev() {
+                let n = p.cell_count.get(k).unwrap_or(1).max(1);
+                let per_cell = p.codes_per_cell.get(k).unwrap_or(1).max(1);
+                let index = (rest % n as usize) as u32;
+                rest /= n as usize;
+                let code = u32::from(p.points.get(j * record + k).unwrap_or(u16::MAX));
+                if code >= n * per_cell {
                     return Err(SnapshotError::CodeOutOfRange { point: j });
                 }
-                if code / per_cell != idx[k] {
+                if code / per_cell != index {
                     return Err(SnapshotError::PointInWrongCell { point: j });
                 }
             }
