@@ -3,7 +3,7 @@
 //! Rust runtime bit for bit), `api.c` exercises every error code of the header (misuse from
 //! C, and one prepared snapshot per snapshot error made here).
 
-use lawer_runtime::{Policy, QuantizedPolicy};
+use lawer_runtime::{Policy, PolicyOutput, QuantizedPolicy};
 use lawer_shared::quant::{self, QuantPayload};
 use lawer_shared::snapshot::{self, encode, encoded_len, F32s, Payload, U32s, HEADER_LEN};
 use std::collections::BTreeSet;
@@ -69,10 +69,11 @@ fn run(exe: &Path, args: &[&Path], stdin: &str) -> String {
     String::from_utf8(output.stdout).unwrap()
 }
 
-#[test]
-fn a_c_program_flies_the_fixture_like_the_rust_runtime() {
+/// `fly.c` on `fixture` (relative to the repository) at 200 states prints exactly what
+/// `rust` (the runtime on the same bytes) computes.
+fn c_flies_like_rust(fixture: &str, rust: impl Fn(&[u8], &[f32; 2]) -> PolicyOutput<f32, 1>) {
     let exe = compile("fly");
-    let fixture = manifest().join("../fixtures/pendulum.lawer");
+    let fixture = manifest().join("..").join(fixture);
     let bytes = std::fs::read(&fixture).unwrap();
     let states: Vec<[f32; 2]> = (0..200)
         .map(|i| [-3.1 + 0.031 * i as f32, ((i * 7) % 23) as f32 * 0.5 - 5.5])
@@ -84,41 +85,31 @@ fn a_c_program_flies_the_fixture_like_the_rust_runtime() {
     let text = run(&exe, &[&fixture], &input);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), states.len());
-    let rust = Policy::<2, 1>::load(&bytes).unwrap();
     for (s, line) in states.iter().zip(lines) {
         let v: Vec<f32> = line
             .split_whitespace()
             .map(|x| x.parse().unwrap())
             .collect();
-        let r = rust.evaluate(s).unwrap();
+        let r = rust(&bytes, s);
         assert_eq!(v, [r.mean[0], r.std[0], r.kernel_weight], "at {s:?}");
     }
 }
 
 #[test]
+fn a_c_program_flies_the_fixture_like_the_rust_runtime() {
+    c_flies_like_rust("fixtures/pendulum.lawer", |b, s| {
+        Policy::<2, 1>::load(b).unwrap().evaluate(s).unwrap()
+    });
+}
+
+#[test]
 fn a_c_program_flies_the_fixed_point_fixture_like_the_rust_runtime() {
-    let exe = compile("fly");
-    let fixture = manifest().join("../fixtures/quantized/pendulum.lawer");
-    let bytes = std::fs::read(&fixture).unwrap();
-    let states: Vec<[f32; 2]> = (0..200)
-        .map(|i| [-3.1 + 0.031 * i as f32, ((i * 7) % 23) as f32 * 0.5 - 5.5])
-        .collect();
-    let input: String = states
-        .iter()
-        .map(|s| format!("{:.9e} {:.9e}\n", s[0], s[1]))
-        .collect();
-    let text = run(&exe, &[&fixture], &input);
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), states.len());
-    let rust = QuantizedPolicy::<2, 1>::load(&bytes).unwrap();
-    for (s, line) in states.iter().zip(lines) {
-        let v: Vec<f32> = line
-            .split_whitespace()
-            .map(|x| x.parse().unwrap())
-            .collect();
-        let r = rust.evaluate(s).unwrap();
-        assert_eq!(v, [r.mean[0], r.std[0], r.kernel_weight], "at {s:?}");
-    }
+    c_flies_like_rust("fixtures/quantized/pendulum.lawer", |b, s| {
+        QuantizedPolicy::<2, 1>::load(b)
+            .unwrap()
+            .evaluate(s)
+            .unwrap()
+    });
 }
 
 /// The codes `lawer.h` defines.

@@ -4,6 +4,7 @@
 
 use lawer_shared::exp::{FastExp, LibmExp};
 use lawer_shared::grid::Grid;
+pub use lawer_shared::policy::Trace;
 use lawer_shared::policy::{
     check_state, Cutoff, EvalError, PolicyOutput, PolicyParams, SupportPoint, WeightedSums,
     RELATIVE_LOG_CUTOFF,
@@ -23,19 +24,6 @@ pub struct Policy<'a, const S: usize, const A: usize> {
     params: PolicyParams<f32, S, A>,
     grid: Grid<S>,
     cutoff: Cutoff<f32>,
-}
-
-/// How an evaluation went through the index (see [`Policy::evaluate_traced`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Trace {
-    /// Cells visited.
-    pub cells: usize,
-    /// Support points read.
-    pub points: usize,
-    /// Support points within the cut-off.
-    pub within: usize,
-    /// No point was within the cut-off: the answer comes from the nearest non-empty cells.
-    pub nearest: bool,
 }
 
 impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {

@@ -93,15 +93,6 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
         &self,
         state: &[f32; S],
     ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
-        let (out, t) = eval::evaluate(&self.payload, &self.params, &self.geometry, state)?;
-        Ok((
-            out,
-            Trace {
-                cells: t.cells,
-                points: t.points,
-                within: t.within,
-                nearest: t.nearest,
-            },
-        ))
+        eval::evaluate(&self.payload, &self.params, &self.geometry, state)
     }
 }

@@ -204,7 +204,11 @@ fn floor_i32(x: f32) -> i32 {
 
 /// Calls `f` with every index vector in the box `lo[k] .. lo[k] + len[k]` (last dim fastest).
 #[inline]
-fn odometer<const S: usize>(lo: &[i32; S], len: &[i32; S], mut f: impl FnMut(&[i32; S])) {
+pub(crate) fn odometer<const S: usize>(
+    lo: &[i32; S],
+    len: &[i32; S],
+    mut f: impl FnMut(&[i32; S]),
+) {
     if len.iter().any(|&n| n <= 0) {
         return;
     }

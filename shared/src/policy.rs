@@ -59,6 +59,20 @@ pub struct PolicyOutput<T, const A: usize> {
     pub kernel_weight: T,
 }
 
+/// How an indexed evaluation went through the spatial index (the runtime's f32 and
+/// fixed-point evaluations both report it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Trace {
+    /// Cells visited.
+    pub cells: usize,
+    /// Support points read.
+    pub points: usize,
+    /// Support points within the cut-off.
+    pub within: usize,
+    /// No point was within the cut-off: the answer comes from the nearest non-empty cells.
+    pub nearest: bool,
+}
+
 /// Why a state could not be evaluated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]

@@ -25,20 +25,7 @@ use super::geometry::{for_each_cell, on_ring};
 pub use super::geometry::{Axis, Geometry};
 use super::sums::{finish, record_bytes, state_codes, values, Sums};
 use super::QuantPayload;
-use crate::policy::{check_state, EvalError, PolicyOutput, PolicyParams};
-
-/// How an evaluation went through the index.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct QuantTrace {
-    /// Cells visited.
-    pub cells: usize,
-    /// Support points read.
-    pub points: usize,
-    /// Support points within the cut-off.
-    pub within: usize,
-    /// No point was within the cut-off: the answer comes from the nearest non-empty cells.
-    pub nearest: bool,
-}
+use crate::policy::{check_state, EvalError, PolicyOutput, PolicyParams, Trace};
 
 /// Evaluates eq. 15 at `state` in fixed point (see the module docs): the mean action, its
 /// std and the total kernel weight, and how the index was walked.
@@ -47,11 +34,11 @@ pub fn evaluate<const S: usize, const A: usize>(
     params: &PolicyParams<f32, S, A>,
     geo: &Geometry<S>,
     state: &[f32; S],
-) -> Result<(PolicyOutput<f32, A>, QuantTrace), EvalError> {
+) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
     check_state(state)?;
     let q: [i32; S] = core::array::from_fn(|k| geo.code(k, state[k]));
     let mut sums = Sums::<S, A>::new();
-    let mut trace = QuantTrace::default();
+    let mut trace = Trace::default();
     let mut lo = [0i32; S];
     let mut len = [0i32; S];
     for k in 0..S {
@@ -124,7 +111,7 @@ fn nearest<const S: usize, const A: usize>(
     geo: &Geometry<S>,
     q: &[i32; S],
     sums: &mut Sums<S, A>,
-    trace: &mut QuantTrace,
+    trace: &mut Trace,
 ) {
     let base: [i32; S] = core::array::from_fn(|k| {
         q[k].div_euclid(geo.axes[k].per_cell)

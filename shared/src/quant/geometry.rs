@@ -4,6 +4,7 @@
 
 use super::exp::ONE_Q24;
 use super::QuantPayload;
+use crate::grid::odometer;
 use crate::snapshot::SnapshotError;
 
 /// One state dim's integer geometry, derived from the payload's steps and the kernel.
@@ -215,8 +216,7 @@ pub(super) fn on_ring<const S: usize>(
     geo: &Geometry<S>,
     mut visit: impl FnMut(usize),
 ) {
-    let mut idx = *lo;
-    odometer(lo, len, &mut idx, |idx| {
+    odometer(lo, len, |idx| {
         if (0..S).any(|k| (idx[k] - base[k]).abs() == ring) {
             visit(linear(idx, geo));
         }
@@ -232,8 +232,7 @@ pub(super) fn for_each_cell<const S: usize>(
     geo: &Geometry<S>,
     mut visit: impl FnMut(&[i32; S], usize),
 ) {
-    let mut idx = *lo;
-    odometer(lo, len, &mut idx, |idx| visit(idx, linear(idx, geo)));
+    odometer(lo, len, |idx| visit(idx, linear(idx, geo)));
 }
 
 /// The row-major number of the cell at (unwrapped) indices `idx`.
@@ -245,32 +244,4 @@ fn linear<const S: usize>(idx: &[i32; S], geo: &Geometry<S>) -> usize {
         cell = cell * count as usize + idx[k].rem_euclid(count) as usize;
     }
     cell
-}
-
-/// Steps `idx` through the box `lo .. lo + len` (last dim fastest), calling `f` at each.
-#[inline(always)]
-fn odometer<const S: usize>(
-    lo: &[i32; S],
-    len: &[i32; S],
-    idx: &mut [i32; S],
-    mut f: impl FnMut(&[i32; S]),
-) {
-    if len.iter().any(|&n| n <= 0) {
-        return;
-    }
-    loop {
-        f(idx);
-        let mut k = S;
-        loop {
-            if k == 0 {
-                return;
-            }
-            k -= 1;
-            idx[k] += 1;
-            if idx[k] < lo[k] + len[k] {
-                break;
-            }
-            idx[k] = lo[k];
-        }
-    }
 }

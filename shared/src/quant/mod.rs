@@ -163,21 +163,10 @@ pub fn encode(
     payload: &QuantPayload<'_>,
     out: &mut [u8],
 ) -> Result<usize, crate::snapshot::SnapshotError> {
-    use crate::snapshot::{seal, SnapshotError, FLAG_QUANTIZED, HEADER_LEN, TRAILER_LEN};
-    if out.len() < HEADER_LEN + TRAILER_LEN {
-        return Err(SnapshotError::BufferTooSmall);
-    }
-    let body_end = out.len() - TRAILER_LEN;
-    let used = postcard::to_slice(payload, &mut out[HEADER_LEN..body_end])
-        .map_err(|_| SnapshotError::BufferTooSmall)?
-        .len();
-    seal(out, used, FLAG_QUANTIZED)
+    crate::snapshot::encode_framed(payload, out, crate::snapshot::FLAG_QUANTIZED)
 }
 
 /// The exact size [`encode`] needs for `payload`.
 pub fn encoded_len(payload: &QuantPayload<'_>) -> usize {
-    use crate::snapshot::{HEADER_LEN, TRAILER_LEN};
-    let body = postcard::serialize_with_flavor(payload, postcard::ser_flavors::Size::default())
-        .unwrap_or(usize::MAX / 2);
-    HEADER_LEN + body + TRAILER_LEN
+    crate::snapshot::framed_len(payload)
 }

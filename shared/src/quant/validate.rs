@@ -7,7 +7,7 @@ use crate::grid::MAX_CELLS;
 use crate::kernel::Kernel;
 use crate::policy::PolicyParams;
 use crate::real::Real;
-use crate::snapshot::{self, F32s, SnapshotError, U32s, MAX_DIM, MAX_IDENTITY_LEN};
+use crate::snapshot::{self, F32s, SnapshotError, U32s, MAX_IDENTITY_LEN};
 
 /// The largest kernel cut-off `d^2` a fixed-point snapshot may have: `d^2` in Q24 and the
 /// log weights minus it then fit 31 bits.
@@ -72,33 +72,8 @@ fn words(field: &'static str, a: &U32s<'_>, n: usize) -> Result<(), SnapshotErro
     Ok(())
 }
 
-/// The task, the dims (a built-in task's own) and the angle mask: `(S, A)`.
-fn check_dims(p: &QuantPayload<'_>) -> Result<(usize, usize), SnapshotError> {
-    let task = crate::TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
-    let (s, a) = (p.state_dim as usize, p.action_dim as usize);
-    for (field, value) in [("state_dim", s), ("action_dim", a)] {
-        if value == 0 || value > MAX_DIM {
-            return Err(SnapshotError::BadDimension { field, value });
-        }
-    }
-    if let Some((ts, ta)) = task.dims() {
-        for (field, value, wanted) in [("state_dim", s, ts), ("action_dim", a, ta)] {
-            if value != wanted {
-                return Err(SnapshotError::BadDimension { field, value });
-            }
-        }
-    }
-    if u32::from(p.angle_mask) >> s != 0 {
-        return Err(SnapshotError::BadDimension {
-            field: "angle_mask",
-            value: p.angle_mask as usize,
-        });
-    }
-    Ok((s, a))
-}
-
 fn validate(p: &QuantPayload<'_>) -> Result<(), SnapshotError> {
-    let (s, a) = check_dims(p)?;
+    let (s, a) = snapshot::check_shape(p.task, p.state_dim, p.action_dim, p.angle_mask)?;
     for (field, x) in [
         ("ridge", p.ridge),
         ("alpha0", p.alpha0),
@@ -216,19 +191,12 @@ fn validate_cells(p: &QuantPayload<'_>) -> Result<(), SnapshotError> {
 impl<'a> QuantPayload<'a> {
     /// The dims `(S, A)` this payload must have, checked.
     pub fn check_dims<const S: usize, const A: usize>(&self) -> Result<(), SnapshotError> {
-        let found = (self.state_dim as usize, self.action_dim as usize);
-        if found != (S, A) {
-            return Err(SnapshotError::DimensionMismatch {
-                expected: (S, A),
-                found,
-            });
-        }
-        Ok(())
+        snapshot::expect_dims::<S, A>(self.state_dim, self.action_dim)
     }
 
     /// Which state components are angles.
     pub fn angles<const S: usize>(&self) -> [bool; S] {
-        core::array::from_fn(|k| k < 16 && (self.angle_mask >> k) & 1 == 1)
+        snapshot::angles(self.angle_mask)
     }
 
     /// The policy's parameters in `T`.
@@ -236,29 +204,15 @@ impl<'a> QuantPayload<'a> {
         &self,
     ) -> Result<PolicyParams<T, S, A>, SnapshotError> {
         self.check_dims::<S, A>()?;
-        let get = |a: &F32s<'_>, k: usize| {
-            a.get(k)
-                .map(T::from_snapshot_f32)
-                .ok_or(SnapshotError::Decode)
-        };
-        let mut bw = [T::zero(); S];
-        for (k, b) in bw.iter_mut().enumerate() {
-            *b = get(&self.bandwidth, k)?;
-        }
-        let mut low = [T::zero(); A];
-        let mut high = [T::zero(); A];
-        let mut sigma = [T::zero(); A];
-        for k in 0..A {
-            low[k] = get(&self.action_low, k)?;
-            high[k] = get(&self.action_high, k)?;
-            sigma[k] = get(&self.sigma_init, k)?;
-        }
         Ok(PolicyParams {
-            kernel: Kernel::from_bandwidth(&bw, self.angles()),
+            kernel: Kernel::from_bandwidth(
+                &snapshot::array::<T, S>(&self.bandwidth)?,
+                self.angles(),
+            ),
             ridge: T::from_snapshot_f32(self.ridge),
-            action_low: low,
-            action_high: high,
-            sigma_init: sigma,
+            action_low: snapshot::array(&self.action_low)?,
+            action_high: snapshot::array(&self.action_high)?,
+            sigma_init: snapshot::array(&self.sigma_init)?,
             alpha0: T::from_snapshot_f32(self.alpha0),
         })
     }

@@ -15,7 +15,8 @@ fn value<T: Real>(a: &F32s<'_>, i: usize) -> Result<T, SnapshotError> {
         .ok_or(SnapshotError::Decode)
 }
 
-fn array<T: Real, const N: usize>(a: &F32s<'_>) -> Result<[T; N], SnapshotError> {
+/// The first `N` values of `a` in `T`.
+pub(crate) fn array<T: Real, const N: usize>(a: &F32s<'_>) -> Result<[T; N], SnapshotError> {
     let mut out = [T::zero(); N];
     for (k, v) in out.iter_mut().enumerate() {
         *v = value(a, k)?;
@@ -38,22 +39,35 @@ fn record<T: Real, const S: usize, const A: usize>(b: &[u8]) -> SupportPoint<T, 
     }
 }
 
+/// `DimensionMismatch` unless the declared dims are `(S, A)`.
+pub(crate) fn expect_dims<const S: usize, const A: usize>(
+    state_dim: u8,
+    action_dim: u8,
+) -> Result<(), SnapshotError> {
+    let found = (state_dim as usize, action_dim as usize);
+    if found != (S, A) {
+        return Err(SnapshotError::DimensionMismatch {
+            expected: (S, A),
+            found,
+        });
+    }
+    Ok(())
+}
+
+/// The angle components of an angle mask.
+pub(crate) fn angles<const S: usize>(mask: u16) -> [bool; S] {
+    core::array::from_fn(|k| k < 16 && (mask >> k) & 1 == 1)
+}
+
 impl<'a> Payload<'a> {
     /// The dims `(S, A)` this payload must have, checked.
     pub fn check_dims<const S: usize, const A: usize>(&self) -> Result<(), SnapshotError> {
-        let found = (self.state_dim as usize, self.action_dim as usize);
-        if found != (S, A) {
-            return Err(SnapshotError::DimensionMismatch {
-                expected: (S, A),
-                found,
-            });
-        }
-        Ok(())
+        expect_dims::<S, A>(self.state_dim, self.action_dim)
     }
 
     /// Which state components are angles.
     pub fn angles<const S: usize>(&self) -> [bool; S] {
-        core::array::from_fn(|k| k < 16 && (self.angle_mask >> k) & 1 == 1)
+        angles(self.angle_mask)
     }
 
     /// The policy's parameters (kernel, ridge, bounds, `sigma_init`, `alpha_0`) in `T`.

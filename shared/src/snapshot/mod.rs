@@ -45,9 +45,11 @@ mod frame;
 mod payload;
 mod validate;
 
+pub(crate) use decode::{angles, array, expect_dims};
 pub use error::SnapshotError;
 pub use frame::{content_digest, frame, seal, Frame, SignatureTrailer};
 pub use payload::{F32s, Identity, Index, Payload, U32s};
+pub(crate) use validate::check_shape;
 pub use validate::MAX_IDENTITY_LEN;
 
 /// The four magic bytes at the start of every snapshot.
@@ -80,6 +82,21 @@ pub const MAX_DIM: usize = 16;
 /// Encodes `payload` into `out` as a framed, unsigned snapshot; returns the number of bytes
 /// written.
 pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotError> {
+    encode_framed(payload, out, 0)
+}
+
+/// The exact size [`encode`] needs for `payload`.
+pub fn encoded_len(payload: &Payload<'_>) -> usize {
+    framed_len(payload)
+}
+
+/// Any payload kind postcard-encoded into `out` and framed with header `flags` (what
+/// [`encode`] and [`crate::quant::encode`] do).
+pub(crate) fn encode_framed<T: serde::Serialize>(
+    payload: &T,
+    out: &mut [u8],
+    flags: u16,
+) -> Result<usize, SnapshotError> {
     if out.len() < HEADER_LEN + TRAILER_LEN {
         return Err(SnapshotError::BufferTooSmall);
     }
@@ -87,11 +104,11 @@ pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotEr
     let used = postcard::to_slice(payload, &mut out[HEADER_LEN..body_end])
         .map_err(|_| SnapshotError::BufferTooSmall)?
         .len();
-    seal(out, used, 0)
+    seal(out, used, flags)
 }
 
-/// The exact size [`encode`] needs for `payload`.
-pub fn encoded_len(payload: &Payload<'_>) -> usize {
+/// The exact size [`encode_framed`] needs for `payload`.
+pub(crate) fn framed_len<T: serde::Serialize>(payload: &T) -> usize {
     let body = postcard::serialize_with_flavor(payload, postcard::ser_flavors::Size::default())
         .unwrap_or(usize::MAX / 2);
     HEADER_LEN + body + TRAILER_LEN

@@ -34,11 +34,16 @@ fn positive(field: &'static str, x: f32) -> Result<(), SnapshotError> {
     Ok(())
 }
 
-/// Checks everything the format promises about `p` (see the module docs of
-/// [`crate::snapshot`] for the list).
-pub(super) fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
-    let task = crate::TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?;
-    let (s, a) = (p.state_dim as usize, p.action_dim as usize);
+/// The shape fields every payload kind has, checked: a known task, dims in `1..=MAX_DIM`
+/// (a built-in task's own), an angle mask within the state dims. Returns `(S, A)`.
+pub(crate) fn check_shape(
+    task: u8,
+    state_dim: u8,
+    action_dim: u8,
+    angle_mask: u16,
+) -> Result<(usize, usize), SnapshotError> {
+    let task = crate::TaskId::from_code(task).ok_or(SnapshotError::UnknownTask(task))?;
+    let (s, a) = (state_dim as usize, action_dim as usize);
     for (field, value) in [("state_dim", s), ("action_dim", a)] {
         if value == 0 || value > MAX_DIM {
             return Err(SnapshotError::BadDimension { field, value });
@@ -53,12 +58,19 @@ pub(super) fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
         }
     }
     // `s` may be 16, the width of the mask: shift in 32 bits.
-    if u32::from(p.angle_mask) >> s != 0 {
+    if u32::from(angle_mask) >> s != 0 {
         return Err(SnapshotError::BadDimension {
             field: "angle_mask",
-            value: p.angle_mask as usize,
+            value: angle_mask as usize,
         });
     }
+    Ok((s, a))
+}
+
+/// Checks everything the format promises about `p` (see the module docs of
+/// [`crate::snapshot`] for the list).
+pub(super) fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
+    let (s, a) = check_shape(p.task, p.state_dim, p.action_dim, p.angle_mask)?;
     let record = p.record_len();
     if !p.points.is_whole() || !p.points.len().is_multiple_of(record) {
         let found = p.points.0.len() / 4;

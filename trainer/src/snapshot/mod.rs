@@ -23,6 +23,13 @@ fn le_f32(values: impl IntoIterator<Item = f64>) -> Vec<u8> {
         .collect()
 }
 
+/// The snapshot's angle mask: bit `k` set where state component `k` is an angle.
+fn angle_mask<const S: usize>(angle: &[bool; S]) -> u16 {
+    (0..S.min(16))
+        .filter(|&k| angle[k])
+        .fold(0, |m, k| m | 1 << k)
+}
+
 fn le_u32(values: impl IntoIterator<Item = u32>) -> Vec<u8> {
     values.into_iter().flat_map(u32::to_le_bytes).collect()
 }
@@ -56,12 +63,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
         let width = le_f32(grid.width.map(f64::from));
         let count = le_u32(grid.count);
         let starts = le_u32(cell_start);
-        let mut mask = 0u16;
-        for (k, a) in kernel.angle.iter().enumerate() {
-            if *a {
-                mask |= 1 << k;
-            }
-        }
+        let mask = angle_mask(&kernel.angle);
         let payload = Payload {
             task: self.task.code(),
             state_dim: S as u8,

@@ -10,7 +10,7 @@
 //! [`Geometry`](lawer_shared::quant::eval::Geometry), so every point lands in the cell the
 //! loader checks.
 
-use super::{clip, index, le_f32, le_u32, TRAINER};
+use super::{angle_mask, clip, index, le_f32, le_u32, TRAINER};
 use crate::policy::LawerPolicy;
 use lawer_shared::quant::{self, QuantPayload, U16s, MAX_LOG_WEIGHT_STEP, MAX_POINTS};
 use lawer_shared::snapshot::{self, F32s, Identity, U32s, DEFAULT_CUTOFF};
@@ -33,12 +33,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
         let (per_cell, origin, step) = state_scales(&grid, &kernel.angle);
         let sc = self.value_scales()?;
         let (low, high) = (self.params.action_low, self.params.action_high);
-        let mut mask = 0u16;
-        for (k, a) in kernel.angle.iter().enumerate() {
-            if *a {
-                mask |= 1 << k;
-            }
-        }
+        let mask = angle_mask(&kernel.angle);
         let bandwidth = le_f32(kernel.scale.iter().map(|s| s * s));
         let (lo_b, hi_b, sigma) = (le_f32(low), le_f32(high), le_f32(self.params.sigma_init));
         let (origin_b, step_b) = (le_f32(origin), le_f32(step));
