@@ -40,7 +40,7 @@ use lawer_trainer::fqi::{fitted_q_iteration, FittedQ, Rewards};
 use lawer_trainer::history::Transition;
 use lawer_trainer::lawer::sparse::SparseLawer;
 use lawer_trainer::lawer::{run_fqi, Queries};
-use lawer_trainer::params::{Export, Forgetting, LawerParams, TrainParams};
+use lawer_trainer::params::{Export, Forgetting, LawerParams, TrainParams, Variant};
 use lawer_trainer::policy::LawerPolicy;
 use lawer_trainer::problem::Problem;
 use lawer_trainer::train::train_on;
@@ -106,6 +106,7 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         forgetting,
         iterations: Some(50),
         export: Export::Best,
+        variant: Variant::Paper,
     };
     let sel = select_for_task::<T, S, A, SA>(task, settings, &config.lawer, seed, &forgetting);
     let mut problem = Problem::of(task, settings);

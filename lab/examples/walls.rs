@@ -267,6 +267,7 @@ where
         forgetting: Forgetting::with_cap(settings.max_transitions),
         iterations: Some(50),
         export: Export::Best,
+        variant: lawer_trainer::params::Variant::Paper,
     };
     let sel =
         select_for_task::<P, S, A, SA>(plant, settings, &config.lawer, seed, &config.forgetting);

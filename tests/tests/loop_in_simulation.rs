@@ -5,7 +5,7 @@ use lawer_shared::pendulum::Pendulum;
 use lawer_shared::settings::{TaskSettings, DEFAULT_MAX_TRANSITIONS};
 use lawer_shared::{Task, TaskId};
 use lawer_trainer::flight::load_runtime;
-use lawer_trainer::params::{Export, TrainParams};
+use lawer_trainer::params::{Export, TrainParams, Variant};
 use lawer_trainer::tasks::{dispatch, TaskJob};
 use lawer_trainer::train::{evaluate, train};
 use rand::{Rng, SeedableRng};
@@ -88,6 +88,25 @@ fn the_same_seed_gives_the_same_snapshot_whatever_the_thread_count() {
     assert_eq!(one, run(3));
     let other_seed = train::<_, 2, 1, 3>(&task, &SETTINGS, &config(8, 3, Some(30)), |_| {});
     assert_ne!(one, other_seed.policy.to_snapshot());
+}
+
+#[test]
+fn the_guard_is_deterministic_whatever_the_thread_count() {
+    let task = Pendulum::STANDARD;
+    let mut guarded = config(7, 3, Some(30));
+    guarded.variant = Variant::Guard;
+    let run = |threads: usize| {
+        let out = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| train::<_, 2, 1, 3>(&task, &SETTINGS, &guarded, |_| {}));
+        let kappas: Vec<_> = out.cycles.iter().map(|c| c.kappa).collect();
+        (out.policy.to_snapshot(), kappas)
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
 }
 
 struct SmokeJob;

@@ -10,7 +10,7 @@
 use crate::bandwidth::select_for_task;
 use crate::baselines::{train_baseline, BaselineConfig, Regressor};
 use crate::collect::evaluation_episode;
-use crate::params::{Forgetting, LawerParams, TrainParams};
+use crate::params::{Forgetting, LawerParams, TrainParams, Variant};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
 use crate::train::train_on;
@@ -24,8 +24,10 @@ use std::time::Instant;
 /// An algorithm of the comparison.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Algorithm {
-    /// LAWER with greediness `tau`.
+    /// LAWER (the paper's or a variant) with greediness `tau`.
     Lawer {
+        /// The paper's LAWER or a variant beyond it.
+        variant: Variant,
         /// Greediness of eq. 11.
         tau: f64,
         /// Kernels chosen from exploring data ([`crate::bandwidth::select_for_task`]) instead
@@ -37,8 +39,9 @@ pub enum Algorithm {
 }
 
 impl Algorithm {
-    /// Parses `lawer`, `lawer-tauX`, `lawer-auto`, `lawer-auto-tauX`, `ce-tree`, `ce-net`,
-    /// `ce-lwr`.
+    /// Parses `lawer`, `lawer-tauX`, `lawer-auto`, `lawer-auto-tauX`, the same after a
+    /// variant's name instead of `lawer` (`lawer-guard`, `lawer-guard-auto-tau8`, ..),
+    /// `ce-tree`, `ce-net`, `ce-lwr`.
     pub fn parse(name: &str) -> Option<Algorithm> {
         match name {
             "ce-tree" => return Some(Algorithm::Ce(Regressor::Tree)),
@@ -46,7 +49,11 @@ impl Algorithm {
             "ce-lwr" => return Some(Algorithm::Ce(Regressor::Lwr)),
             _ => {}
         }
-        let rest = name.strip_prefix("lawer")?;
+        // The longest variant name that prefixes `name` (`lawer-guard` before `lawer`).
+        let (variant, rest) = Variant::ALL
+            .into_iter()
+            .rev()
+            .find_map(|v| name.strip_prefix(v.name()).map(|r| (v, r)))?;
         let (auto, rest) = match rest.strip_prefix("-auto") {
             Some(r) => (true, r),
             None => (false, rest),
@@ -55,15 +62,18 @@ impl Algorithm {
             "" => LawerParams::default().tau,
             t => t.strip_prefix("-tau")?.parse().ok()?,
         };
-        (tau.is_finite() && tau > 0.0).then_some(Algorithm::Lawer { tau, auto })
+        (tau.is_finite() && tau > 0.0).then_some(Algorithm::Lawer { variant, tau, auto })
     }
 }
 
 impl fmt::Display for Algorithm {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Algorithm::Lawer { tau, auto } => {
-                f.write_str(if *auto { "lawer-auto" } else { "lawer" })?;
+            Algorithm::Lawer { variant, tau, auto } => {
+                f.write_str(variant.name())?;
+                if *auto {
+                    f.write_str("-auto")?;
+                }
                 if *tau != LawerParams::default().tau {
                     write!(f, "-tau{tau}")?;
                 }
@@ -142,6 +152,13 @@ pub struct TrialResult {
     /// written before it was recorded).
     #[serde(default)]
     pub bandwidth: Option<Vec<f64>>,
+    /// For the guard ([`crate::guard`]): the greediness multiplier `kappa` of the policy held
+    /// after every collection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa: Option<Vec<f64>>,
+    /// For the guard: the multiplier `beta` of the held policy's kernel after every collection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta: Option<Vec<f64>>,
 }
 
 /// Mean `|a_t - a_{t-1}|` over steps and action dims.
@@ -194,6 +211,8 @@ struct Run<const S: usize> {
     states: Vec<[f64; S]>,
     actions: Vec<Vec<f64>>,
     bandwidth: Option<Vec<f64>>,
+    kappa: Option<Vec<f64>>,
+    beta: Option<Vec<f64>>,
 }
 
 impl TrialJob {
@@ -202,12 +221,14 @@ impl TrialJob {
         &self,
         task: &T,
         settings: &TaskSettings<S, A>,
-        (tau, auto): (f64, bool),
+        (variant, tau, auto): (Variant, f64, bool),
         iterations: usize,
     ) -> Run<S> {
         let seed = self.trial as u64;
         let mut params = TrainParams::new(seed, self.settings.cycles, settings.max_transitions);
         params.lawer.tau = tau;
+        params.variant = variant;
+        params.export = variant.default_export();
         params.forgetting = self.settings.forgetting(settings.max_transitions);
         params.iterations = Some(iterations);
         let t0 = Instant::now();
@@ -241,6 +262,8 @@ impl TrialJob {
             states: ep.iter().map(|t| t.s).collect(),
             actions: ep.iter().map(|t| t.a.to_vec()).collect(),
             bandwidth: Some(bandwidth),
+            kappa: out.cycles.iter().map(|c| c.kappa).collect(),
+            beta: out.cycles.iter().map(|c| c.beta).collect(),
         }
     }
 
@@ -268,6 +291,8 @@ impl TrialJob {
             states: out.trajectory.iter().map(|(s, _)| *s).collect(),
             actions: out.trajectory.iter().map(|(_, a)| a.to_vec()).collect(),
             bandwidth: None,
+            kappa: None,
+            beta: None,
         }
     }
 }
@@ -281,8 +306,8 @@ impl TaskJob for TrialJob {
     ) -> TrialResult {
         let iterations = self.settings.iterations.unwrap_or(settings.fqi_iterations);
         let run = match self.algorithm {
-            Algorithm::Lawer { tau, auto } => {
-                self.run_lawer::<T, S, A, SA>(task, settings, (tau, auto), iterations)
+            Algorithm::Lawer { variant, tau, auto } => {
+                self.run_lawer::<T, S, A, SA>(task, settings, (variant, tau, auto), iterations)
             }
             Algorithm::Ce(regressor) => {
                 self.run_baseline::<T, S, A, SA>(task, settings, regressor, iterations)
@@ -312,6 +337,8 @@ impl TaskJob for TrialJob {
                 actions: run.actions,
             },
             bandwidth: run.bandwidth,
+            kappa: run.kappa,
+            beta: run.beta,
         }
     }
 }
@@ -351,6 +378,9 @@ mod tests {
             "lawer-tau2.5",
             "lawer-auto",
             "lawer-auto-tau8",
+            "lawer-guard",
+            "lawer-guard-tau8",
+            "lawer-guard-auto",
             "ce-tree",
             "ce-net",
             "ce-lwr",
@@ -358,6 +388,14 @@ mod tests {
             assert_eq!(Algorithm::parse(name).unwrap().to_string(), name);
         }
         assert_eq!(Algorithm::parse("lawer-tau4").unwrap().to_string(), "lawer");
+        assert!(matches!(
+            Algorithm::parse("lawer-guard-auto"),
+            Some(Algorithm::Lawer {
+                variant: Variant::Guard,
+                auto: true,
+                ..
+            })
+        ));
         assert_eq!(
             Algorithm::parse("lawer-auto-tau4").unwrap().to_string(),
             "lawer-auto"
@@ -368,6 +406,8 @@ mod tests {
             "lawer-",
             "lawer-autotau2",
             "lawer-tau2-auto",
+            "lawer-guardx",
+            "lawer-auto-guard",
         ] {
             assert!(Algorithm::parse(bad).is_none(), "{bad}");
         }
@@ -377,6 +417,7 @@ mod tests {
     fn shards_cover_the_plan_exactly_once() {
         let algos = [
             Algorithm::Lawer {
+                variant: Variant::Paper,
                 tau: 4.0,
                 auto: false,
             },

@@ -42,6 +42,7 @@ pub mod experiment;
 pub mod fixtures;
 pub mod flight;
 pub mod fqi;
+pub mod guard;
 pub mod history;
 pub mod lawer;
 pub mod neighbours;

@@ -125,6 +125,9 @@ pub enum Export {
     Best,
     /// The policy after the last collection.
     Last,
+    /// The policy with the best mean exploration-free return over the task's fixed start and
+    /// the other starts of [`crate::starts`] (ties: the later one): judged on every start.
+    Robust,
 }
 
 impl Export {
@@ -133,6 +136,47 @@ impl Export {
         match self {
             Export::Best => "best",
             Export::Last => "last",
+            Export::Robust => "robust",
+        }
+    }
+}
+
+/// The learner of the online loop: the paper's LAWER, or a named variant beyond it (the same
+/// names for `lawer train --algo` and `lawer experiment --algo`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Variant {
+    /// The paper's LAWER: every collection's FQI run gives the next policy.
+    #[default]
+    Paper,
+    /// LAWER with safe policy improvement ([`crate::guard`]): a new policy replaces the held
+    /// one only if it does better over the fixed set of starts.
+    Guard,
+}
+
+impl Variant {
+    /// Every variant.
+    pub const ALL: [Variant; 2] = [Variant::Paper, Variant::Guard];
+
+    /// The algorithm name (`lawer`, `lawer-guard`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Paper => "lawer",
+            Variant::Guard => "lawer-guard",
+        }
+    }
+
+    /// The variant named `name`.
+    pub fn parse(name: &str) -> Option<Variant> {
+        Variant::ALL.into_iter().find(|v| v.name() == name)
+    }
+
+    /// The export a run of this variant makes unless told otherwise: the paper's best
+    /// collection for LAWER; for the guard the policy it holds after the last collection,
+    /// which passed its test on every start.
+    pub fn default_export(self) -> Export {
+        match self {
+            Variant::Paper => Export::Best,
+            Variant::Guard => Export::Last,
         }
     }
 }
@@ -152,6 +196,8 @@ pub struct TrainParams {
     pub iterations: Option<usize>,
     /// Which collection's policy is kept for export.
     pub export: Export,
+    /// The learner.
+    pub variant: Variant,
 }
 
 impl TrainParams {
@@ -164,6 +210,7 @@ impl TrainParams {
             forgetting: Forgetting::with_cap(max_transitions),
             iterations: None,
             export: Export::Best,
+            variant: Variant::Paper,
         }
     }
 

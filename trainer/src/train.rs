@@ -1,13 +1,16 @@
 //! Online LAWER (paper section 2, last paragraph): collect episodes with the current
 //! stochastic policy, forget locally, run FQI by AWR on the history, rebuild the policy,
-//! evaluate it exploration-free from the fixed start; repeat.
+//! evaluate it exploration-free from the fixed start; repeat. With [`Variant::Guard`] the
+//! rebuilt policy replaces the held one only when it passes [`crate::guard`]'s test.
 
 use crate::collect::collect;
+use crate::guard::Guard;
 use crate::history::Dataset;
 use crate::lawer;
-use crate::params::{Export, TrainParams};
+use crate::params::{Export, TrainParams, Variant};
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
+use crate::starts::returns_from_starts;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
 use serde::Serialize;
@@ -20,9 +23,24 @@ pub struct CycleReport {
     pub cycle: usize,
     /// Transitions in the history after forgetting.
     pub transitions: usize,
-    /// Exploration-free return from the fixed start after this collection's FQI run.
+    /// Exploration-free return from the fixed start of the policy held after this
+    /// collection (for the paper's LAWER, the one its FQI run gave).
     #[serde(rename = "return")]
     pub return_: f64,
+    /// The held policy's mean return over the fixed start and the others of
+    /// [`crate::starts`], where it was computed (robust export, the guard).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_from_starts: Option<f64>,
+    /// For a variant with an acceptance test ([`crate::guard`]): whether this collection's
+    /// policy replaced the held one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accepted: Option<bool>,
+    /// For the guard: the greediness multiplier `kappa` of the held policy.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kappa: Option<f64>,
+    /// For the guard: the multiplier `beta` of the held policy's kernel `D`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f64>,
     /// Wall time of this collection, FQI run and evaluation.
     pub seconds: f64,
 }
@@ -35,7 +53,8 @@ pub struct TrainOutcome<const S: usize, const A: usize> {
     pub exported_cycle: usize,
     /// Its exploration-free return.
     pub exported_return: f64,
-    /// The history that policy was fitted on (refitting it reproduces the policy).
+    /// The history that policy was fitted on (refitting it reproduces the policy; for the
+    /// guard, the FQI run whose eq. 15 the held `kappa` and `beta` then change).
     pub exported_data: Dataset<S, A>,
     /// The learning curve.
     pub cycles: Vec<CycleReport>,
@@ -78,34 +97,62 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     let start = Instant::now();
     let sk = problem.state_kernel();
     let iterations = config.iterations.unwrap_or(settings.fqi_iterations);
-    let mut policy = LawerPolicy::initial(problem, &config.lawer);
+    // The policy the collections run: the newest FQI run's, as in the paper.
+    let mut explorer = LawerPolicy::initial(problem, &config.lawer);
     let mut data = Dataset::new();
     let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
+    let mut guard = Guard::default();
     let mut kept: Option<(LawerPolicy<S, A>, usize, f64, Dataset<S, A>)> = None;
+    let mut kept_score = f64::NEG_INFINITY;
     for cycle in 1..=config.cycles {
         let t0 = Instant::now();
-        data.extend(collect(task, settings, &policy, config.seed, cycle));
+        data.extend(collect(task, settings, &explorer, config.seed, cycle));
         data.forget(&sk, &config.forgetting);
         let transitions: Vec<_> = data.transitions().copied().collect();
-        policy = lawer::fit::<S, A, SA>(&config.lawer, problem, &transitions, iterations);
+        let fitted = lawer::fit::<S, A, SA>(&config.lawer, problem, &transitions, iterations);
+        // Whether the policy held after this collection is new, and its returns from the
+        // starts where they were needed.
+        let (accepted, from_starts) = match config.variant {
+            Variant::Paper => {
+                let robust = config.export == Export::Robust;
+                (true, robust.then(|| returns_from_starts(task, &fitted)))
+            }
+            Variant::Guard => (guard.offer(task, &fitted), guard.returns().cloned()),
+        };
+        // The held policy: the newest for the paper's LAWER, the guard's otherwise.
+        let held = match config.variant {
+            Variant::Paper => &fitted,
+            Variant::Guard => guard.policy().unwrap_or(&fitted),
+        };
+        let return_ = from_starts
+            .as_ref()
+            .map_or_else(|| evaluate(task, held), |r| r.fixed);
         let report = CycleReport {
             cycle,
             transitions: data.len(),
-            return_: evaluate(task, &policy),
+            return_,
+            mean_from_starts: from_starts.as_ref().map(|r| r.mean),
+            accepted: (config.variant != Variant::Paper).then_some(accepted),
+            kappa: guard.kappa(),
+            beta: guard.beta(),
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);
-        let better = match (&kept, config.export) {
-            (None, _) | (_, Export::Last) => true,
-            (Some((_, _, best, _)), Export::Best) => report.return_ >= *best,
+        let score = match config.export {
+            Export::Best => report.return_,
+            Export::Last => f64::INFINITY,
+            Export::Robust => from_starts.map_or(f64::NEG_INFINITY, |r| r.mean),
         };
-        if better {
-            kept = Some((policy.clone(), cycle, report.return_, data.clone()));
+        // A held policy that was not replaced keeps the history it was fitted on.
+        if kept.is_none() || (accepted && score >= kept_score) {
+            kept = Some((held.clone(), cycle, report.return_, data.clone()));
+            kept_score = score;
         }
         cycles.push(report);
+        explorer = fitted;
     }
     let (policy, exported_cycle, exported_return, exported_data) =
-        kept.unwrap_or((policy, 0, f64::NEG_INFINITY, Dataset::new()));
+        kept.unwrap_or((explorer, 0, f64::NEG_INFINITY, Dataset::new()));
     TrainOutcome {
         policy,
         exported_cycle,

@@ -2,21 +2,10 @@
 //! stops at the format's maximum size.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn lawer(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lawer"))
-        .args(args)
-        .output()
-        .expect("run lawer")
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lawer-sign-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{lawer, tmpdir};
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()

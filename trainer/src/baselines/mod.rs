@@ -262,6 +262,10 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
             cycle,
             transitions: transitions.len(),
             return_: ret,
+            mean_from_starts: None,
+            accepted: None,
+            kappa: None,
+            beta: None,
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);

@@ -6,11 +6,11 @@ use super::plumbing::{self, builtin, create_dir, write_atomic, write_json, CliEr
 use crate::bandwidth::select_for_task;
 use crate::compact::compact;
 use crate::flight::fly;
-use crate::params::{Export, Forgetting, LawerParams, TrainParams, MAX_HISTORY_CAP};
+use crate::params::{Export, Forgetting, LawerParams, TrainParams, Variant, MAX_HISTORY_CAP};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
-use crate::train::train_on;
 use crate::train::CycleReport;
+use crate::train::{train_on, TrainOutcome};
 use lawer_shared::settings::{TaskSettings, DEFAULT_MAX_TRANSITIONS};
 use lawer_shared::{Task, TaskId};
 use serde_json::{json, Value};
@@ -28,6 +28,11 @@ pub struct TrainArgs {
     /// Data collections.
     #[arg(long, default_value_t = 20, value_parser = plumbing::at_least_one)]
     pub cycles: usize,
+    /// The learner: `lawer` (the paper's, default) or `lawer-guard` (safe policy
+    /// improvement: a new policy replaces the held one only when it does better over the
+    /// fixed set of starts; recommended). `lawer experiment --algo` takes the same names.
+    #[arg(long, default_value = "lawer", value_parser = variant)]
+    pub algo: Variant,
     /// Greediness tau of the soft-max policy.
     #[arg(long, default_value_t = LawerParams::default().tau, value_parser = plumbing::positive)]
     pub tau: f64,
@@ -50,9 +55,11 @@ pub struct TrainArgs {
     /// Ridge of the policy mean (eq. 15), relative to the local weight mass.
     #[arg(long, default_value_t = LawerParams::default().ridge_policy, value_parser = plumbing::positive)]
     pub ridge_policy: f64,
-    /// Which collection's policy to export: the best evaluated one, or the last.
-    #[arg(long, value_enum, default_value_t = ExportArg::Best)]
-    pub export: ExportArg,
+    /// Which collection's policy to export: the best evaluated one from the task's start
+    /// (default of `lawer`), the best mean over the fixed set of starts (`robust`), or the
+    /// last (default of `lawer-guard`: the policy it holds, judged on every start).
+    #[arg(long, value_enum)]
+    pub export: Option<ExportArg>,
     /// Kernels: `paper` (the task's D and D_A, default), `auto` (chosen by leave-one-out
     /// error on exploring data of the task before training, see `lawer fit`) or the
     /// diagonals `D1,..,DA1,..` (state then action).
@@ -79,6 +86,19 @@ pub enum ExportArg {
     Best,
     /// The policy after the last collection.
     Last,
+    /// The policy with the best mean return over the task's start and the fixed others.
+    Robust,
+}
+
+/// Parses a `--algo` name.
+fn variant(name: &str) -> Result<Variant, String> {
+    Variant::parse(name).ok_or_else(|| {
+        let names: Vec<_> = Variant::ALL.iter().map(|v| v.name()).collect();
+        format!(
+            "unknown algorithm {name:?}; expected one of {}",
+            names.join(", ")
+        )
+    })
 }
 
 /// Runs `lawer train`.
@@ -102,9 +122,12 @@ pub fn run(args: TrainArgs) -> Result<(), CliError> {
     };
     config.forgetting.per_cell = args.per_cell;
     config.iterations = args.iterations;
+    config.variant = args.algo;
     config.export = match args.export {
-        ExportArg::Best => Export::Best,
-        ExportArg::Last => Export::Last,
+        None => args.algo.default_export(),
+        Some(ExportArg::Best) => Export::Best,
+        Some(ExportArg::Last) => Export::Last,
+        Some(ExportArg::Robust) => Export::Robust,
     };
     config.check()?;
     let out = args
@@ -135,16 +158,29 @@ struct TrainJob {
 
 impl TrainJob {
     /// The settings the snapshot's identity records (task, seed, collections, tau, L,
-    /// kernels, forgetting, export).
+    /// kernels, forgetting, export; a variant's name and, for the guard, the exported
+    /// policy's eq. 15 multipliers: refitting the saved data gives the FQI run, they give
+    /// the held policy from it).
     fn identity<const S: usize, const A: usize>(
         &self,
         task: TaskId,
         task_l: usize,
         problem: &Problem<S, A>,
+        outcome: &TrainOutcome<S, A>,
     ) -> String {
         let c = &self.config;
+        // The paper's LAWER keeps the identity it always had (same snapshot bytes).
+        let mut algo = match c.variant {
+            Variant::Paper => String::new(),
+            v => format!(" algo={}", v.name()),
+        };
+        let held = outcome.exported_cycle.checked_sub(1);
+        let held = held.and_then(|i| outcome.cycles.get(i));
+        if let Some((kappa, beta)) = held.and_then(|c| c.kappa.zip(c.beta)) {
+            algo.push_str(&format!(" kappa={kappa} beta={beta}"));
+        }
         format!(
-            "task={} seed={} cycles={} tau={} L={} {} per_cell={} max_transitions={} export={:?}",
+            "task={} seed={} cycles={} tau={} L={} {} per_cell={} max_transitions={} export={:?}{algo}",
             task.name(),
             c.seed,
             c.cycles,
@@ -192,7 +228,7 @@ impl TaskJob for TrainJob {
         });
         bar.finish_and_clear();
         let mut trained = outcome.policy.clone();
-        trained.settings = self.identity(task.id(), settings.fqi_iterations, &problem);
+        trained.settings = self.identity(task.id(), settings.fqi_iterations, &problem, &outcome);
         let exported = match self.budget {
             Some(m) => compact(&trained, m),
             None => trained,
@@ -212,7 +248,7 @@ impl TaskJob for TrainJob {
         let ep = fly(&bytes, task, None, None).map_err(|e| CliError::other(e.to_string()))?;
         let report = json!({
             "task": task.id().name(),
-            "algorithm": "lawer",
+            "algorithm": self.config.variant.name(),
             "seed": self.config.seed,
             "tau": self.config.lawer.tau,
             "bandwidth": bandwidth_report,
@@ -245,8 +281,12 @@ impl TaskJob for TrainJob {
 /// The learning curve and what was exported, for a person.
 fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
     for c in cycles {
+        let held = match c.accepted {
+            Some(false) => "  (new policy rejected, the held one stays)",
+            _ => "",
+        };
         println!(
-            "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s",
+            "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s{held}",
             c.cycle, c.return_, c.transitions, c.seconds
         );
     }

@@ -352,6 +352,8 @@ mod tests {
                 actions,
             },
             bandwidth,
+            kappa: None,
+            beta: None,
         }
     }
 

@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Prints docs/stable.md from the trial files of scripts/stable.sh (argument: their folder)."""
+import glob
+import json
+import os
+import statistics as st
+import sys
+
+out = sys.argv[1]
+TASKS = [("pendulum", ["lawer", "lawer-guard"]),
+         ("puddle-2d", ["lawer-auto", "lawer-guard-auto"]),
+         ("puddle-3d", ["lawer-auto", "lawer-guard-auto"]),
+         ("acrobot", ["lawer-auto", "lawer-guard-auto"])]
+
+
+def trials(task, algo):
+    files = glob.glob(os.path.join(out, task, algo, "trial-*.json"))
+    rs = [json.load(open(f)) for f in files]
+    return sorted(rs, key=lambda r: r["trial"])
+
+
+def max_fall(curve, after=10):
+    """Largest fall below the best so far, relative, over collections after `after`."""
+    best, fall = float("-inf"), 0.0
+    for i, x in enumerate(curve, start=1):
+        best = max(best, x)
+        if i > after:
+            fall = max(fall, (best - x) / abs(best))
+    return fall
+
+
+def row(task, algo, rs):
+    last = [r["curve"][-1] for r in rs]
+    best = [r["final_return"] for r in rs]
+    falls = [max_fall(r["curve"]) for r in rs]
+    cyc = len(rs[0]["curve"])
+    fall = f"{100 * max(falls):.1f}%" if cyc > 10 else "n/a"
+    return (f"| {task} | {algo} | {len(rs)} | {cyc} | {st.median(best):.2f} | "
+            f"**{st.median(last):.2f}** | {min(last):.2f} | {fall} | "
+            f"{sum(r['success'] for r in rs)}/{len(rs)} | {st.mean(r['seconds'] for r in rs):.1f} |")
+
+
+print("# Learning that does not fall back: `lawer-guard` against the paper's LAWER\n")
+print("`bash scripts/stable.sh` regenerates this page and its figures (about 90 minutes on 2 cores;")
+print("the trial files stay in `out/stable/`). Every trial runs `lawer experiment` (trial K uses")
+print("seed K), two at a time, one thread each. **Last collection** is the return, from the")
+print("task's fixed start and without exploration, of the policy the learner holds after the last")
+print("collection: for the paper's LAWER its last FQI run's, for `lawer-guard` the held policy")
+print("(trainer/src/guard.rs). **Final** is the best collection's, the paper's figure (for the")
+print("guard, by construction, the same as the last). **Fall** is the largest drop below a trial's")
+print("best so far, relative, over collections 11 on. Success as in docs/results.md.\n")
+print("| task | algorithm | trials | collections | final (median) | last collection (median) | last collection (worst) | fall after 10 (worst) | success | seconds per trial |")
+print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+have = {}
+for task, algos in TASKS:
+    for algo in algos:
+        rs = trials(task, algo)
+        if rs:
+            have[(task, algo)] = rs
+            print(row(task, algo, rs))
+
+print("\n## Seconds per trial\n")
+print("Same script, same machine, same conditions (two trials at a time, one thread each);")
+print("the variant's extra cost is its candidates' exploration-free episodes.\n")
+print("| task | paper's LAWER (s) | lawer-guard (s) | ratio | trials timed |")
+print("| --- | ---: | ---: | ---: | --- |")
+for task, (paper, guard) in TASKS:
+    if (task, paper) in have and (task, guard) in have:
+        a, b = have[(task, paper)], have[(task, guard)]
+        n = min(len(a), len(b))
+        sa = st.mean(r["seconds"] for r in a[:n])
+        sb = st.mean(r["seconds"] for r in b[:n])
+        print(f"| {task} | {sa:.1f} ({paper}) | {sb:.1f} ({guard}) | {sb / sa:.2f}x | 1-{n} |")
+
+for task, (paper, guard) in TASKS:
+    if (task, guard) not in have:
+        continue
+    g = have[(task, guard)]
+    p = {r["trial"]: r for r in have.get((task, paper), [])}
+    cyc = len(g[0]["curve"])
+    print(f"\n## {task}: every collection\n")
+    print(f"![learning curves, {task}](stable/curves-{task}.png)\n")
+    print(f"Return of the held policy after every collection ({guard}); the last columns give the")
+    print(f"paper's ({paper}) best and last collection for the same seed, and the held policy's")
+    print("greediness multiplier `kappa` and kernel multiplier `beta` after the last collection.\n")
+    print("| seed | " + " | ".join(str(c) for c in range(1, cyc + 1)) +
+          f" | {paper} best | {paper} last | kappa | beta | success |")
+    print("| ---: |" + " ---: |" * (cyc + 5))
+    for r in g:
+        q = p.get(r["trial"])
+        pb = f"{q['final_return']:.1f}" if q else ""
+        pl = f"{q['curve'][-1]:.1f}" if q else ""
+        kappa = r.get("kappa") or [float("nan")]
+        beta = r.get("beta") or [float("nan")]
+        print(f"| {r['trial']} | " + " | ".join(f"{x:.1f}" for x in r["curve"]) +
+              f" | {pb} | {pl} | {kappa[-1]:g} | {beta[-1]:g} | {'yes' if r['success'] else 'no'} |")

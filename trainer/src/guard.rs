@@ -1,0 +1,250 @@
+//! Guarded LAWER (`--algo lawer-guard`): the paper's LAWER with a safe policy-improvement
+//! step, so that the policy a user holds after a collection is never worse from the task's
+//! start than the one they held before, and not much worse from the other starts. It goes
+//! beyond the paper.
+//!
+//! Why: online LAWER refits `Q` from scratch after every collection, and the new eq. 15
+//! policy is taken whatever it does. On the pendulum (docs/pendulum.md) neighbouring
+//! collections differ by 30-170 in return: a small change of the policy changes how many
+//! swings the swing-up takes. A user on a real plant cannot run ten trials and keep the best;
+//! they need each collection to be at least as good as the last.
+//!
+//! The step, after collection `k` and its FQI run (Algorithm 1, eqs. 11-14), which gives the
+//! log advantage weights `ln u_i = tau Abar_i` of eq. 11:
+//!
+//! 1. **Candidates.** For each `kappa` in [`GREEDINESS`] and `beta` in [`RESOLUTION`], the
+//!    eq. 15 policy `pi_{kappa,beta}` over the data with weights `ln u_i^kappa = kappa ln u_i`
+//!    and the state kernel `beta D`: eq. 15 with greediness `kappa tau` (the soft-max of
+//!    eq. 11 sharpened towards the locally best actions) and a mean more local than the
+//!    Q-function's kernel (`beta > 1`). The FQI run is shared; only eq. 15 differs.
+//! 2. **Scores.** `R_0(pi)`, the exploration-free return from the task's fixed start (the
+//!    paper's criterion), and `R_o(pi)`, the mean return from the fixed other starts of
+//!    [`crate::starts`].
+//! 3. **Acceptance.** Going through the candidates by decreasing `R_0`, the first with
+//!    `R_0(pi_kappa) > R_0(pi*_{k-1})` and `R_o(pi_kappa) >= R_o(pi*_{k-1}) - ROBUST_SLACK
+//!    |R_o(pi*_{k-1})|` becomes the held policy `pi*_k`; if none passes, `pi*_{k-1}` stays
+//!    (`pi*_1` is the best candidate of the first collection). So the return from the task's
+//!    start never decreases, and no accepted policy trades it for a much worse one from the
+//!    other starts. This is the deterministic form of high-confidence policy improvement
+//!    (Thomas et al. 2015; SPIBB, Laroche et al. 2019): exact here because the plant and the
+//!    evaluation are deterministic.
+//! 4. **Acting.** `pi*_k` is the controller in service and the export (after the last
+//!    collection, already judged on every start). The collections keep running the newest
+//!    FQI run's stochastic policy, as in the paper, so the data are what the paper's LAWER
+//!    would gather and the guard only ever adds to it. Collecting with `pi*_k` instead
+//!    starved the FQI: exploring around a policy that no longer changes gives candidates
+//!    like it (pendulum, seeds 7 and 9: stuck at -247 and -259 from collection 2 to 20).
+//!
+//! Cost: `|GREEDINESS| |RESOLUTION|` exploration-free episodes per collection beside the
+//! paper's one (the candidates' means need no residuals, so each costs one episode), and
+//! the other starts' 8 for each candidate that beats the held policy from the fixed start;
+//! on a real plant as many extra episodes. The timing table (docs/results.md) gives the
+//! seconds.
+
+use crate::policy::LawerPolicy;
+use crate::starts::{return_from, returns_from_starts, StartReturns};
+use lawer_shared::Task;
+use rayon::prelude::*;
+
+/// The policy greediness multipliers `kappa` of the candidates.
+pub const GREEDINESS: [f64; 6] = [1.0, 0.5, 2.0, 4.0, 8.0, 16.0];
+
+/// The multipliers `beta` of the policy kernel's `D` (eq. 15 only; the FQI keeps its
+/// kernels): `beta > 1` makes the policy's mean more local than the Q-function's.
+pub const RESOLUTION: [f64; 3] = [1.0, 2.0, 4.0];
+
+/// How much worse (relative) than the held policy's a candidate's mean return from the other
+/// starts may be.
+pub const ROBUST_SLACK: f64 = 0.05;
+
+/// `fitted` with every log weight `ln u_i` multiplied by `kappa` (the residuals of eq. 15 are
+/// recomputed for the new mean).
+pub fn sharpened<const S: usize, const A: usize>(
+    fitted: &LawerPolicy<S, A>,
+    kappa: f64,
+) -> LawerPolicy<S, A> {
+    with_residuals(sharpened_mean(fitted, kappa))
+}
+
+/// [`sharpened`] without recomputing the residuals (they stay `fitted`'s): the mean of eq. 15
+/// does not use them, so exploration-free returns are exact, at `1/M` of the cost.
+fn sharpened_mean<const S: usize, const A: usize>(
+    fitted: &LawerPolicy<S, A>,
+    kappa: f64,
+) -> LawerPolicy<S, A> {
+    let mut p = fitted.clone();
+    for point in &mut p.support {
+        point.log_weight *= kappa;
+    }
+    p
+}
+
+/// `policy` with the residuals `(a_j - mu(s_j))^2` of eq. 15 computed for its own mean.
+fn with_residuals<const S: usize, const A: usize>(policy: LawerPolicy<S, A>) -> LawerPolicy<S, A> {
+    let points = policy
+        .support
+        .iter()
+        .map(|p| (p.state, p.action, p.log_weight))
+        .collect();
+    let mut base = policy;
+    base.support.clear();
+    base.with_support(points)
+}
+
+/// `policy` with its kernel's `D` multiplied by `beta` (its scale `sqrt(D)` by `sqrt(beta)`).
+fn narrowed<const S: usize, const A: usize>(
+    mut policy: LawerPolicy<S, A>,
+    beta: f64,
+) -> LawerPolicy<S, A> {
+    for s in &mut policy.params.kernel.scale {
+        *s *= beta.sqrt();
+    }
+    policy
+}
+
+/// The held policy of the acceptance test, its returns from the starts and its `kappa`.
+#[derive(Clone, Debug)]
+pub struct Guard<const S: usize, const A: usize> {
+    held: Option<(LawerPolicy<S, A>, StartReturns, (f64, f64))>,
+}
+
+impl<const S: usize, const A: usize> Default for Guard<S, A> {
+    fn default() -> Self {
+        Guard { held: None }
+    }
+}
+
+/// The mean of the returns from the other starts.
+fn others_mean(r: &StartReturns) -> f64 {
+    r.others.iter().sum::<f64>() / r.others.len().max(1) as f64
+}
+
+impl<const S: usize, const A: usize> Guard<S, A> {
+    /// Steps 1-3 for the policy `fitted` of a new FQI run: returns whether a candidate was
+    /// accepted.
+    pub fn offer<T: Task<S, A>>(&mut self, task: &T, fitted: &LawerPolicy<S, A>) -> bool {
+        let grid: Vec<(f64, f64)> = RESOLUTION
+            .iter()
+            .flat_map(|&beta| GREEDINESS.iter().map(move |&kappa| (kappa, beta)))
+            .collect();
+        let mut candidates: Vec<(LawerPolicy<S, A>, f64, (f64, f64))> = grid
+            .par_iter()
+            .map(|&(kappa, beta)| {
+                let p = narrowed(sharpened_mean(fitted, kappa), beta);
+                let r = return_from(task, &p, task.fixed_start());
+                (p, r, (kappa, beta))
+            })
+            .collect();
+        // By decreasing R_0; on a tie the one listed first in GREEDINESS (a stable sort).
+        candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
+        for (p, fixed, kappa) in candidates {
+            if self.held.as_ref().is_some_and(|(_, r, _)| fixed <= r.fixed) {
+                break;
+            }
+            let r = returns_from_starts(task, &p);
+            let robust = self.held.as_ref().is_none_or(|(_, h, _)| {
+                others_mean(&r) >= others_mean(h) - ROBUST_SLACK * others_mean(h).abs()
+            });
+            if robust {
+                let full = match kappa {
+                    (1.0, 1.0) => fitted.clone(),
+                    (k, beta) => with_residuals(narrowed(sharpened_mean(fitted, k), beta)),
+                };
+                self.held = Some((full, r, kappa));
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The held policy `pi*_k` (`None` before the first offer).
+    pub fn policy(&self) -> Option<&LawerPolicy<S, A>> {
+        self.held.as_ref().map(|(p, _, _)| p)
+    }
+
+    /// The held policy's returns from the starts.
+    pub fn returns(&self) -> Option<&StartReturns> {
+        self.held.as_ref().map(|(_, r, _)| r)
+    }
+
+    /// The held policy's greediness multiplier `kappa`.
+    pub fn kappa(&self) -> Option<f64> {
+        self.held.as_ref().map(|(_, _, (k, _))| *k)
+    }
+
+    /// The held policy's kernel multiplier `beta`.
+    pub fn beta(&self) -> Option<f64> {
+        self.held.as_ref().map(|(_, _, (_, b))| *b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::LawerParams;
+    use crate::problem::Problem;
+    use lawer_shared::pendulum::Pendulum;
+
+    fn policy(actions: &[f64]) -> LawerPolicy<2, 1> {
+        let task = Pendulum::STANDARD;
+        let problem = Problem::of(&task, &Pendulum::SETTINGS);
+        let support = actions
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| ([i as f64 * 0.3 - 1.5, 0.0], [a], i as f64 * 0.1))
+            .collect();
+        LawerPolicy::initial(&problem, &LawerParams::default()).with_support(support)
+    }
+
+    #[test]
+    fn sharpening_scales_the_log_weights_only() {
+        let p = policy(&[1.0, -1.0, 2.0, 0.5]);
+        let q = sharpened(&p, 4.0);
+        for (a, b) in p.support.iter().zip(&q.support) {
+            assert_eq!((a.state, a.action), (b.state, b.action));
+            assert!((b.log_weight - 4.0 * a.log_weight).abs() < 1e-12);
+        }
+        assert_eq!(sharpened(&p, 1.0).support, p.support);
+    }
+
+    #[test]
+    fn narrowing_scales_the_kernel_of_eq_15_only() {
+        let p = policy(&[1.0, -1.0, 2.0, 0.5]);
+        let q = narrowed(p.clone(), 4.0);
+        assert_eq!(q.support, p.support);
+        for k in 0..2 {
+            assert!((q.params.kernel.scale[k] - 2.0 * p.params.kernel.scale[k]).abs() < 1e-12);
+        }
+        // Off the support every kernel weight exp(-beta d^2) is smaller.
+        let s = [-1.35, 0.0];
+        assert!(q.evaluate(&s).kernel_weight < p.evaluate(&s).kernel_weight);
+    }
+
+    #[test]
+    fn the_mean_of_a_sharpened_policy_does_not_need_its_residuals() {
+        let p = policy(&[1.0, -1.0, 2.0, 0.5]);
+        let (full, mean_only) = (sharpened(&p, 4.0), sharpened_mean(&p, 4.0));
+        for s in [[-1.0, 0.0], [0.2, 0.5], [1.5, -2.0], [3.0, 1.0]] {
+            assert_eq!(full.mean(&s), mean_only.mean(&s));
+        }
+        assert_ne!(full.evaluate(&[0.2, 0.5]).std, p.evaluate(&[0.2, 0.5]).std);
+    }
+
+    #[test]
+    fn the_held_policy_is_replaced_only_by_a_better_candidate() {
+        let task = Pendulum::STANDARD;
+        let (good, bad) = (policy(&[2.0, 2.0, -2.0, -2.0]), policy(&[0.0; 4]));
+        let mut guard = Guard::default();
+        assert!(guard.offer(&task, &bad), "the first offer is always taken");
+        let first = guard.returns().unwrap().fixed;
+        let took_good = guard.offer(&task, &good);
+        let second = guard.returns().unwrap().fixed;
+        assert!(second >= first);
+        assert_eq!(took_good, second > first);
+        // Offering the worse one again never lowers the return.
+        assert!(!guard.offer(&task, &bad));
+        assert_eq!(guard.returns().unwrap().fixed, second);
+        assert!(GREEDINESS.contains(&guard.kappa().unwrap()));
+        assert!(RESOLUTION.contains(&guard.beta().unwrap()));
+    }
+}
