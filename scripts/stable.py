@@ -60,8 +60,9 @@ for task, algos in TASKS:
             print(row(task, algo, rs))
 
 print("\n## Seconds per trial\n")
-print("Same script, same machine, same conditions (two trials at a time, one thread each);")
-print("the variant's extra cost is its candidates' exploration-free episodes.\n")
+print("Two trials at a time, one thread each; the variant's extra cost is its candidates'")
+print("exploration-free episodes. Where trials of the recorded run shared the machine with")
+print("other work, docs/results.md (\"Beyond the paper\") says so.\n")
 print("| task | paper's LAWER (s) | lawer-guard (s) | ratio | trials timed |")
 print("| --- | ---: | ---: | ---: | --- |")
 for task, (paper, guard) in TASKS:

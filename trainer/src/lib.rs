@@ -10,7 +10,8 @@
 //! - [`history`] and [`collect`]: the history with local forgetting (section 4.1), and data
 //!   collection with the stochastic policy;
 //! - [`train`]: the online loop of collections and FQI runs; [`starts`]: the start states a
-//!   policy is judged from;
+//!   policy is judged from; [`guard`]: `lawer-guard`, the variant beyond the paper whose held
+//!   policy never gets worse from the task's start (safe policy improvement);
 //! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR in the same FQI loop;
 //! - [`problem`]: dims, bounds, kernels and discount of a task or of logged data;
 //! - [`bandwidth`]: choosing the kernel `D` from data by leave-one-out error;
