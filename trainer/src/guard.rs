@@ -57,17 +57,9 @@ pub const RESOLUTION: [f64; 3] = [1.0, 2.0, 4.0];
 /// starts may be.
 pub const ROBUST_SLACK: f64 = 0.05;
 
-/// `fitted` with every log weight `ln u_i` multiplied by `kappa` (the residuals of eq. 15 are
-/// recomputed for the new mean).
-pub fn sharpened<const S: usize, const A: usize>(
-    fitted: &LawerPolicy<S, A>,
-    kappa: f64,
-) -> LawerPolicy<S, A> {
-    with_residuals(sharpened_mean(fitted, kappa))
-}
-
-/// [`sharpened`] without recomputing the residuals (they stay `fitted`'s): the mean of eq. 15
-/// does not use them, so exploration-free returns are exact, at `1/M` of the cost.
+/// `fitted` with every log weight `ln u_i` multiplied by `kappa`, its residuals left as they
+/// were: the mean of eq. 15 does not use them, so exploration-free returns are exact, at `1/M`
+/// of the cost of recomputing them ([`with_residuals`], once a candidate is accepted).
 fn sharpened_mean<const S: usize, const A: usize>(
     fitted: &LawerPolicy<S, A>,
     kappa: f64,
@@ -102,7 +94,8 @@ fn narrowed<const S: usize, const A: usize>(
     policy
 }
 
-/// The held policy of the acceptance test, its returns from the starts and its `kappa`.
+/// The held policy of the acceptance test, its returns from the starts and its
+/// `(kappa, beta)`.
 #[derive(Clone, Debug)]
 pub struct Guard<const S: usize, const A: usize> {
     held: Option<(LawerPolicy<S, A>, StartReturns, (f64, f64))>,
@@ -112,11 +105,6 @@ impl<const S: usize, const A: usize> Default for Guard<S, A> {
     fn default() -> Self {
         Guard { held: None }
     }
-}
-
-/// The mean of the returns from the other starts.
-fn others_mean(r: &StartReturns) -> f64 {
-    r.others.iter().sum::<f64>() / r.others.len().max(1) as f64
 }
 
 impl<const S: usize, const A: usize> Guard<S, A> {
@@ -135,7 +123,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 (p, r, (kappa, beta))
             })
             .collect();
-        // By decreasing R_0; on a tie the one listed first in GREEDINESS (a stable sort).
+        // By decreasing R_0; on a tie the one first in the grid (a stable sort).
         candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
         for (p, fixed, kappa) in candidates {
             if self.held.as_ref().is_some_and(|(_, r, _)| fixed <= r.fixed) {
@@ -143,12 +131,13 @@ impl<const S: usize, const A: usize> Guard<S, A> {
             }
             let r = returns_from_starts(task, &p);
             let robust = self.held.as_ref().is_none_or(|(_, h, _)| {
-                others_mean(&r) >= others_mean(h) - ROBUST_SLACK * others_mean(h).abs()
+                r.others_mean() >= h.others_mean() - ROBUST_SLACK * h.others_mean().abs()
             });
             if robust {
+                // The fitted policy's residuals are already its own.
                 let full = match kappa {
                     (1.0, 1.0) => fitted.clone(),
-                    (k, beta) => with_residuals(narrowed(sharpened_mean(fitted, k), beta)),
+                    _ => with_residuals(p),
                 };
                 self.held = Some((full, r, kappa));
                 return true;
@@ -199,12 +188,12 @@ mod tests {
     #[test]
     fn sharpening_scales_the_log_weights_only() {
         let p = policy(&[1.0, -1.0, 2.0, 0.5]);
-        let q = sharpened(&p, 4.0);
+        let q = with_residuals(sharpened_mean(&p, 4.0));
         for (a, b) in p.support.iter().zip(&q.support) {
             assert_eq!((a.state, a.action), (b.state, b.action));
             assert!((b.log_weight - 4.0 * a.log_weight).abs() < 1e-12);
         }
-        assert_eq!(sharpened(&p, 1.0).support, p.support);
+        assert_eq!(with_residuals(sharpened_mean(&p, 1.0)).support, p.support);
     }
 
     #[test]
@@ -223,7 +212,10 @@ mod tests {
     #[test]
     fn the_mean_of_a_sharpened_policy_does_not_need_its_residuals() {
         let p = policy(&[1.0, -1.0, 2.0, 0.5]);
-        let (full, mean_only) = (sharpened(&p, 4.0), sharpened_mean(&p, 4.0));
+        let (full, mean_only) = (
+            with_residuals(sharpened_mean(&p, 4.0)),
+            sharpened_mean(&p, 4.0),
+        );
         for s in [[-1.0, 0.0], [0.2, 0.5], [1.5, -2.0], [3.0, 1.0]] {
             assert_eq!(full.mean(&s), mean_only.mean(&s));
         }

@@ -46,6 +46,13 @@ pub struct StartReturns {
     pub worst: f64,
 }
 
+impl StartReturns {
+    /// The mean of the returns from the other starts (without the fixed one).
+    pub fn others_mean(&self) -> f64 {
+        self.others.iter().sum::<f64>() / self.others.len().max(1) as f64
+    }
+}
+
 /// The exploration-free return of `policy` on `task` from `start`, over a whole episode.
 pub fn return_from<T: Task<S, A>, const S: usize, const A: usize>(
     task: &T,
