@@ -83,6 +83,48 @@ fn runtime_reproduces_the_recorded_return() {
     );
 }
 
+/// The same trained policy compacted to each budget (`fixtures/budgets/`, `lawer fixtures`)
+/// flies within 4% of the uncompacted policy's return: compaction may coarsen the policy, not
+/// break it, at any M, up to nearly the whole support (4096 of 6,181 points).
+#[test]
+fn every_budget_flies_near_the_full_policy() {
+    let g: serde_json::Value = serde_json::from_str(GOLDEN).unwrap();
+    let full = g["full_return"].as_f64().unwrap();
+    let task = Pendulum::STANDARD;
+    let budgets: [(usize, &[u8]); 3] = [
+        (
+            256,
+            include_bytes!("../../fixtures/budgets/pendulum-m256.lawer"),
+        ),
+        (
+            1024,
+            include_bytes!("../../fixtures/budgets/pendulum-m1024.lawer"),
+        ),
+        (
+            4096,
+            include_bytes!("../../fixtures/budgets/pendulum-m4096.lawer"),
+        ),
+    ];
+    for (m, bytes) in budgets {
+        let p = Policy::<2, 1>::load(bytes).expect("budget fixture loads");
+        assert_eq!(p.support_len(), m);
+        let ep = run_episode(
+            &p,
+            &task,
+            task.fixed_start(),
+            150,
+            DEFAULT_SUPPORT_THRESHOLD,
+        )
+        .unwrap();
+        eprintln!("M = {m}: return {} (full {full})", ep.total_return);
+        assert!(
+            (ep.total_return - full).abs() <= 0.04 * full.abs(),
+            "M = {m}: compact {} vs full {full}",
+            ep.total_return
+        );
+    }
+}
+
 #[test]
 fn the_fixture_swings_up_from_twenty_starts_around_the_circle() {
     let task = Pendulum::STANDARD;

@@ -14,6 +14,16 @@
 //!    `min_a sum_j |H a - mu_full(s_j)|^2` is a small `M x M` system. Matching at the
 //!    centres alone (an interpolation) left steady-state offsets near the goal, where the
 //!    closed loop spends its time.
+//!
+//!    The fit is shrunk towards the full policy's mean at each centre:
+//!    `min_a sum_j |H a - mu_full(s_j)|^2 + lambda g sum_k |a_k - mu_full(c_k)|^2`, with
+//!    `g` the mean diagonal of `H^T H` and `lambda` = [`PRIOR_WEIGHT`]. When the budget nears
+//!    the support's size, neighbouring centres have nearly the same smoother rows, `H^T H` is
+//!    nearly singular, and the unshrunk solution traded actions of hundreds of newton-metres
+//!    against each other; clipped to the bounds, they no longer cancelled (the pendulum
+//!    fixture's policy, 6,181 points: returns -253 at M = 2048 and -329 at 4096 against
+//!    -180 uncompacted). Shrunk, every M from 256 to 4096 flies within 1% of the full policy
+//!    (docs/compaction.md).
 
 use crate::policy::LawerPolicy;
 use lawer_shared::kernel::Kernel;
@@ -23,8 +33,9 @@ use rayon::prelude::*;
 
 /// Lloyd iterations of the k-means step.
 const LLOYD_ITERATIONS: usize = 12;
-/// Relative ridge of the least-squares fit of the centre actions.
-const FIT_RIDGE: f64 = 1e-8;
+/// Weight of the pull of each centre's action towards the full policy's mean there, relative
+/// to the mean diagonal of the least-squares system (step 3 of the module docs).
+pub const PRIOR_WEIGHT: f64 = 1e-2;
 
 fn log_sum_exp(xs: impl Iterator<Item = f64> + Clone) -> f64 {
     let max = xs.clone().fold(f64::NEG_INFINITY, f64::max);
@@ -216,7 +227,8 @@ fn smoother_row<const S: usize, const A: usize>(
     }
 }
 
-/// Least-squares actions of the compact support (see the module docs), clipped to the bounds.
+/// Least-squares actions of the compact support shrunk towards its current actions (the full
+/// policy's mean at each centre, see the module docs), clipped to the bounds.
 fn fit_actions<const S: usize, const A: usize>(
     full: &LawerPolicy<S, A>,
     small: &mut LawerPolicy<S, A>,
@@ -243,8 +255,12 @@ fn fit_actions<const S: usize, const A: usize>(
         }
     }
     let scale = (0..m).map(|i| gram[i * m + i]).sum::<f64>() / m as f64;
-    for i in 0..m {
-        gram[i * m + i] += FIT_RIDGE * scale.max(f64::MIN_POSITIVE);
+    let pull = PRIOR_WEIGHT * scale.max(f64::MIN_POSITIVE);
+    for (i, p) in small.support.iter().enumerate() {
+        gram[i * m + i] += pull;
+        for k in 0..A {
+            rhs[i][k] += pull * p.action[k];
+        }
     }
     if let Some(sol) = cholesky_solve(gram, m, rhs) {
         let (lo, hi) = (full.params.action_low, full.params.action_high);
