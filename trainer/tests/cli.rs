@@ -1001,3 +1001,43 @@ fn fit_thins_dense_data_by_a_cap_per_cell() {
         "{settings}"
     );
 }
+
+#[test]
+fn run_reports_what_each_evaluation_reads_of_the_index_along_the_episode() {
+    let fixture = |name: &str| format!("{}/../fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
+    let reads = |name: &str| {
+        let run = json(&lawer(&[
+            "run",
+            &fixture(name),
+            "--task",
+            "pendulum",
+            "--json",
+        ]));
+        let per = |key: &str| {
+            run[key]
+                .as_f64()
+                .unwrap_or_else(|| panic!("no {key}: {run}"))
+        };
+        let (cells, points, within) = (
+            per("cells_per_evaluation"),
+            per("points_read_per_evaluation"),
+            per("within_cutoff_per_evaluation"),
+        );
+        assert!(cells >= 1.0 && points >= within && within > 0.0, "{run}");
+        assert_eq!(run["nearest_cell_evaluations"], 0, "{run}");
+        points
+    };
+    let (small, large) = (
+        reads("budgets/pendulum-m256.lawer"),
+        reads("budgets/pendulum-m4096.lawer"),
+    );
+    // The index visits a fraction of the support, and sixteen times the points in the same
+    // region put several times as many inside the cut-off.
+    assert!(small < 256.0 && large < 4096.0 / 2.0, "{small} {large}");
+    assert!(large > 4.0 * small, "{small} {large}");
+    // Fixed-point snapshots report the same figures.
+    reads("quantized/pendulum.lawer");
+    let human = lawer(&["run", &fixture("pendulum.lawer"), "--task", "pendulum"]);
+    assert!(human.status.success());
+    assert!(String::from_utf8_lossy(&human.stdout).contains("support points read"));
+}

@@ -1,7 +1,7 @@
 //! `lawer run`: a snapshot flown by the `f32` runtime in the simulated control loop.
 
 use super::plumbing::{self, builtin, read_snapshot, CliError};
-use crate::flight::{fly, FlightError};
+use crate::flight::{fly_traced, FlightError};
 use crate::tasks::TaskJob;
 use lawer_runtime::controller::DEFAULT_SUPPORT_THRESHOLD;
 use lawer_shared::settings::TaskSettings;
@@ -51,7 +51,7 @@ impl TaskJob for RunJob {
         task: &T,
         _settings: &TaskSettings<S, A>,
     ) -> Self::Output {
-        let ep = fly(&self.bytes, task, None, self.steps).map_err(|e| match e {
+        let (ep, reads) = fly_traced(&self.bytes, task, None, self.steps).map_err(|e| match e {
             FlightError::Load(e) => CliError::input(format!("{}: {e}", self.path.display())),
             e => CliError::other(e.to_string()),
         })?;
@@ -61,6 +61,10 @@ impl TaskJob for RunJob {
             "return": ep.total_return,
             "low_support_steps": ep.low_support_steps,
             "final_state": ep.final_state.to_vec(),
+            "cells_per_evaluation": reads.per_evaluation(reads.cells),
+            "points_read_per_evaluation": reads.per_evaluation(reads.points),
+            "within_cutoff_per_evaluation": reads.per_evaluation(reads.within),
+            "nearest_cell_evaluations": reads.nearest,
         });
         if self.json {
             println!("{out}");
@@ -73,6 +77,13 @@ impl TaskJob for RunJob {
                 ep.low_support_steps,
                 DEFAULT_SUPPORT_THRESHOLD,
                 ep.final_state
+            );
+            println!(
+                "per evaluation along the episode: {:.1} cells, {:.1} support points read, {:.1} within the cut-off ({} answered from the nearest cells)",
+                reads.per_evaluation(reads.cells),
+                reads.per_evaluation(reads.points),
+                reads.per_evaluation(reads.within),
+                reads.nearest
             );
         }
         Ok(())
