@@ -239,21 +239,7 @@ fn fit_actions<const S: usize, const A: usize>(
         .par_iter()
         .map(|p| (smoother_row(small, &p.state), full.mean(&p.state)))
         .collect();
-    let mut gram = vec![0.0; m * m];
-    let mut rhs = vec![[0.0; A]; m];
-    for (h, target) in &rows {
-        for a in 0..m {
-            if h[a] == 0.0 {
-                continue;
-            }
-            for b in 0..m {
-                gram[a * m + b] += h[a] * h[b];
-            }
-            for k in 0..A {
-                rhs[a][k] += h[a] * target[k];
-            }
-        }
-    }
+    let (mut gram, mut rhs) = normal_equations(&rows, m);
     let scale = (0..m).map(|i| gram[i * m + i]).sum::<f64>() / m as f64;
     let pull = PRIOR_WEIGHT * scale.max(f64::MIN_POSITIVE);
     for (i, p) in small.support.iter().enumerate() {
@@ -270,6 +256,49 @@ fn fit_actions<const S: usize, const A: usize>(
             }
         }
     }
+}
+
+/// Gram rows computed together in one pass over the smoother rows (a block of `H^T H` that
+/// stays in cache while the rows stream by).
+const GRAM_BLOCK: usize = 32;
+
+/// `H^T H` (row-major, `m x m`) and `H^T y` of the rows `(h_j, y_j)`. Blocks of rows run in
+/// parallel; every entry is summed over `j` in order, the upper triangle computed and mirrored,
+/// so the result is the same whatever the thread count (and the same as the plain triple loop).
+fn normal_equations<const A: usize>(
+    rows: &[(Vec<f64>, [f64; A])],
+    m: usize,
+) -> (Vec<f64>, Vec<[f64; A]>) {
+    let mut gram = vec![0.0; m * m];
+    let mut rhs = vec![[0.0; A]; m];
+    gram.par_chunks_mut(m * GRAM_BLOCK)
+        .zip(rhs.par_chunks_mut(GRAM_BLOCK))
+        .enumerate()
+        .for_each(|(block, (g, r))| {
+            let first = block * GRAM_BLOCK;
+            for (h, target) in rows {
+                for (i, ri) in r.iter_mut().enumerate() {
+                    let a = first + i;
+                    let ha = h[a];
+                    if ha == 0.0 {
+                        continue;
+                    }
+                    let row = &mut g[i * m..(i + 1) * m];
+                    for (gb, hb) in row[a..].iter_mut().zip(&h[a..]) {
+                        *gb += ha * hb;
+                    }
+                    for k in 0..A {
+                        ri[k] += ha * target[k];
+                    }
+                }
+            }
+        });
+    for a in 0..m {
+        for b in 0..a {
+            gram[a * m + b] = gram[b * m + a];
+        }
+    }
+    (gram, rhs)
 }
 
 /// Solves `G x = b` for a symmetric positive definite `m x m` matrix `G` (row-major), one
@@ -290,13 +319,17 @@ fn cholesky_solve<const A: usize>(
         }
         let d = d.sqrt();
         g[j * m + j] = d;
-        for i in j + 1..m {
-            let mut v = g[i * m + j];
-            for k in 0..j {
-                v -= g[i * m + k] * g[j * m + k];
-            }
-            g[i * m + j] = v / d;
-        }
+        // Column j below the diagonal: each row on its own (in parallel, each entry summed in
+        // the same order whatever the thread count).
+        let (top, below) = g.split_at_mut((j + 1) * m);
+        let lj = &top[j * m..j * m + j];
+        below.par_chunks_mut(m).for_each(|row| {
+            let v = row[..j]
+                .iter()
+                .zip(lj)
+                .fold(row[j], |v, (gik, gjk)| v - gik * gjk);
+            row[j] = v / d;
+        });
     }
     for c in 0..A {
         for i in 0..m {
@@ -315,4 +348,56 @@ fn cholesky_solve<const A: usize>(
         }
     }
     Some(b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The blocked, parallel normal equations equal the plain triple loop entry for entry
+    /// (blocks that do not divide `m`, zero entries skipped), whatever the thread count.
+    #[test]
+    fn normal_equations_match_the_plain_sums_on_any_thread_count() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let m = 2 * GRAM_BLOCK + 5;
+        let rows: Vec<(Vec<f64>, [f64; 2])> = (0..150)
+            .map(|_| {
+                let h = (0..m)
+                    .map(|_| {
+                        if rng.gen_bool(0.3) {
+                            0.0
+                        } else {
+                            rng.gen_range(-2.0..2.0)
+                        }
+                    })
+                    .collect();
+                (h, [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)])
+            })
+            .collect();
+        let mut gram = vec![0.0; m * m];
+        let mut rhs = vec![[0.0; 2]; m];
+        for (h, y) in &rows {
+            for a in 0..m {
+                if h[a] == 0.0 {
+                    continue;
+                }
+                for b in 0..m {
+                    gram[a * m + b] += h[a] * h[b];
+                }
+                for k in 0..2 {
+                    rhs[a][k] += h[a] * y[k];
+                }
+            }
+        }
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (g, r) = pool.install(|| normal_equations(&rows, m));
+            assert_eq!(g, gram, "{threads} threads");
+            assert_eq!(r, rhs, "{threads} threads");
+        }
+    }
 }
