@@ -1041,3 +1041,27 @@ fn run_reports_what_each_evaluation_reads_of_the_index_along_the_episode() {
     assert!(human.status.success());
     assert!(String::from_utf8_lossy(&human.stdout).contains("support points read"));
 }
+
+/// A reader that is gone before the output comes (`lawer inspect F | head -c 0`): a quiet
+/// exit with status 141, as a `SIGPIPE` would give, and nothing on stderr, not a panic.
+#[test]
+fn a_closed_standard_output_ends_the_program_quietly() {
+    let fixture = format!("{}/../fixtures/pendulum.lawer", env!("CARGO_MANIFEST_DIR"));
+    for args in [
+        vec!["inspect", &fixture],
+        vec!["inspect", &fixture, "--json"],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_lawer"))
+            .args(&args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(141), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+}

@@ -22,13 +22,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let r = crate::bench::measure(n, iterations);
     if args.json {
         let text = serde_json::to_string(&r).map_err(|e| CliError::other(e.to_string()))?;
-        println!("{text}");
+        say!("{text}");
     } else {
-        println!(
+        say!(
             "pendulum, {n} transitions, {iterations} FQI iterations, {} threads",
             r.threads
         );
-        println!(
+        say!(
             "sparse (cut-off {}): {:.2} s ({:.2} s building lists and Q smoother), {} state pairs ({:.2}% of all), {} smoother non-zeros",
             r.cutoff,
             r.sparse_seconds,
@@ -37,13 +37,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             100.0 * r.state_pair_fraction,
             r.q_smoother_nonzeros
         );
-        println!("dense reference: {:.2} s", r.dense_seconds);
-        println!("speed ratio dense/sparse: {:.1}x", r.speed_ratio);
-        println!(
+        say!("dense reference: {:.2} s", r.dense_seconds);
+        say!("speed ratio dense/sparse: {:.1}x", r.speed_ratio);
+        say!(
             "V agreement: max |dV| {:.3e} ({:.3e} of the V range {:.1}), 99th percentile {:.3e}, mean |dV| {:.3e}",
             r.v_max_abs_diff, r.v_max_rel_diff, r.v_range, r.v_p99_abs_diff, r.v_mean_abs_diff
         );
-        println!(
+        say!(
             "agreement (99th percentile |dV| <= 1% of the V range): {}",
             if r.agree { "yes" } else { "NO" }
         );

@@ -130,7 +130,7 @@ impl CompactJob {
             "out": self.out.display().to_string(),
         });
         if self.json {
-            println!("{report}");
+            say!("{report}");
         } else {
             let returns = match plant {
                 Some(_) => format!(
@@ -147,7 +147,7 @@ impl CompactJob {
                 ),
                 _ => returns,
             };
-            println!(
+            say!(
                 "{} support points -> {} ({} -> {} bytes){returns}; wrote {}",
                 full.support.len(),
                 small.support.len(),

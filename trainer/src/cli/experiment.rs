@@ -193,9 +193,9 @@ pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
         "dir": out.display().to_string(),
     });
     if json {
-        println!("{summary}");
+        say!("{summary}");
     } else {
-        println!(
+        say!(
             "{}: {} trials planned (shard {}/{}), {} already done, {} run -> {}",
             task.name(),
             planned.len(),

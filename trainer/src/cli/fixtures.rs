@@ -39,7 +39,7 @@ fn write_quantized(dir: &std::path::Path) -> Result<(), CliError> {
             &out.join(format!("{name}.return.txt")),
             format!("{:.9}\n", q.runtime_return).as_bytes(),
         )?;
-        println!(
+        say!(
             "{}: {} bytes, return {:.3} (f32 {:.3})",
             out.join(format!("{name}.lawer")).display(),
             q.snapshot.len(),
@@ -85,7 +85,7 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
         let path = dir.join("pendulum.lawer");
         let bytes = super::plumbing::read_snapshot(&path)?;
         write_signed(dir, &bytes)?;
-        println!("wrote {}", dir.join("signed").display());
+        say!("wrote {}", dir.join("signed").display());
         return Ok(());
     }
     if args.quantized_only {
@@ -119,9 +119,9 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
             "runtime_return": f.runtime_return,
             "golden_states": f.golden_states,
         });
-        println!("{summary}");
+        say!("{summary}");
     } else {
-        println!(
+        say!(
             "{}: {} bytes, {} support points, return {:.3} (full policy {:.3}); {} golden states",
             dir.join("pendulum.lawer").display(),
             f.snapshot.len(),

@@ -103,7 +103,7 @@ impl DimsJob for InspectJob {
             "action_high": p.action_high.to_vec(),
         });
         if self.json {
-            println!("{summary}");
+            say!("{summary}");
         } else {
             print_text(&summary);
         }
@@ -136,7 +136,7 @@ fn print_text(v: &serde_json::Value) {
         .as_array()
         .map(|a| a.iter().map(|c| c.to_string()).collect())
         .unwrap_or_default();
-    println!(
+    say!(
         "{} snapshot v{}: {} bytes, state dims {}, action dims {}, {} support points, policy RAM {} bytes (read from the snapshot in place)",
         v["task"].as_str().unwrap_or(""),
         v["format_version"],
@@ -146,7 +146,7 @@ fn print_text(v: &serde_json::Value) {
         v["support_points"],
         v["policy_ram_bytes"]
     );
-    println!(
+    say!(
         "index: {} cells ({}), {} occupied, points per cell max {}, mean {:.1}; cut-off d^2 <= {}: {:.1} points read, {:.1} within, per evaluation at the support states",
         ix["cells"],
         dims.join(" x "),
@@ -162,13 +162,13 @@ fn print_text(v: &serde_json::Value) {
         v["identity"]["settings"].as_str().unwrap_or(""),
     );
     let sep = if settings.is_empty() { "" } else { "; " };
-    println!("identity: {trainer}{sep}{settings}");
-    println!(
+    say!("identity: {trainer}{sep}{settings}");
+    say!(
         "content digest (SHA-256 of the payload): {}",
         v["content_digest"].as_str().unwrap_or("")
     );
     match v["signed_by"].as_str() {
-        Some(k) => println!("signed: trailer names public key {k} (check it with `lawer verify`)"),
-        None => println!("unsigned"),
+        Some(k) => say!("signed: trailer names public key {k} (check it with `lawer verify`)"),
+        None => say!("unsigned"),
     }
 }

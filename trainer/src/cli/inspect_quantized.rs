@@ -54,21 +54,23 @@ pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
         "signed_by": frame.signature.map(|t| crate::signing::to_hex(t.public_key)),
     });
     if as_json {
-        println!("{summary}");
+        say!("{summary}");
     } else {
-        println!(
+        say!(
             "{} fixed-point snapshot v{}: {} bytes, state dims {s}, action dims {a}, {m} support points, policy RAM {ram} bytes (read from the snapshot in place)",
             summary["task"].as_str().unwrap_or("custom"),
             snapshot::VERSION,
             bytes.len()
         );
-        println!(
+        say!(
             "index: {cells} cells ({} occupied), {} codes per cell, at most {} points per cell",
-            occupied, summary["index"]["codes_per_cell"], summary["index"]["points_per_cell_max"]
+            occupied,
+            summary["index"]["codes_per_cell"],
+            summary["index"]["points_per_cell_max"]
         );
-        println!("scales: {}", summary["scales"]);
-        println!("identity: {} ({})", p.identity.trainer, p.identity.settings);
-        println!(
+        say!("scales: {}", summary["scales"]);
+        say!("identity: {} ({})", p.identity.trainer, p.identity.settings);
+        say!(
             "content digest: {}",
             summary["content_digest"].as_str().unwrap_or("")
         );

@@ -43,9 +43,9 @@ pub fn run(args: KeygenArgs) -> Result<(), CliError> {
     if args.json {
         let out = json!({ "key": args.out.display().to_string(),
             "public_key_file": public.display().to_string(), "public_key": pub_hex });
-        println!("{out}");
+        say!("{out}");
     } else {
-        println!(
+        say!(
             "wrote {} (secret) and {} (public key {pub_hex})",
             args.out.display(),
             public.display()

@@ -2,6 +2,14 @@
 //! with its arguments (checked by clap's value parsers and the parameters' `check()`) and its
 //! work; what they share is in `plumbing`. Nothing outside `cli` imports from it.
 
+/// `println!` for the subcommands' output, through [`stdout::line`] (a closed pipe is a quiet
+/// exit, not a panic).
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::cli::stdout::line(format_args!($($arg)*))
+    };
+}
+
 mod bench;
 mod compact;
 mod experiment;
@@ -17,6 +25,7 @@ mod report;
 mod run;
 mod sample;
 mod sign;
+mod stdout;
 mod train;
 mod upgrade;
 

@@ -22,12 +22,12 @@ pub fn run(args: ReportArgs) -> Result<(), CliError> {
     let out = args.out.unwrap_or_else(|| args.dir.join("report"));
     let files = crate::report::write(&results, &out).map_err(CliError::other)?;
     if args.json {
-        println!(
+        say!(
             "{}",
             serde_json::json!({"trials": results.len(), "files": files})
         );
     } else {
-        println!(
+        say!(
             "{} trials -> {}, {}, {} and {} figures{}",
             results.len(),
             files.summary_csv.display(),

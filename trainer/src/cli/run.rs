@@ -67,9 +67,9 @@ impl TaskJob for RunJob {
             "nearest_cell_evaluations": reads.nearest,
         });
         if self.json {
-            println!("{out}");
+            say!("{out}");
         } else {
-            println!(
+            say!(
                 "{}: return {:.3} over {} steps, {} steps below support {}, final state {:?}",
                 task.id().name(),
                 ep.total_return,
@@ -78,7 +78,7 @@ impl TaskJob for RunJob {
                 DEFAULT_SUPPORT_THRESHOLD,
                 ep.final_state
             );
-            println!(
+            say!(
                 "per evaluation along the episode: {:.1} cells, {:.1} support points read, {:.1} within the cut-off ({} answered from the nearest cells)",
                 reads.per_evaluation(reads.cells),
                 reads.per_evaluation(reads.points),

@@ -63,9 +63,9 @@ impl TaskJob for SampleJob {
                 "episodes": self.episodes,
                 "out": self.out.display().to_string(),
             });
-            println!("{summary}");
+            say!("{summary}");
         } else {
-            println!(
+            say!(
                 "{}: {} transitions from {} exploring episodes -> {}",
                 task.id().name(),
                 data.len(),

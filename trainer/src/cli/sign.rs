@@ -56,9 +56,9 @@ pub fn run_sign(args: SignArgs) -> Result<(), CliError> {
     let public = signing::to_hex(&signing::public_key(&key));
     if args.json {
         let o = json!({ "snapshot": out.display().to_string(), "bytes": signed.len(), "public_key": public });
-        println!("{o}");
+        say!("{o}");
     } else {
-        println!(
+        say!(
             "signed {} ({} bytes) with public key {public}",
             out.display(),
             signed.len()
@@ -78,12 +78,12 @@ pub fn run_verify(args: VerifyArgs) -> Result<(), CliError> {
         .map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let digest = signing::to_hex(&snapshot::content_digest(frame.payload));
     if args.json {
-        println!(
+        say!(
             "{}",
             json!({ "snapshot": name.to_string(), "verified": true, "content_digest": digest })
         );
     } else {
-        println!("{name}: signed by the trusted key, content digest {digest}");
+        say!("{name}: signed by the trusted key, content digest {digest}");
     }
     Ok(())
 }

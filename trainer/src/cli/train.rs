@@ -267,7 +267,7 @@ impl TaskJob for TrainJob {
         });
         write_json(&self.out.join("report.json"), &report)?;
         if self.json {
-            println!(
+            say!(
                 "{}",
                 serde_json::to_string(&report).map_err(|e| CliError::other(e.to_string()))?
             );
@@ -285,13 +285,16 @@ fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
             Some(false) => "  (new policy rejected, the held one stays)",
             _ => "",
         };
-        println!(
+        say!(
             "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s{held}",
-            c.cycle, c.return_, c.transitions, c.seconds
+            c.cycle,
+            c.return_,
+            c.transitions,
+            c.seconds
         );
     }
     let num = |k: &str| report[k].as_f64().unwrap_or(f64::NAN);
-    println!(
+    say!(
         "{}: exported the policy of collection {} ({}): return {:.2} (trainer, f64), {:.2} (runtime, f32); {} support points, {} bytes -> {}",
         report["task"].as_str().unwrap_or("?"),
         report["exported_cycle"],

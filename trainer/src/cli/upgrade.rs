@@ -48,7 +48,7 @@ impl DimsJob for UpgradeJob {
         // The writer's output must pass the loader's every check before it replaces anything.
         snapshot::parse(&bytes).map_err(|e| CliError::input(format!("upgraded snapshot: {e}")))?;
         write_atomic(&self.out, &bytes)?;
-        println!(
+        say!(
             "{} support points: {} bytes (format {}) -> {} bytes (format {}); wrote {}",
             policy.support.len(),
             self.bytes.len(),

@@ -302,7 +302,7 @@ impl FitJob {
         });
         write_json(&self.out.join("report.json"), &report)?;
         if self.json {
-            println!("{report}");
+            say!("{report}");
         } else {
             print_summary(&report, &snapshot_path);
         }
@@ -314,9 +314,9 @@ impl FitJob {
         let summary =
             json!({"data": self.path.display().to_string(), "transitions": n, "valid": true});
         if self.json {
-            println!("{summary}");
+            say!("{summary}");
         } else {
-            println!("{}: {n} valid transitions", self.path.display());
+            say!("{}: {n} valid transitions", self.path.display());
         }
     }
 
@@ -356,7 +356,7 @@ fn print_summary(report: &Value, snapshot: &std::path::Path) {
         ),
         None => String::new(),
     };
-    println!(
+    say!(
         "{}: fitted {} transitions{kept} in {} FQI iterations ({:.1} s); D = {} {}, D_A = {}",
         report["task"].as_str().unwrap_or("?"),
         report["transitions"],
@@ -367,15 +367,15 @@ fn print_summary(report: &Value, snapshot: &std::path::Path) {
         bw["action"],
     );
     match report["return"].as_f64() {
-        Some(r) => println!(
+        Some(r) => say!(
             "  exploration-free return {r:.2} on the task's plant (over it and {} other starts: mean {:.2}, worst {:.2})",
             report["returns_from_starts"]["others"].as_array().map_or(0, Vec::len),
             report["returns_from_starts"]["mean"].as_f64().unwrap_or(f64::NAN),
             report["returns_from_starts"]["worst"].as_f64().unwrap_or(f64::NAN),
         ),
-        None => println!("  custom task: no built-in plant to evaluate on"),
+        None => say!("  custom task: no built-in plant to evaluate on"),
     }
-    println!(
+    say!(
         "  {} bytes, {} support points -> {}",
         report["snapshot_bytes"],
         report["support_points"],
