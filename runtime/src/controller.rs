@@ -1,24 +1,37 @@
 //! The simulated controller loop: the policy closes the loop over a plant from
 //! [`lawer_shared`], exactly as firmware would (f32 policy, f64 plant).
 
-use crate::{EvalError, Policy, PolicyOutput, QuantizedPolicy};
+use crate::{EvalError, Policy, PolicyOutput, QuantizedPolicy, Trace};
 use lawer_shared::{episode, Task};
 
 /// A policy the loop can fly: the `f32` [`Policy`] or the fixed-point [`QuantizedPolicy`].
 pub trait Evaluate<const S: usize, const A: usize> {
+    /// Eq. 15 at `state` (mean action, std and total kernel weight), and how the evaluation
+    /// went through the snapshot's index.
+    fn evaluate_traced(&self, state: &[f32; S])
+        -> Result<(PolicyOutput<f32, A>, Trace), EvalError>;
+
     /// Eq. 15 at `state`: mean action, std and total kernel weight.
-    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError>;
+    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
+        self.evaluate_traced(state).map(|(out, _)| out)
+    }
 }
 
 impl<const S: usize, const A: usize> Evaluate<S, A> for Policy<'_, S, A> {
-    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
-        Policy::evaluate(self, state)
+    fn evaluate_traced(
+        &self,
+        state: &[f32; S],
+    ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
+        Policy::evaluate_traced(self, state)
     }
 }
 
 impl<const S: usize, const A: usize> Evaluate<S, A> for QuantizedPolicy<'_, S, A> {
-    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
-        QuantizedPolicy::evaluate(self, state)
+    fn evaluate_traced(
+        &self,
+        state: &[f32; S],
+    ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
+        QuantizedPolicy::evaluate_traced(self, state)
     }
 }
 

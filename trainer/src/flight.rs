@@ -87,32 +87,18 @@ struct Tracing<'p, P> {
     reads: Cell<Reads>,
 }
 
-/// The runtime's traced evaluation, whichever arithmetic the snapshot uses.
-trait Traced<const S: usize, const A: usize> {
-    fn traced(&self, state: &[f32; S]) -> Result<(PolicyOutput<f32, A>, Trace), EvalError>;
-}
-
-impl<const S: usize, const A: usize> Traced<S, A> for Policy<'_, S, A> {
-    fn traced(&self, state: &[f32; S]) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
-        self.evaluate_traced(state)
-    }
-}
-
-impl<const S: usize, const A: usize> Traced<S, A> for QuantizedPolicy<'_, S, A> {
-    fn traced(&self, state: &[f32; S]) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
-        self.evaluate_traced(state)
-    }
-}
-
-impl<P: Traced<S, A>, const S: usize, const A: usize> Evaluate<S, A> for Tracing<'_, P> {
-    fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
-        let (out, trace) = self.policy.traced(state)?;
+impl<P: Evaluate<S, A>, const S: usize, const A: usize> Evaluate<S, A> for Tracing<'_, P> {
+    fn evaluate_traced(
+        &self,
+        state: &[f32; S],
+    ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
+        let (out, trace) = self.policy.evaluate_traced(state)?;
         self.reads.set(self.reads.get().add(&trace));
-        Ok(out)
+        Ok((out, trace))
     }
 }
 
-fn traced_episode<T: Task<S, A>, P: Traced<S, A>, const S: usize, const A: usize>(
+fn traced_episode<T: Task<S, A>, P: Evaluate<S, A>, const S: usize, const A: usize>(
     policy: &P,
     task: &T,
     start: [f64; S],

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 mod common;
-use common::{lawer, tmpdir};
+use common::{fixture, lawer, tmpdir};
 
 fn assert_bad_input(out: &Output, needle: &str) {
     assert_eq!(out.status.code(), Some(2), "{out:?}");
@@ -313,7 +313,7 @@ fn compact_shrinks_a_snapshot_within_its_budget() {
 #[test]
 fn compact_quantize_writes_a_fixed_point_snapshot_that_run_flies() {
     let dir = tmpdir("quantize");
-    let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/pendulum.lawer");
+    let fixture = &fixture("pendulum.lawer");
     let out = dir.join("q.lawer");
     let c = json(&lawer(&[
         "compact",
@@ -1004,7 +1004,6 @@ fn fit_thins_dense_data_by_a_cap_per_cell() {
 
 #[test]
 fn run_reports_what_each_evaluation_reads_of_the_index_along_the_episode() {
-    let fixture = |name: &str| format!("{}/../fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
     let reads = |name: &str| {
         let run = json(&lawer(&[
             "run",
@@ -1046,7 +1045,7 @@ fn run_reports_what_each_evaluation_reads_of_the_index_along_the_episode() {
 /// exit with status 141, as a `SIGPIPE` would give, and nothing on stderr, not a panic.
 #[test]
 fn a_closed_standard_output_ends_the_program_quietly() {
-    let fixture = format!("{}/../fixtures/pendulum.lawer", env!("CARGO_MANIFEST_DIR"));
+    let fixture = fixture("pendulum.lawer");
     for args in [
         vec!["inspect", &fixture],
         vec!["inspect", &fixture, "--json"],

@@ -12,6 +12,11 @@ pub fn lawer(args: &[&str]) -> Output {
         .expect("run lawer")
 }
 
+/// The path of the checked-in fixture `name` (relative to `fixtures/`).
+pub fn fixture(name: &str) -> String {
+    format!("{}/../fixtures/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
 /// An empty folder of its own for the test `name` of this test binary.
 pub fn tmpdir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("lawer-test-{name}-{}", std::process::id()));
