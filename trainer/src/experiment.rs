@@ -159,6 +159,13 @@ pub struct TrialResult {
     /// For the guard: the multiplier `beta` of the held policy's kernel after every collection.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beta: Option<Vec<f64>>,
+    /// For `lawer-guard-lq` ([`crate::lq`]): whether the held policy's support actions were
+    /// the local LQR ones after every collection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local: Option<Vec<bool>>,
+    /// For `lawer-guard-lq`: support points the local models relabelled in every collection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relabelled: Option<Vec<usize>>,
 }
 
 /// Mean `|a_t - a_{t-1}|` over steps and action dims.
@@ -213,6 +220,8 @@ struct Run<const S: usize> {
     bandwidth: Option<Vec<f64>>,
     kappa: Option<Vec<f64>>,
     beta: Option<Vec<f64>>,
+    local: Option<Vec<bool>>,
+    relabelled: Option<Vec<usize>>,
 }
 
 impl TrialJob {
@@ -264,6 +273,8 @@ impl TrialJob {
             bandwidth: Some(bandwidth),
             kappa: out.cycles.iter().map(|c| c.kappa).collect(),
             beta: out.cycles.iter().map(|c| c.beta).collect(),
+            local: out.cycles.iter().map(|c| c.local).collect(),
+            relabelled: out.cycles.iter().map(|c| c.relabelled).collect(),
         }
     }
 
@@ -293,6 +304,8 @@ impl TrialJob {
             bandwidth: None,
             kappa: None,
             beta: None,
+            local: None,
+            relabelled: None,
         }
     }
 }
@@ -339,6 +352,8 @@ impl TaskJob for TrialJob {
             bandwidth: run.bandwidth,
             kappa: run.kappa,
             beta: run.beta,
+            local: run.local,
+            relabelled: run.relabelled,
         }
     }
 }
@@ -381,6 +396,8 @@ mod tests {
             "lawer-guard",
             "lawer-guard-tau8",
             "lawer-guard-auto",
+            "lawer-guard-lq",
+            "lawer-guard-lq-auto-tau8",
             "ce-tree",
             "ce-net",
             "ce-lwr",
@@ -392,6 +409,14 @@ mod tests {
             Algorithm::parse("lawer-guard-auto"),
             Some(Algorithm::Lawer {
                 variant: Variant::Guard,
+                auto: true,
+                ..
+            })
+        ));
+        assert!(matches!(
+            Algorithm::parse("lawer-guard-lq-auto"),
+            Some(Algorithm::Lawer {
+                variant: Variant::GuardLq,
                 auto: true,
                 ..
             })

@@ -17,6 +17,9 @@
 //!    and the state kernel `beta D`: eq. 15 with greediness `kappa tau` (the soft-max of
 //!    eq. 11 sharpened towards the locally best actions) and a mean more local than the
 //!    Q-function's kernel (`beta > 1`). The FQI run is shared; only eq. 15 differs.
+//!    With local models (`lawer-guard-lq`, [`Guard::with_local_models`]) every candidate
+//!    comes twice: as above, and with the support actions that [`crate::lq`] relabels
+//!    replaced by the local LQR controllers' actions (the log weights unchanged).
 //! 2. **Scores.** `R_0(pi)`, the exploration-free return from the task's fixed start (the
 //!    paper's criterion), and `R_o(pi)`, the mean return from the fixed other starts of
 //!    [`crate::starts`].
@@ -38,9 +41,13 @@
 //! Cost: `|GREEDINESS| |RESOLUTION|` exploration-free episodes per collection beside the
 //! paper's one (the candidates' means need no residuals, so each costs one episode), and
 //! the other starts' 8 for each candidate that beats the held policy from the fixed start;
-//! on a real plant as many extra episodes. The timing table (docs/results.md) gives the
-//! seconds.
+//! on a real plant as many extra episodes; with local models twice as many candidates and
+//! one local fit per support point (the models need no episodes). The timing table
+//! (docs/results.md) gives the seconds.
 
+use crate::history::Transition;
+use crate::lq::{self, ActionScale};
+use crate::params::Variant;
 use crate::policy::LawerPolicy;
 use crate::starts::{return_from, returns_from_starts, StartReturns};
 use lawer_shared::Task;
@@ -94,38 +101,100 @@ fn narrowed<const S: usize, const A: usize>(
     policy
 }
 
-/// The held policy of the acceptance test, its returns from the starts and its
-/// `(kappa, beta)`.
-#[derive(Clone, Debug)]
-pub struct Guard<const S: usize, const A: usize> {
-    held: Option<(LawerPolicy<S, A>, StartReturns, (f64, f64))>,
+/// `policy` with the support actions that `local` names replaced ([`crate::lq`]); its
+/// residuals are stale until [`with_residuals`].
+fn relabelled<const S: usize, const A: usize>(
+    policy: &LawerPolicy<S, A>,
+    local: &[Option<[f64; A]>],
+) -> LawerPolicy<S, A> {
+    let mut p = policy.clone();
+    for (point, a) in p.support.iter_mut().zip(local) {
+        if let Some(a) = a {
+            point.action = *a;
+        }
+    }
+    p
 }
 
-impl<const S: usize, const A: usize> Default for Guard<S, A> {
-    fn default() -> Self {
-        Guard { held: None }
-    }
+/// A candidate's settings: greediness `kappa`, kernel multiplier `beta`, and whether its
+/// support actions are the local LQR ones ([`crate::lq`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// Multiplier of the log weights.
+    pub kappa: f64,
+    /// Multiplier of the policy kernel's `D`.
+    pub beta: f64,
+    /// Whether the support actions were relabelled by the local LQR controllers.
+    pub local: bool,
+}
+
+/// The held policy of the acceptance test, its returns from the starts and its settings.
+#[derive(Clone, Debug, Default)]
+pub struct Guard<const S: usize, const A: usize> {
+    held: Option<(LawerPolicy<S, A>, StartReturns, Candidate)>,
+    local: bool,
+    relabelled: Option<usize>,
 }
 
 impl<const S: usize, const A: usize> Guard<S, A> {
-    /// Steps 1-3 for the policy `fitted` of a new FQI run: returns whether a candidate was
-    /// accepted.
-    pub fn offer<T: Task<S, A>>(&mut self, task: &T, fitted: &LawerPolicy<S, A>) -> bool {
-        let grid: Vec<(f64, f64)> = RESOLUTION
-            .iter()
-            .flat_map(|&beta| GREEDINESS.iter().map(move |&kappa| (kappa, beta)))
+    /// A guard whose candidates include the local LQR relabelling (`lawer-guard-lq`).
+    pub fn with_local_models() -> Self {
+        Guard {
+            held: None,
+            local: true,
+            relabelled: None,
+        }
+    }
+
+    /// The guard of `variant`: with local models for [`Variant::GuardLq`] (the paper's
+    /// LAWER never offers it a policy).
+    pub fn for_variant(variant: Variant) -> Self {
+        match variant {
+            Variant::GuardLq => Self::with_local_models(),
+            Variant::Paper | Variant::Guard => Self::default(),
+        }
+    }
+
+    /// Steps 1-3 for the policy `fitted` of a new FQI run on `data` (its support, in order):
+    /// returns whether a candidate was accepted.
+    pub fn offer<T: Task<S, A>>(
+        &mut self,
+        task: &T,
+        fitted: &LawerPolicy<S, A>,
+        data: &[Transition<S, A>],
+    ) -> bool {
+        let mut bases = vec![(fitted.clone(), false)];
+        if self.local {
+            let scale = ActionScale::of(&task.action_low(), &task.action_high());
+            let actions = lq::relabel(data, &fitted.params.kernel, &scale, task.gamma());
+            let actions: Vec<Option<[f64; A]>> = actions.into_iter().map(Result::ok).collect();
+            let count = actions.iter().filter(|a| a.is_some()).count();
+            self.relabelled = Some(count);
+            if count > 0 {
+                bases.push((relabelled(fitted, &actions), true));
+            }
+        }
+        let grid: Vec<(usize, Candidate)> = (0..bases.len())
+            .flat_map(|b| {
+                RESOLUTION.iter().flat_map(move |&beta| {
+                    GREEDINESS.iter().map(move |&kappa| {
+                        let local = b > 0;
+                        (b, Candidate { kappa, beta, local })
+                    })
+                })
+            })
             .collect();
-        let mut candidates: Vec<(LawerPolicy<S, A>, f64, (f64, f64))> = grid
+        let mut candidates: Vec<(LawerPolicy<S, A>, f64, Candidate)> = grid
             .par_iter()
-            .map(|&(kappa, beta)| {
-                let p = narrowed(sharpened_mean(fitted, kappa), beta);
+            .map(|&(b, c)| {
+                let p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
                 let r = return_from(task, &p, task.fixed_start());
-                (p, r, (kappa, beta))
+                (p, r, c)
             })
             .collect();
         // By decreasing R_0; on a tie the one first in the grid (a stable sort).
         candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
-        for (p, fixed, kappa) in candidates {
+        for (p, fixed, c) in candidates {
             if self.held.as_ref().is_some_and(|(_, r, _)| fixed <= r.fixed) {
                 break;
             }
@@ -135,11 +204,11 @@ impl<const S: usize, const A: usize> Guard<S, A> {
             });
             if robust {
                 // The fitted policy's residuals are already its own.
-                let full = match kappa {
-                    (1.0, 1.0) => fitted.clone(),
+                let full = match (c.kappa, c.beta, c.local) {
+                    (1.0, 1.0, false) => fitted.clone(),
                     _ => with_residuals(p),
                 };
-                self.held = Some((full, r, kappa));
+                self.held = Some((full, r, c));
                 return true;
             }
         }
@@ -158,12 +227,25 @@ impl<const S: usize, const A: usize> Guard<S, A> {
 
     /// The held policy's greediness multiplier `kappa`.
     pub fn kappa(&self) -> Option<f64> {
-        self.held.as_ref().map(|(_, _, (k, _))| *k)
+        self.held.as_ref().map(|(_, _, c)| c.kappa)
     }
 
     /// The held policy's kernel multiplier `beta`.
     pub fn beta(&self) -> Option<f64> {
-        self.held.as_ref().map(|(_, _, (_, b))| *b)
+        self.held.as_ref().map(|(_, _, c)| c.beta)
+    }
+
+    /// How many support points of the last offered FQI run the local models relabelled
+    /// (`None` without local models).
+    pub fn relabelled(&self) -> Option<usize> {
+        self.relabelled
+    }
+
+    /// Whether the held policy's support actions are the local LQR ones (`None` without
+    /// local models).
+    pub fn local(&self) -> Option<bool> {
+        let held = self.held.as_ref().filter(|_| self.local);
+        held.map(|(_, _, c)| c.local)
     }
 }
 
@@ -227,14 +309,17 @@ mod tests {
         let task = Pendulum::STANDARD;
         let (good, bad) = (policy(&[2.0, 2.0, -2.0, -2.0]), policy(&[0.0; 4]));
         let mut guard = Guard::default();
-        assert!(guard.offer(&task, &bad), "the first offer is always taken");
+        assert!(
+            guard.offer(&task, &bad, &[]),
+            "the first offer is always taken"
+        );
         let first = guard.returns().unwrap().fixed;
-        let took_good = guard.offer(&task, &good);
+        let took_good = guard.offer(&task, &good, &[]);
         let second = guard.returns().unwrap().fixed;
         assert!(second >= first);
         assert_eq!(took_good, second > first);
         // Offering the worse one again never lowers the return.
-        assert!(!guard.offer(&task, &bad));
+        assert!(!guard.offer(&task, &bad, &[]));
         assert_eq!(guard.returns().unwrap().fixed, second);
         assert!(GREEDINESS.contains(&guard.kappa().unwrap()));
         assert!(RESOLUTION.contains(&guard.beta().unwrap()));

@@ -11,7 +11,9 @@
 //!   collection with the stochastic policy;
 //! - [`train`]: the online loop of collections and FQI runs; [`starts`]: the start states a
 //!   policy is judged from; [`guard`]: `lawer-guard`, the variant beyond the paper whose held
-//!   policy never gets worse from the task's start (safe policy improvement);
+//!   policy never gets worse from the task's start (safe policy improvement); [`lq`]: the
+//!   local LQR controllers of `lawer-guard-lq`, fitted to the data where the plant is
+//!   locally linear and the reward locally quadratic;
 //! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR in the same FQI loop;
 //! - [`problem`]: dims, bounds, kernels and discount of a task or of logged data;
 //! - [`bandwidth`]: choosing the kernel `D` from data by leave-one-out error;
@@ -46,6 +48,7 @@ pub mod fqi;
 pub mod guard;
 pub mod history;
 pub mod lawer;
+pub mod lq;
 pub mod neighbours;
 pub mod npz;
 pub mod params;

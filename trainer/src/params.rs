@@ -151,17 +151,22 @@ pub enum Variant {
     /// LAWER with safe policy improvement ([`crate::guard`]): a new policy replaces the held
     /// one only if it does better over the fixed set of starts.
     Guard,
+    /// The guard with local linear-quadratic candidates ([`crate::lq`]): where the data fit a
+    /// local linear plant and quadratic reward, the support actions are relabelled by the
+    /// local LQR controller, and these candidates compete with the guard's own.
+    GuardLq,
 }
 
 impl Variant {
     /// Every variant.
-    pub const ALL: [Variant; 2] = [Variant::Paper, Variant::Guard];
+    pub const ALL: [Variant; 3] = [Variant::Paper, Variant::Guard, Variant::GuardLq];
 
-    /// The algorithm name (`lawer`, `lawer-guard`).
+    /// The algorithm name (`lawer`, `lawer-guard`, `lawer-guard-lq`).
     pub fn name(self) -> &'static str {
         match self {
             Variant::Paper => "lawer",
             Variant::Guard => "lawer-guard",
+            Variant::GuardLq => "lawer-guard-lq",
         }
     }
 
@@ -176,7 +181,7 @@ impl Variant {
     pub fn default_export(self) -> Export {
         match self {
             Variant::Paper => Export::Best,
-            Variant::Guard => Export::Last,
+            Variant::Guard | Variant::GuardLq => Export::Last,
         }
     }
 }

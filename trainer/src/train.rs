@@ -1,7 +1,8 @@
 //! Online LAWER (paper section 2, last paragraph): collect episodes with the current
 //! stochastic policy, forget locally, run FQI by AWR on the history, rebuild the policy,
 //! evaluate it exploration-free from the fixed start; repeat. With [`Variant::Guard`] the
-//! rebuilt policy replaces the held one only when it passes [`crate::guard`]'s test.
+//! rebuilt policy replaces the held one only when it passes [`crate::guard`]'s test; with
+//! [`Variant::GuardLq`] the candidates include the local LQR relabelling of [`crate::lq`].
 
 use crate::collect::collect;
 use crate::guard::Guard;
@@ -41,6 +42,14 @@ pub struct CycleReport {
     /// For the guard: the multiplier `beta` of the held policy's kernel `D`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beta: Option<f64>,
+    /// For `lawer-guard-lq`: whether the held policy's support actions are the local LQR
+    /// controllers' ([`crate::lq`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub local: Option<bool>,
+    /// For `lawer-guard-lq`: how many of this collection's support points the local models
+    /// relabelled.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relabelled: Option<usize>,
     /// Wall time of this collection, FQI run and evaluation.
     pub seconds: f64,
 }
@@ -101,7 +110,7 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     let mut explorer = LawerPolicy::initial(problem, &config.lawer);
     let mut data = Dataset::new();
     let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
-    let mut guard = Guard::default();
+    let mut guard = Guard::for_variant(config.variant);
     let mut kept: Option<(LawerPolicy<S, A>, usize, f64, Dataset<S, A>)> = None;
     let mut kept_score = f64::NEG_INFINITY;
     for cycle in 1..=config.cycles {
@@ -110,19 +119,20 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         data.forget(&sk, &config.forgetting);
         let transitions: Vec<_> = data.transitions().copied().collect();
         let fitted = lawer::fit::<S, A, SA>(&config.lawer, problem, &transitions, iterations);
-        // Whether the policy held after this collection is new, and its returns from the
-        // starts where they were needed.
-        let (accepted, from_starts) = match config.variant {
+        // Whether the policy held after this collection is new, its returns from the starts
+        // where they were needed, and the policy: the newest for the paper's LAWER, the
+        // guard's otherwise.
+        let (accepted, from_starts, held) = match config.variant {
             Variant::Paper => {
                 let robust = config.export == Export::Robust;
-                (true, robust.then(|| returns_from_starts(task, &fitted)))
+                let from_starts = robust.then(|| returns_from_starts(task, &fitted));
+                (true, from_starts, &fitted)
             }
-            Variant::Guard => (guard.offer(task, &fitted), guard.returns().cloned()),
-        };
-        // The held policy: the newest for the paper's LAWER, the guard's otherwise.
-        let held = match config.variant {
-            Variant::Paper => &fitted,
-            Variant::Guard => guard.policy().unwrap_or(&fitted),
+            Variant::Guard | Variant::GuardLq => {
+                let accepted = guard.offer(task, &fitted, &transitions);
+                let held = guard.policy().unwrap_or(&fitted);
+                (accepted, guard.returns().cloned(), held)
+            }
         };
         let return_ = from_starts
             .as_ref()
@@ -135,6 +145,8 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
             accepted: (config.variant != Variant::Paper).then_some(accepted),
             kappa: guard.kappa(),
             beta: guard.beta(),
+            local: guard.local(),
+            relabelled: guard.relabelled(),
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);

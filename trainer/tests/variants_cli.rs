@@ -98,3 +98,50 @@ fn a_robust_export_keeps_the_collection_best_over_every_start() {
     // The paper's LAWER has no acceptance test to report.
     assert!(cycles.iter().all(|c| c.get("accepted").is_none()));
 }
+
+#[test]
+fn the_local_lqr_variant_reports_its_relabelling_and_names_itself() {
+    let dir = tmpdir("guard-lq");
+    let report = train(
+        &dir,
+        &["--algo", "lawer-guard-lq", "--seed", "10", "--cycles", "3"],
+    );
+    assert_eq!(report["algorithm"], "lawer-guard-lq");
+    assert_eq!(report["export"], "last");
+    let cycles = report["cycles"].as_array().unwrap();
+    let relabelled: Vec<u64> = cycles
+        .iter()
+        .map(|c| c["relabelled"].as_u64().expect("every collection counts"))
+        .collect();
+    // Near the upright the pendulum is locally linear: some support points get a local action.
+    assert!(relabelled.iter().any(|&n| n > 0), "{relabelled:?}");
+    assert!(cycles.iter().all(|c| c["local"].is_boolean()));
+    let returns: Vec<f64> = cycles
+        .iter()
+        .map(|c| c["return"].as_f64().unwrap())
+        .collect();
+    assert!(returns.windows(2).all(|w| w[1] >= w[0]), "{returns:?}");
+    let inspect = lawer(&["inspect", dir.join("policy.lawer").to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspect.stdout);
+    assert!(
+        text.contains("algo=lawer-guard-lq") && text.contains("local="),
+        "{text}"
+    );
+    // Without --json the learning curve says how many actions were relabelled.
+    let out = lawer(&[
+        "train",
+        "pendulum",
+        "--iterations",
+        "20",
+        "--algo",
+        "lawer-guard-lq",
+        "--seed",
+        "10",
+        "--cycles",
+        "1",
+        "--out",
+        dir.join("text").to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("local LQR actions"));
+}

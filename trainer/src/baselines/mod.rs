@@ -266,6 +266,8 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
             accepted: None,
             kappa: None,
             beta: None,
+            local: None,
+            relabelled: None,
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);

@@ -28,9 +28,11 @@ pub struct TrainArgs {
     /// Data collections.
     #[arg(long, default_value_t = 20, value_parser = plumbing::at_least_one)]
     pub cycles: usize,
-    /// The learner: `lawer` (the paper's, default) or `lawer-guard` (safe policy
-    /// improvement: a new policy replaces the held one only when it does better over the
-    /// fixed set of starts; recommended). `lawer experiment --algo` takes the same names.
+    /// The learner: `lawer` (the paper's, default), `lawer-guard` (safe policy improvement:
+    /// a new policy replaces the held one only when it does better over the fixed set of
+    /// starts) or `lawer-guard-lq` (the guard with candidates whose actions near a goal are
+    /// local LQR controllers' from models fitted to the data; recommended).
+    /// `lawer experiment --algo` takes the same names.
     #[arg(long, default_value = "lawer", value_parser = variant)]
     pub algo: Variant,
     /// Greediness tau of the soft-max policy.
@@ -179,6 +181,9 @@ impl TrainJob {
         if let Some((kappa, beta)) = held.and_then(|c| c.kappa.zip(c.beta)) {
             algo.push_str(&format!(" kappa={kappa} beta={beta}"));
         }
+        if let Some(local) = held.and_then(|c| c.local) {
+            algo.push_str(&format!(" local={local}"));
+        }
         format!(
             "task={} seed={} cycles={} tau={} L={} {} per_cell={} max_transitions={} export={:?}{algo}",
             task.name(),
@@ -285,8 +290,13 @@ fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
             Some(false) => "  (new policy rejected, the held one stays)",
             _ => "",
         };
+        let local = match (c.relabelled, c.local) {
+            (Some(n), Some(true)) => format!("  {n} local LQR actions, held policy uses them"),
+            (Some(n), _) => format!("  {n} local LQR actions"),
+            _ => String::new(),
+        };
         say!(
-            "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s{held}",
+            "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s{held}{local}",
             c.cycle,
             c.return_,
             c.transitions,

@@ -354,6 +354,8 @@ mod tests {
             bandwidth,
             kappa: None,
             beta: None,
+            local: None,
+            relabelled: None,
         }
     }
 
