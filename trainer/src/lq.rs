@@ -144,7 +144,8 @@ fn robust_fit(phi: &[DVector<f64>], y: &[DVector<f64>], w: &[f64]) -> Option<(DM
     Some((theta, rms))
 }
 
-/// The `NEIGHBOURS` heaviest transitions around `centre`: scaled state, next state and weight.
+/// The [`NEIGHBOURS`] heaviest transitions around `centre` above [`CUTOFF`], heaviest first:
+/// index and kernel weight.
 fn neighbours<const S: usize, const A: usize>(
     data: &[Transition<S, A>],
     kernel: &Kernel<f64, S>,
@@ -156,9 +157,14 @@ fn neighbours<const S: usize, const A: usize>(
         .map(|(j, t)| (j, kernel.weight(&t.s, centre)))
         .filter(|&(_, w)| w > CUTOFF)
         .collect();
-    // Heaviest first; equal weights by index, so the choice is deterministic.
-    nb.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    nb.truncate(NEIGHBOURS);
+    // Heaviest first; equal weights by index, a total order, so the choice is deterministic.
+    // Selecting the heaviest before sorting them keeps this linear in the history.
+    let order = |a: &(usize, f64), b: &(usize, f64)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
+    if nb.len() > NEIGHBOURS {
+        nb.select_nth_unstable_by(NEIGHBOURS - 1, order);
+        nb.truncate(NEIGHBOURS);
+    }
+    nb.sort_by(order);
     nb
 }
 
