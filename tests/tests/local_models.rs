@@ -38,8 +38,13 @@ fn distance_to_goal(s: &[f64; 4]) -> f64 {
 fn local_controllers_bring_the_puddle_agent_to_the_goal_the_guard_misses() {
     let task = Puddle::<2>;
     let seed = 6;
-    let guard = puddle_2d(seed, Variant::Guard);
-    let lq = puddle_2d(seed, Variant::GuardLq);
+    // The two trainings are independent: run them side by side (each is deterministic
+    // whatever the thread count), which keeps the test's wall time near one training's.
+    let (guard, lq) = std::thread::scope(|scope| {
+        let guard = scope.spawn(|| puddle_2d(seed, Variant::Guard));
+        let lq = puddle_2d(seed, Variant::GuardLq);
+        (guard.join().unwrap(), lq)
+    });
     let end = |out: &TrainOutcome<4, 2>| -> Vec<[f64; 4]> {
         evaluation_episode(&task, &out.policy)
             .iter()
