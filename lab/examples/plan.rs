@@ -18,6 +18,7 @@ use lawer_lab::planner::{plan, Catch, Cem, Plan};
 use lawer_lab::upright::linearise;
 use lawer_shared::acrobot::Acrobot;
 use lawer_shared::Task;
+use lawer_trainer::experiment::succeeded;
 use std::collections::BTreeMap;
 
 /// The upright LQR weighting of the catch (docs/acrobot.md's second).
@@ -73,7 +74,7 @@ fn main() -> anyhow::Result<()> {
             let mut met = 0;
             for seed in 1..=seeds {
                 let t0 = std::time::Instant::now();
-                let p = plan(&task, task.fixed_start(), &[], &cem, catch.as_ref(), seed);
+                let p = plan(&task, task.fixed_start(), &cem, catch.as_ref(), seed);
                 let (dev, ok) = judge(&task, &p);
                 met += usize::from(ok);
                 println!(
@@ -90,7 +91,7 @@ fn main() -> anyhow::Result<()> {
             let mut held = 0;
             for i in 0..count {
                 let start = [r * halton(i + 1, 2), r * halton(i + 1, 3), 0.0, 0.0];
-                let p = plan(&task, start, &[], &cem, catch.as_ref(), i as u64 + 1);
+                let p = plan(&task, start, &cem, catch.as_ref(), i as u64 + 1);
                 held += usize::from(judge(&task, &p).1);
             }
             println!("radius {r}: {held} of {count} rest starts held over the last tenth");
@@ -100,17 +101,16 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The largest angle deviation over the last tenth of the episode's states, and whether all
-/// of them are at the goal (the trainer's success criterion; the acrobot has no forbidden
-/// states).
+/// The largest angle deviation over the last tenth of the episode's states, and whether the
+/// trainer's success criterion holds (the final state after the last action is not judged,
+/// as in an experiment's trajectory).
 fn judge(task: &Acrobot, p: &Plan<4, 1>) -> (f64, bool) {
-    let n = task.episode_steps();
-    let tail = &p.states[n - n / 10..n];
-    let dev = tail
+    let states = &p.states[..task.episode_steps()];
+    let dev = states[states.len() - states.len() / 10..]
         .iter()
         .map(|s| s[0].abs().max(s[1].abs()))
         .fold(0.0f64, f64::max);
-    (dev, tail.iter().all(|s| task.at_goal(s)))
+    (dev, succeeded(task, states))
 }
 
 /// The `i`-th point of the base-`b` van der Corput sequence, mapped to `[-1, 1]`.

@@ -224,23 +224,20 @@ pub fn replay<T: Task<S, A>, const S: usize, const A: usize>(
     }
 }
 
-/// Runs one episode of CEM-MPC from `start`. `warm` is the initial mean sequence (for
-/// instance a learned policy's actions; padded with the action range's midpoint); every
-/// step searches the next `horizon` actions from the previous step's best sequence, shifted.
+/// Runs one episode of CEM-MPC from `start`. The first search starts from the action range's
+/// midpoint; every later step searches the next `horizon` actions from the previous step's
+/// best sequence, shifted.
 /// `seed` fixes the sampling, so the plan is the same whatever rayon's thread count.
 pub fn plan<T: Task<S, A> + Sync, const S: usize, const A: usize>(
     task: &T,
     start: [f64; S],
-    warm: &[[f64; A]],
     cem: &Cem,
     catch: Option<&Catch<S, A>>,
     seed: u64,
 ) -> Plan<S, A> {
     let (mid, _) = range(task);
     let n = task.episode_steps();
-    let mut mean: Vec<[f64; A]> = (0..cem.horizon.min(n))
-        .map(|h| warm.get(h).copied().unwrap_or(mid))
-        .collect();
+    let mut mean = vec![mid; cem.horizon.min(n)];
     let mut actions = Vec::with_capacity(n);
     let mut s = start;
     for t in 0..n {
@@ -251,7 +248,7 @@ pub fn plan<T: Task<S, A> + Sync, const S: usize, const A: usize>(
         s = task.step(&s, &a).next;
         actions.push(a);
         mean = best[1..].to_vec();
-        mean.push(warm.get(t + len).copied().unwrap_or(mid));
+        mean.push(mid);
     }
     replay(task, start, &actions)
 }
@@ -261,6 +258,7 @@ mod tests {
     use super::*;
     use lawer_shared::acrobot::Acrobot;
     use lawer_shared::pendulum::Pendulum;
+    use lawer_trainer::experiment::succeeded;
 
     const SMALL: Cem = Cem {
         horizon: 20,
@@ -274,17 +272,16 @@ mod tests {
         margin: 0,
     };
 
-    fn succeeded<T: Task<S, A>, const S: usize, const A: usize>(task: &T, p: &Plan<S, A>) -> bool {
-        let n = task.episode_steps();
-        p.states[n - n / 10..n].iter().all(|s| task.at_goal(s))
-    }
-
     #[test]
     fn mpc_swings_the_pendulum_up_and_holds_it() {
         let task = Pendulum::STANDARD;
-        let p = plan(&task, task.fixed_start(), &[], &SMALL, None, 1);
+        let p = plan(&task, task.fixed_start(), &SMALL, None, 1);
         assert_eq!(p.states.len(), task.episode_steps() + 1);
-        assert!(succeeded(&task, &p), "{:?}", &p.states[135..]);
+        assert!(
+            succeeded(&task, &p.states[..task.episode_steps()]),
+            "{:?}",
+            &p.states[135..]
+        );
         // A torque-free episode stays hanging: the plan earned its return.
         let idle = replay(
             &task,
@@ -309,10 +306,10 @@ mod tests {
             .num_threads(4)
             .build()
             .unwrap();
-        let a = one.install(|| plan(&task, task.fixed_start(), &[], &cem, None, 3));
-        let b = four.install(|| plan(&task, task.fixed_start(), &[], &cem, None, 3));
+        let a = one.install(|| plan(&task, task.fixed_start(), &cem, None, 3));
+        let b = four.install(|| plan(&task, task.fixed_start(), &cem, None, 3));
         assert_eq!(a, b);
-        let c = four.install(|| plan(&task, task.fixed_start(), &[], &cem, None, 4));
+        let c = four.install(|| plan(&task, task.fixed_start(), &cem, None, 4));
         assert_ne!(a.actions, c.actions);
     }
 
