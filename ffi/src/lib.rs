@@ -49,7 +49,7 @@ macro_rules! shapes {
                         if quantized {
                             lawer_shared::quant::decode(frame.payload).map_err(snapshot_code)?;
                         } else {
-                            snapshot::decode(frame.payload).map_err(snapshot_code)?;
+                            snapshot::decode_frame(&frame).map_err(snapshot_code)?;
                         }
                         Err(E_UNSUPPORTED_SHAPE)
                     }

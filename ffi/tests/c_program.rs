@@ -186,7 +186,7 @@ fn cases(fixture: &[u8]) -> Vec<(i32, Vec<u8>, &'static str)> {
         with!(q => q.action_low = high; q.action_high = low),
         "plain",
     );
-    push(-24, reframe(body, 4), "plain");
+    push(-24, reframe(body, 8), "plain");
     push(-25, vec![0; snapshot::MAX_SNAPSHOT_LEN + 1], "plain");
     let zero = [0u8; 4];
     let mut count = p.index.count.0.to_vec();

@@ -2,6 +2,7 @@
 //! validated once by [`Policy::load`], then read in place, visiting only the cells of the
 //! spatial index that the kernel cut-off can see.
 
+use lawer_shared::catch::CatchLaw;
 use lawer_shared::exp::{FastExp, LibmExp};
 use lawer_shared::grid::Grid;
 pub use lawer_shared::policy::Trace;
@@ -24,6 +25,7 @@ pub struct Policy<'a, const S: usize, const A: usize> {
     params: PolicyParams<f32, S, A>,
     grid: Grid<S>,
     cutoff: Cutoff<f32>,
+    catch: Option<CatchLaw<f32, S, A>>,
 }
 
 impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
@@ -41,8 +43,9 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
             return Err(SnapshotError::Quantized);
         }
         let raw = frame.payload;
-        let payload = snapshot::decode(raw)?;
+        let payload = snapshot::decode_frame(&frame)?;
         let params = payload.params::<f32, S, A>()?;
+        let catch = payload.catch_law::<f32, S, A>()?;
         Ok(Policy {
             task: TaskId::from_code(payload.task)
                 .ok_or(SnapshotError::UnknownTask(payload.task))?,
@@ -54,6 +57,7 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
             params,
             raw,
             payload,
+            catch,
         })
     }
 
@@ -75,6 +79,12 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
     /// The policy's parameters (kernel, ridge, bounds, `sigma_init`, `alpha_0`).
     pub fn params(&self) -> &PolicyParams<f32, S, A> {
         &self.params
+    }
+
+    /// The catch (`lawer-guard-catch`): the feedback that replaces eq. 15's mean inside a
+    /// box around a set point, if the snapshot has one.
+    pub fn catch(&self) -> Option<&CatchLaw<f32, S, A>> {
+        self.catch.as_ref()
     }
 
     /// The grid of the spatial index.
@@ -112,8 +122,9 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
     /// through the index: mean action (within bounds), its std and the total kernel weight.
     ///
     /// Where no support point is within the cut-off, the mean and std come from the points of
-    /// the nearest non-empty cells, and the kernel weight (below `e^-cutoff`) says so. NaN or
-    /// infinite state components give an error.
+    /// the nearest non-empty cells, and the kernel weight (below `e^-cutoff`) says so. Inside
+    /// the box of the snapshot's catch, if it has one, the mean is the catch's feedback
+    /// ([`lawer_shared::catch`]). NaN or infinite state components give an error.
     pub fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
         self.evaluate_traced(state).map(|(out, _)| out)
     }
@@ -157,7 +168,16 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
                 ring += 1;
             }
         }
-        Ok((self.params.finish(&sums), trace))
+        Ok((self.finish(&sums, state), trace))
+    }
+
+    /// Eq. 15 from the sums, then the catch where it applies.
+    fn finish(&self, sums: &WeightedSums<f32, S, A>, state: &[f32; S]) -> PolicyOutput<f32, A> {
+        let mut out = self.params.finish(sums);
+        if let Some(law) = &self.catch {
+            law.apply(&self.params, state, &mut out);
+        }
+        out
     }
 
     /// Eq. 15 over every support point with `libm`'s exponential and no cut-off: what the
@@ -170,6 +190,6 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
         for p in self.payload.support_points(0..self.support_len()) {
             sums.add::<LibmExp>(&self.params.kernel, &p, state, &all);
         }
-        Ok(self.params.finish(&sums))
+        Ok(self.finish(&sums, state))
     }
 }

@@ -68,6 +68,7 @@ fn payload(a: &Arrays) -> Payload<'_> {
             trainer: "test",
             settings: "",
         },
+        catch: None,
     }
 }
 
@@ -131,8 +132,9 @@ fn framing_errors_are_distinct() {
     let mid = bad.len() / 2;
     bad[mid] ^= 0x10;
     assert!(matches!(load(&bad), Err(SnapshotError::BadCrc { .. })));
-    // Header flags this build does not know (bits 0, signed, and 1, fixed point, are defined).
-    for flags in [4u16, 0x8000, 7] {
+    // Header flags this build does not know (bits 0, signed, 1, fixed point, and 2, catch,
+    // are defined; 1 and 2 together are not).
+    for flags in [8u16, 0x8000, 7, 6] {
         let mut bad = good.clone();
         bad[6..8].copy_from_slice(&flags.to_le_bytes());
         assert_eq!(
@@ -425,6 +427,7 @@ fn sixteen_state_dims_with_the_top_angle_load() {
             trainer: "test",
             settings: "",
         },
+        catch: None,
     };
     let b = bytes(&p);
     let policy = Policy::<16, 1>::load(&b).expect("16 dims with the top angle load");
@@ -452,4 +455,112 @@ fn every_error_has_a_one_line_message() {
         let msg = load(b).unwrap_err().to_string();
         assert!(!msg.is_empty() && !msg.contains('\n'), "{msg}");
     }
+}
+
+/// A catch section: box `|phi| <= 0.2, |phi'| <= 1` around upright, `a = 1 - 20 phi - 2 phi'`.
+struct CatchArrays {
+    centre: Vec<u8>,
+    radius: Vec<u8>,
+    gain: Vec<u8>,
+    offset: Vec<u8>,
+}
+
+fn catch_arrays() -> CatchArrays {
+    CatchArrays {
+        centre: f32s(&[0.0, 0.0]),
+        radius: f32s(&[0.2, 1.0]),
+        gain: f32s(&[20.0, 2.0]),
+        offset: f32s(&[1.0]),
+    }
+}
+
+fn with_catch<'a>(p: Payload<'a>, c: &'a CatchArrays) -> Payload<'a> {
+    Payload {
+        catch: Some(lawer_shared::snapshot::CatchSection {
+            centre: F32s(&c.centre),
+            radius: F32s(&c.radius),
+            gain: F32s(&c.gain),
+            offset: F32s(&c.offset),
+        }),
+        ..p
+    }
+}
+
+#[test]
+fn a_catch_replaces_the_mean_inside_its_box_only() {
+    let (a, c) = (arrays(10), catch_arrays());
+    let plain_bytes = bytes(&payload(&a));
+    let caught_bytes = bytes(&with_catch(payload(&a), &c));
+    let (plain, caught) = (load(&plain_bytes).unwrap(), load(&caught_bytes).unwrap());
+    assert!(plain.catch().is_none());
+    let law = caught.catch().expect("the catch loads");
+    assert_eq!(law.gain, [[20.0, 2.0]]);
+    for s in [[0.05f32, 0.5], [-0.1, -0.2], [0.19, 0.0]] {
+        let want = (1.0 - 20.0 * s[0] - 2.0 * s[1]).clamp(-5.0, 5.0);
+        let (p, q) = (plain.evaluate(&s).unwrap(), caught.evaluate(&s).unwrap());
+        assert!((q.mean[0] - want).abs() < 1e-5, "{s:?}: {q:?}");
+        assert_eq!((q.std, q.kernel_weight), (p.std, p.kernel_weight));
+        let e = caught.evaluate_exhaustive(&s).unwrap();
+        assert!((e.mean[0] - want).abs() < 1e-5);
+    }
+    for s in [[0.21f32, 0.0], [0.0, 1.01], [3.0, 0.0]] {
+        assert_eq!(
+            plain.evaluate(&s).unwrap(),
+            caught.evaluate(&s).unwrap(),
+            "{s:?}"
+        );
+    }
+}
+
+#[test]
+fn a_bad_catch_is_refused_and_never_dropped() {
+    use lawer_shared::snapshot::{self, FLAG_CATCH, FLAG_QUANTIZED};
+    let (a, c) = (arrays(4), catch_arrays());
+    let good = bytes(&with_catch(payload(&a), &c));
+    // Read without the catch flag's meaning, the body has trailing bytes.
+    let frame = snapshot::frame(&good).unwrap();
+    assert!(frame.catch);
+    assert!(matches!(
+        snapshot::decode(frame.payload),
+        Err(SnapshotError::TrailingBytes { .. })
+    ));
+    // A catch with a quantized payload is not a format.
+    let mut both = good.clone();
+    both[6..8].copy_from_slice(&(FLAG_CATCH | FLAG_QUANTIZED).to_le_bytes());
+    assert!(matches!(
+        snapshot::frame(&both),
+        Err(SnapshotError::UnsupportedFlags(_))
+    ));
+    // Wrong lengths, non-positive radii and NaN gains each say which field.
+    let zero = CatchArrays {
+        radius: f32s(&[0.0, 1.0]),
+        ..catch_arrays()
+    };
+    assert!(matches!(
+        err_of(with_catch(payload(&a), &zero)),
+        SnapshotError::NonPositive {
+            field: "catch radius"
+        }
+    ));
+    let short = CatchArrays {
+        gain: f32s(&[20.0]),
+        ..catch_arrays()
+    };
+    assert!(matches!(
+        err_of(with_catch(payload(&a), &short)),
+        SnapshotError::BadArrayLength {
+            field: "catch gain",
+            ..
+        }
+    ));
+    let nan = CatchArrays {
+        offset: f32s(&[f32::NAN]),
+        ..catch_arrays()
+    };
+    assert!(matches!(
+        err_of(with_catch(payload(&a), &nan)),
+        SnapshotError::NonFinite {
+            field: "catch offset"
+        }
+    ));
 }

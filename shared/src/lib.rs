@@ -19,6 +19,7 @@
 
 pub mod acrobot;
 pub mod angle;
+pub mod catch;
 pub mod episode;
 pub mod exp;
 pub mod grid;

@@ -65,6 +65,7 @@ pub fn compact<const S: usize, const A: usize>(
         settings: format!("{} compact={budget}", policy.settings)
             .trim()
             .to_string(),
+        catch: policy.catch,
     };
     fit_actions(policy, &mut small);
     small

@@ -6,6 +6,7 @@
 
 use crate::params::LawerParams;
 use crate::problem::Problem;
+use lawer_shared::catch::CatchLaw;
 use lawer_shared::policy::{PolicyOutput, PolicyParams, SupportPoint};
 use lawer_shared::TaskId;
 use rand::Rng;
@@ -23,6 +24,9 @@ pub struct LawerPolicy<const S: usize, const A: usize> {
     pub task: TaskId,
     /// The settings that produced it, as `key=value` pairs (the snapshot's identity).
     pub settings: String,
+    /// The feedback that replaces eq. 15's mean near a set point (`lawer-guard-catch`,
+    /// [`crate::catch`]), if any.
+    pub catch: Option<CatchLaw<f64, S, A>>,
 }
 
 impl<const S: usize, const A: usize> LawerPolicy<S, A> {
@@ -42,6 +46,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
             support: Vec::new(),
             task: problem.id,
             settings: String::new(),
+            catch: None,
         }
     }
 
@@ -71,8 +76,18 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
         self
     }
 
-    /// Eq. 15 at `s`. States are finite by construction here (the plants keep them so).
+    /// Eq. 15 at `s`, and the catch where it applies. States are finite by construction
+    /// here (the plants keep them so).
     pub fn evaluate(&self, s: &[f64; S]) -> PolicyOutput<f64, A> {
+        let mut out = self.eq15(s);
+        if let Some(law) = &self.catch {
+            law.apply(&self.params, s, &mut out);
+        }
+        out
+    }
+
+    /// Eq. 15 alone at `s`.
+    fn eq15(&self, s: &[f64; S]) -> PolicyOutput<f64, A> {
         self.params
             .evaluate(&self.support, s)
             .unwrap_or(PolicyOutput {

@@ -81,6 +81,7 @@ pub(crate) fn synthetic(s: usize, a: usize, m: usize) -> Vec<u8> {
             trainer: "fuzz",
             settings: "synthetic",
         },
+        catch: None,
     };
     let mut out = vec![0; encoded_len(&p)];
     let n = encode(&p, &mut out).expect("synthetic snapshot encodes");

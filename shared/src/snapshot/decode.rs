@@ -3,6 +3,7 @@
 //! [`Grid`].
 
 use super::{F32s, Payload, SnapshotError};
+use crate::catch::CatchLaw;
 use crate::grid::Grid;
 use crate::kernel::Kernel;
 use crate::policy::{PolicyParams, SupportPoint};
@@ -83,6 +84,29 @@ impl<'a> Payload<'a> {
             sigma_init: array(&self.sigma_init)?,
             alpha0: T::from_snapshot_f32(self.alpha0),
         })
+    }
+
+    /// The catch as a typed law, if the snapshot has one.
+    pub fn catch_law<T: Real, const S: usize, const A: usize>(
+        &self,
+    ) -> Result<Option<CatchLaw<T, S, A>>, SnapshotError> {
+        self.check_dims::<S, A>()?;
+        let Some(c) = &self.catch else {
+            return Ok(None);
+        };
+        let mut gain = [[T::zero(); S]; A];
+        for (k, row) in gain.iter_mut().enumerate() {
+            for (m, g) in row.iter_mut().enumerate() {
+                *g = value(&c.gain, k * S + m)?;
+            }
+        }
+        Ok(Some(CatchLaw {
+            centre: array(&c.centre)?,
+            radius: array(&c.radius)?,
+            gain,
+            offset: array(&c.offset)?,
+            angle: self.angles(),
+        }))
     }
 
     /// The grid of the spatial index.

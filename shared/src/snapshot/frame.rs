@@ -3,7 +3,7 @@
 //! verifier (`lawer_runtime`, feature `signature`) checks them.
 
 use super::{
-    SnapshotError, FLAG_QUANTIZED, FLAG_SIGNED, HEADER_LEN, MAGIC, MAX_SNAPSHOT_LEN,
+    SnapshotError, FLAG_CATCH, FLAG_QUANTIZED, FLAG_SIGNED, HEADER_LEN, MAGIC, MAX_SNAPSHOT_LEN,
     PUBLIC_KEY_LEN, SIGNATURE_LEN, SIGNATURE_TRAILER_LEN, TRAILER_LEN, VERSION,
 };
 use sha2::{Digest, Sha256};
@@ -21,6 +21,8 @@ pub struct Frame<'a> {
     /// Whether the header says the payload is a fixed-point [`crate::quant::QuantPayload`]
     /// ([`FLAG_QUANTIZED`]) rather than an `f32` [`super::Payload`].
     pub quantized: bool,
+    /// Whether a [`super::CatchSection`] follows the payload ([`FLAG_CATCH`]).
+    pub catch: bool,
 }
 
 /// The signature trailer of a signed snapshot.
@@ -54,7 +56,8 @@ pub fn frame(bytes: &[u8]) -> Result<Frame<'_>, SnapshotError> {
         return Err(SnapshotError::UnknownVersion(version));
     }
     let flags = u16::from_le_bytes([header[6], header[7]]);
-    if flags & !(FLAG_SIGNED | FLAG_QUANTIZED) != 0 {
+    let both = FLAG_QUANTIZED | FLAG_CATCH;
+    if flags & !(FLAG_SIGNED | FLAG_QUANTIZED | FLAG_CATCH) != 0 || flags & both == both {
         return Err(SnapshotError::UnsupportedFlags(flags));
     }
     let signed = flags & FLAG_SIGNED != 0;
@@ -95,6 +98,7 @@ pub fn frame(bytes: &[u8]) -> Result<Frame<'_>, SnapshotError> {
         payload: &body[HEADER_LEN..],
         signature,
         quantized: flags & FLAG_QUANTIZED != 0,
+        catch: flags & FLAG_CATCH != 0,
     })
 }
 

@@ -8,9 +8,10 @@
 //! 6       2     flags, u16 little-endian: bit 0 (FLAG_SIGNED) a signature trailer follows;
 //!               bit 1 (FLAG_QUANTIZED) the payload is a fixed-point policy
 //!               ([`crate::quant::QuantPayload`], its own layout) instead of [`Payload`];
-//!               every other bit 0
+//!               bit 2 (FLAG_CATCH) a postcard [`CatchSection`] follows the [`Payload`]
+//!               in the body (not with FLAG_QUANTIZED); every other bit 0
 //! 8       4     payload length P, u32 little-endian (at most MAX_SNAPSHOT_LEN in all)
-//! 12      P     postcard-encoded [`Payload`]
+//! 12      P     postcard-encoded [`Payload`] (then [`CatchSection`] with FLAG_CATCH)
 //! 12+P    4     CRC-32 (ISO-HDLC) of bytes 0 .. 12+P, u32 little-endian
 //! signed snapshots only (FLAG_SIGNED):
 //! 16+P    32    the signer's Ed25519 public key
@@ -48,7 +49,7 @@ mod validate;
 pub(crate) use decode::{angles, array, expect_dims};
 pub use error::SnapshotError;
 pub use frame::{content_digest, frame, seal, Frame, SignatureTrailer};
-pub use payload::{F32s, Identity, Index, Payload, U32s};
+pub use payload::{CatchSection, F32s, Identity, Index, Payload, U32s};
 pub(crate) use validate::check_shape;
 pub use validate::MAX_IDENTITY_LEN;
 
@@ -70,6 +71,8 @@ pub const TRAILER_LEN: usize = 4;
 pub const FLAG_SIGNED: u16 = 1;
 /// Header flag: the payload is a fixed-point policy ([`crate::quant`]).
 pub const FLAG_QUANTIZED: u16 = 2;
+/// Flag bit: a [`CatchSection`] follows the [`Payload`] in the body.
+pub const FLAG_CATCH: u16 = 4;
 /// Bytes of an Ed25519 public key.
 pub const PUBLIC_KEY_LEN: usize = 32;
 /// Bytes of an Ed25519 signature.
@@ -82,12 +85,18 @@ pub const MAX_DIM: usize = 16;
 /// Encodes `payload` into `out` as a framed, unsigned snapshot; returns the number of bytes
 /// written.
 pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotError> {
-    encode_framed(payload, out, 0)
+    match &payload.catch {
+        None => encode_framed(payload, out, 0),
+        Some(catch) => encode_framed(&(payload, catch), out, FLAG_CATCH),
+    }
 }
 
 /// The exact size [`encode`] needs for `payload`.
 pub fn encoded_len(payload: &Payload<'_>) -> usize {
-    framed_len(payload)
+    match &payload.catch {
+        None => framed_len(payload),
+        Some(catch) => framed_len(&(payload, catch)),
+    }
 }
 
 /// Any payload kind postcard-encoded into `out` and framed with header `flags` (what
@@ -117,11 +126,29 @@ pub(crate) fn framed_len<T: serde::Serialize>(payload: &T) -> usize {
 /// Parses and structurally validates snapshot bytes, signed or not (see the module docs for
 /// the order; a signature is not verified here).
 pub fn parse(bytes: &[u8]) -> Result<Payload<'_>, SnapshotError> {
-    let f = frame(bytes)?;
+    decode_frame(&frame(bytes)?)
+}
+
+/// Decodes and validates the body of a checked [`Frame`]: its payload, and the catch that
+/// follows it where the frame's flag says so. [`decode`] alone rejects a body with a catch
+/// (as trailing bytes), so a catch is never silently dropped.
+pub fn decode_frame<'a>(f: &Frame<'a>) -> Result<Payload<'a>, SnapshotError> {
     if f.quantized {
         return Err(SnapshotError::Quantized);
     }
-    decode(f.payload)
+    if !f.catch {
+        return decode(f.payload);
+    }
+    let (mut decoded, rest) =
+        postcard::take_from_bytes::<Payload<'_>>(f.payload).map_err(|_| SnapshotError::Decode)?;
+    let (catch, rest) =
+        postcard::take_from_bytes::<CatchSection<'_>>(rest).map_err(|_| SnapshotError::Decode)?;
+    if !rest.is_empty() {
+        return Err(SnapshotError::TrailingBytes { extra: rest.len() });
+    }
+    decoded.catch = Some(catch);
+    validate::validate(&decoded)?;
+    Ok(decoded)
 }
 
 /// Decodes and validates payload bytes (the part of a snapshot [`frame`] returns).

@@ -74,6 +74,25 @@ pub struct Identity<'a> {
     pub settings: &'a str,
 }
 
+/// The catch ([`crate::catch::CatchLaw`]): a box around a set point and the affine feedback
+/// that replaces eq. 15's mean inside it. It travels after the [`Payload`] in the same body,
+/// announced by [`super::FLAG_CATCH`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CatchSection<'a> {
+    /// The set point `c` (`S` values).
+    #[serde(borrow)]
+    pub centre: F32s<'a>,
+    /// The box's half widths `r` (`S` positive values).
+    #[serde(borrow)]
+    pub radius: F32s<'a>,
+    /// The gain `K`, row-major, one row of `S` values per action component (`A S` values).
+    #[serde(borrow)]
+    pub gain: F32s<'a>,
+    /// The action `b` at the set point (`A` values).
+    #[serde(borrow)]
+    pub offset: F32s<'a>,
+}
+
 /// The decoded contents of a snapshot (format version 2). Arrays are plain little-endian
 /// arrays, never nalgebra types; the support points are records sorted by cell.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -115,6 +134,10 @@ pub struct Payload<'a> {
     /// Where the snapshot comes from.
     #[serde(borrow)]
     pub identity: Identity<'a>,
+    /// The catch, if the snapshot has one: not part of the postcard `Payload` value but the
+    /// value after it ([`super::FLAG_CATCH`]).
+    #[serde(skip)]
+    pub catch: Option<CatchSection<'a>>,
 }
 
 impl Payload<'_> {

@@ -119,6 +119,15 @@ pub(super) fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
     if p.identity.trainer.len() > MAX_IDENTITY_LEN || p.identity.settings.len() > MAX_IDENTITY_LEN {
         return Err(SnapshotError::IdentityTooLong);
     }
+    if let Some(c) = &p.catch {
+        check_len("catch centre", &c.centre, s)?;
+        check_len("catch radius", &c.radius, s)?;
+        check_len("catch gain", &c.gain, a * s)?;
+        check_len("catch offset", &c.offset, a)?;
+        for x in c.radius.iter() {
+            positive("catch radius", x)?;
+        }
+    }
     validate_index(p, &padded_grid(p)?)
 }
 

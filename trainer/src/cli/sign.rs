@@ -74,7 +74,7 @@ pub fn run_verify(args: VerifyArgs) -> Result<(), CliError> {
     let name = args.snapshot.display();
     let frame = snapshot::frame(&bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
     lawer_runtime::signature::verify(&frame, &trusted)
-        .and_then(|()| snapshot::decode(frame.payload).map(|_| ()))
+        .and_then(|()| snapshot::decode_frame(&frame).map(|_| ()))
         .map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let digest = signing::to_hex(&snapshot::content_digest(frame.payload));
     if args.json {

@@ -9,7 +9,7 @@ pub mod v1;
 use crate::policy::LawerPolicy;
 use lawer_shared::policy::SupportPoint;
 use lawer_shared::snapshot::{
-    self, F32s, Identity, Index, Payload, SnapshotError, U32s, DEFAULT_CUTOFF,
+    self, CatchSection, F32s, Identity, Index, Payload, SnapshotError, U32s, DEFAULT_CUTOFF,
 };
 use lawer_shared::TaskId;
 
@@ -64,6 +64,14 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
         let count = le_u32(grid.count);
         let starts = le_u32(cell_start);
         let mask = angle_mask(&kernel.angle);
+        let catch = self.catch.as_ref().map(|law| {
+            (
+                le_f32(law.centre),
+                le_f32(law.radius),
+                le_f32(law.gain.iter().flatten().copied()),
+                le_f32(law.offset),
+            )
+        });
         let payload = Payload {
             task: self.task.code(),
             state_dim: S as u8,
@@ -87,6 +95,12 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
                 trainer: TRAINER,
                 settings: clip(&self.settings, snapshot::MAX_IDENTITY_LEN),
             },
+            catch: catch.as_ref().map(|(c, r, g, b)| CatchSection {
+                centre: F32s(c),
+                radius: F32s(r),
+                gain: F32s(g),
+                offset: F32s(b),
+            }),
         };
         let mut out = vec![0u8; snapshot::encoded_len(&payload)];
         let n = snapshot::encode(&payload, &mut out).expect("buffer sized by encoded_len");
@@ -110,6 +124,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
             support,
             task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
             settings: p.identity.settings.to_string(),
+            catch: p.catch_law()?,
         })
     }
 }

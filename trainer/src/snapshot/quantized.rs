@@ -22,6 +22,11 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     /// The fixed-point snapshot of this policy, or why it cannot be one (too many support
     /// points, log weights spread too far, a scale out of the format's range).
     pub fn to_quantized_snapshot(&self) -> Result<Vec<u8>, String> {
+        if self.catch.is_some() {
+            return Err("the fixed-point format has no catch (lawer-guard-catch); \
+                        export this policy in f32"
+                .to_string());
+        }
         let kernel = &self.params.kernel;
         let scale: [f32; S] = std::array::from_fn(|k| kernel.scale[k] as f32);
         let states: Vec<[f32; S]> = self

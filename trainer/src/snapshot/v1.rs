@@ -158,5 +158,6 @@ pub fn read<const S: usize, const A: usize>(
         support,
         task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
         settings: "upgraded from format 1".to_string(),
+        catch: None,
     })
 }
