@@ -7,10 +7,11 @@ import statistics as st
 import sys
 
 out = sys.argv[1]
-TASKS = [("pendulum", ["lawer", "lawer-guard", "lawer-guard-lq"]),
+TASKS = [("pendulum", ["lawer", "lawer-guard", "lawer-guard-lq", "lawer-guard-catch"]),
          ("puddle-2d", ["lawer-auto", "lawer-guard-auto", "lawer-guard-lq-auto"]),
          ("puddle-3d", ["lawer-auto", "lawer-guard-auto", "lawer-guard-lq-auto"]),
-         ("acrobot", ["lawer-auto", "lawer-guard-auto", "lawer-guard-lq-auto"])]
+         ("acrobot", ["lawer-auto", "lawer-guard-auto", "lawer-guard-lq-auto",
+                      "lawer-guard-catch-auto"])]
 
 
 def trials(task, algo):
@@ -82,6 +83,7 @@ for task, (paper, *variants) in TASKS:
         p = {r["trial"]: r for r in have.get((task, paper), [])}
         cyc = len(g[0]["curve"])
         local = any(r.get("relabelled") for r in g)
+        caught = any(r.get("caught") is not None for r in g)
         print(f"\n## {task}, {guard}: every collection\n")
         if guard == variants[-1]:
             print(f"![learning curves, {task}](stable/curves-{task}.png)\n")
@@ -90,13 +92,13 @@ for task, (paper, *variants) in TASKS:
         print("greediness multiplier `kappa` and kernel multiplier `beta` after the last collection", end="")
         if local:
             print(",\nwhether its actions are the local LQR ones, and how many support points the local")
-            print("models relabelled in the last collection.\n")
+            print("models relabelled in the last collection" + (", and whether it carries the catch.\n" if caught else ".\n"))
         else:
             print(".\n")
-        extra = " local | relabelled |" if local else ""
+        extra = (" local | relabelled |" if local else "") + (" catch |" if caught else "")
         print("| seed | " + " | ".join(str(c) for c in range(1, cyc + 1)) +
               f" | {paper} best | {paper} last | kappa | beta |{extra} success |")
-        print("| ---: |" + " ---: |" * (cyc + 5 + (2 if local else 0)))
+        print("| ---: |" + " ---: |" * (cyc + 5 + (2 if local else 0) + (1 if caught else 0)))
         for r in g:
             q = p.get(r["trial"])
             pb = f"{q['final_return']:.1f}" if q else ""
@@ -108,5 +110,7 @@ for task, (paper, *variants) in TASKS:
                 held = (r.get("local") or [None])[-1]
                 count = (r.get("relabelled") or [None])[-1]
                 cells = f" {'yes' if held else 'no'} | {count} |"
+            if caught:
+                cells += f" {'yes' if (r.get('caught') or [False])[-1] else 'no'} |"
             print(f"| {r['trial']} | " + " | ".join(f"{x:.1f}" for x in r["curve"]) +
                   f" | {pb} | {pl} | {kappa[-1]:g} | {beta[-1]:g} |{cells} {'yes' if r['success'] else 'no'} |")

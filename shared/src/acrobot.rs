@@ -123,6 +123,9 @@ impl Task<4, 1> for Acrobot {
     fn at_goal(&self, s: &[f64; 4]) -> bool {
         libm::fabs(s[0]) < 0.3 && libm::fabs(s[1]) < 0.3
     }
+    fn set_point(&self) -> Option<[f64; 4]> {
+        Some([0.0; 4])
+    }
 }
 
 #[cfg(test)]

@@ -101,6 +101,9 @@ impl Task<2, 1> for Pendulum {
     fn at_goal(&self, s: &[f64; 2]) -> bool {
         libm::fabs(s[0]) < 0.1
     }
+    fn set_point(&self) -> Option<[f64; 2]> {
+        Some([0.0; 2])
+    }
 }
 
 #[cfg(test)]

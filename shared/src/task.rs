@@ -123,6 +123,12 @@ pub trait Task<const S: usize, const A: usize>: Sync {
     fn step(&self, s: &[f64; S], a: &[f64; A]) -> Step<S>;
     /// Whether a state counts as the task's goal region (used by tests and reports).
     fn at_goal(&self, s: &[f64; S]) -> bool;
+    /// The unstable equilibrium the task asks a controller to hold, if it has one (the
+    /// upright of the swing-up tasks, at rest): where a learner may place a balancing
+    /// feedback. `None` by default.
+    fn set_point(&self) -> Option<[f64; S]> {
+        None
+    }
     /// Whether a state is one the task says to avoid (a puddle), for reports; none by default.
     fn forbidden(&self, s: &[f64; S]) -> bool {
         let _ = s;

@@ -166,6 +166,10 @@ pub struct TrialResult {
     /// For `lawer-guard-lq`: support points the local models relabelled in every collection.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relabelled: Option<Vec<usize>>,
+    /// For `lawer-guard-catch` ([`crate::catch`]): whether the held policy carried the set
+    /// point's catch after every collection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub caught: Option<Vec<bool>>,
 }
 
 /// Mean `|a_t - a_{t-1}|` over steps and action dims.
@@ -222,6 +226,7 @@ struct Run<const S: usize> {
     beta: Option<Vec<f64>>,
     local: Option<Vec<bool>>,
     relabelled: Option<Vec<usize>>,
+    caught: Option<Vec<bool>>,
 }
 
 impl TrialJob {
@@ -275,6 +280,7 @@ impl TrialJob {
             beta: out.cycles.iter().map(|c| c.beta).collect(),
             local: out.cycles.iter().map(|c| c.local).collect(),
             relabelled: out.cycles.iter().map(|c| c.relabelled).collect(),
+            caught: out.cycles.iter().map(|c| c.caught).collect(),
         }
     }
 
@@ -306,6 +312,7 @@ impl TrialJob {
             beta: None,
             local: None,
             relabelled: None,
+            caught: None,
         }
     }
 }
@@ -354,6 +361,7 @@ impl TaskJob for TrialJob {
             beta: run.beta,
             local: run.local,
             relabelled: run.relabelled,
+            caught: run.caught,
         }
     }
 }
@@ -398,6 +406,8 @@ mod tests {
             "lawer-guard-auto",
             "lawer-guard-lq",
             "lawer-guard-lq-auto-tau8",
+            "lawer-guard-catch",
+            "lawer-guard-catch-auto",
             "ce-tree",
             "ce-net",
             "ce-lwr",

@@ -20,6 +20,10 @@
 //!    With local models (`lawer-guard-lq`, [`Guard::with_local_models`]) every candidate
 //!    comes twice: as above, and with the support actions that [`crate::lq`] relabels
 //!    replaced by the local LQR controllers' actions (the log weights unchanged).
+//!    With the catch (`lawer-guard-catch`, [`Guard::with_catch`]) every candidate so far
+//!    comes twice again: as it is, and with the set point's LQR feedback written into its
+//!    support ([`crate::catch`]), where the task has a set point and the data there fit a
+//!    model.
 //! 2. **Scores.** `R_0(pi)`, the exploration-free return from the task's fixed start (the
 //!    paper's criterion), and `R_o(pi)`, the mean return from the fixed other starts of
 //!    [`crate::starts`].
@@ -45,11 +49,13 @@
 //! one local fit per support point (the models need no episodes). The timing table
 //! (docs/results.md) gives the seconds.
 
+use crate::catch::{self, Catch};
 use crate::history::Transition;
 use crate::lq::{self, ActionScale};
 use crate::params::Variant;
 use crate::policy::LawerPolicy;
 use crate::starts::{return_from, returns_from_starts, StartReturns};
+use lawer_shared::kernel::Kernel;
 use lawer_shared::Task;
 use rayon::prelude::*;
 
@@ -116,8 +122,9 @@ fn relabelled<const S: usize, const A: usize>(
     p
 }
 
-/// A candidate's settings: greediness `kappa`, kernel multiplier `beta`, and whether its
-/// support actions are the local LQR ones ([`crate::lq`]).
+/// A candidate's settings: greediness `kappa`, kernel multiplier `beta`, whether its
+/// support actions are the local LQR ones ([`crate::lq`]) and whether it carries the catch
+/// ([`crate::catch`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Candidate {
     /// Multiplier of the log weights.
@@ -126,6 +133,8 @@ pub struct Candidate {
     pub beta: f64,
     /// Whether the support actions were relabelled by the local LQR controllers.
     pub local: bool,
+    /// Whether the set point's LQR feedback was written into the support.
+    pub catch: bool,
 }
 
 /// The held policy of the acceptance test, its returns from the starts and its settings.
@@ -134,24 +143,56 @@ pub struct Guard<const S: usize, const A: usize> {
     held: Option<(LawerPolicy<S, A>, StartReturns, Candidate)>,
     local: bool,
     relabelled: Option<usize>,
+    catch: bool,
+    caught: Option<bool>,
+    probes: Vec<Transition<S, A>>,
 }
 
 impl<const S: usize, const A: usize> Guard<S, A> {
     /// A guard whose candidates include the local LQR relabelling (`lawer-guard-lq`).
     pub fn with_local_models() -> Self {
         Guard {
-            held: None,
             local: true,
-            relabelled: None,
+            ..Self::default()
         }
     }
 
-    /// The guard of `variant`: with local models for [`Variant::GuardLq`] (the paper's
-    /// LAWER never offers it a policy).
+    /// A guard with local models whose candidates also come with the set point's catch
+    /// (`lawer-guard-catch`).
+    pub fn with_catch() -> Self {
+        Guard {
+            catch: true,
+            ..Self::with_local_models()
+        }
+    }
+
+    /// The guard of `variant`: with local models for [`Variant::GuardLq`], and the catch
+    /// as well for [`Variant::GuardCatch`] (the paper's LAWER never offers it a policy).
     pub fn for_variant(variant: Variant) -> Self {
         match variant {
             Variant::GuardLq => Self::with_local_models(),
+            Variant::GuardCatch => Self::with_catch(),
             Variant::Paper | Variant::Guard => Self::default(),
+        }
+    }
+
+    /// With the catch, and where the task has a set point: probes the plant there for
+    /// collection `cycle` ([`crate::catch::probe`]) and keeps the transitions for the
+    /// catch's model. Returns how many were added.
+    pub fn probe<T: Task<S, A>>(
+        &mut self,
+        task: &T,
+        kernel: &Kernel<f64, S>,
+        seed: u64,
+        cycle: usize,
+    ) -> usize {
+        match (self.catch, task.set_point()) {
+            (true, Some(centre)) => {
+                let new = catch::probe(task, kernel, &centre, seed, cycle);
+                self.probes.extend_from_slice(&new);
+                new.len()
+            }
+            _ => 0,
         }
     }
 
@@ -164,8 +205,8 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         data: &[Transition<S, A>],
     ) -> bool {
         let mut bases = vec![(fitted.clone(), false)];
+        let scale = ActionScale::of(&task.action_low(), &task.action_high());
         if self.local {
-            let scale = ActionScale::of(&task.action_low(), &task.action_high());
             let actions = lq::relabel(data, &fitted.params.kernel, &scale, task.gamma());
             let actions: Vec<Option<[f64; A]>> = actions.into_iter().map(Result::ok).collect();
             let count = actions.iter().filter(|a| a.is_some()).count();
@@ -174,12 +215,39 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 bases.push((relabelled(fitted, &actions), true));
             }
         }
+        let catch = match (self.catch, task.set_point()) {
+            (true, Some(centre)) => {
+                let kernel = &fitted.params.kernel;
+                let fit = Catch::fit(&self.probes, kernel, &scale, task.gamma(), &centre);
+                fit.ok()
+            }
+            _ => None,
+        };
+        if self.catch {
+            self.caught = Some(catch.is_some());
+        }
+        let law = catch.as_ref().map(|c| c.law(&fitted.params.kernel));
+        let catches: &[bool] = if law.is_some() {
+            &[false, true]
+        } else {
+            &[false]
+        };
         let grid: Vec<(usize, Candidate)> = (0..bases.len())
             .flat_map(|b| {
-                RESOLUTION.iter().flat_map(move |&beta| {
-                    GREEDINESS.iter().map(move |&kappa| {
-                        let local = b > 0;
-                        (b, Candidate { kappa, beta, local })
+                catches.iter().flat_map(move |&catch| {
+                    RESOLUTION.iter().flat_map(move |&beta| {
+                        GREEDINESS.iter().map(move |&kappa| {
+                            let local = b > 0;
+                            (
+                                b,
+                                Candidate {
+                                    kappa,
+                                    beta,
+                                    local,
+                                    catch,
+                                },
+                            )
+                        })
                     })
                 })
             })
@@ -187,7 +255,10 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         let mut candidates: Vec<(LawerPolicy<S, A>, f64, Candidate)> = grid
             .par_iter()
             .map(|&(b, c)| {
-                let p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
+                let mut p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
+                if let (true, Some(law)) = (c.catch, &law) {
+                    p.catch = Some(*law);
+                }
                 let r = return_from(task, &p, task.fixed_start());
                 (p, r, c)
             })
@@ -204,8 +275,8 @@ impl<const S: usize, const A: usize> Guard<S, A> {
             });
             if robust {
                 // The fitted policy's residuals are already its own.
-                let full = match (c.kappa, c.beta, c.local) {
-                    (1.0, 1.0, false) => fitted.clone(),
+                let full = match (c.kappa, c.beta, c.local, c.catch) {
+                    (1.0, 1.0, false, false) => fitted.clone(),
                     _ => with_residuals(p),
                 };
                 self.held = Some((full, r, c));
@@ -246,6 +317,18 @@ impl<const S: usize, const A: usize> Guard<S, A> {
     pub fn local(&self) -> Option<bool> {
         let held = self.held.as_ref().filter(|_| self.local);
         held.map(|(_, _, c)| c.local)
+    }
+
+    /// Whether the held policy carries the set point's catch (`None` without the catch).
+    pub fn caught(&self) -> Option<bool> {
+        let held = self.held.as_ref().filter(|_| self.catch);
+        held.map(|(_, _, c)| c.catch)
+    }
+
+    /// Whether the catch could be fitted for the last offered FQI run (`None` without the
+    /// catch).
+    pub fn catch_fitted(&self) -> Option<bool> {
+        self.caught
     }
 }
 
@@ -302,6 +385,29 @@ mod tests {
             assert_eq!(full.mean(&s), mean_only.mean(&s));
         }
         assert_ne!(full.evaluate(&[0.2, 0.5]).std, p.evaluate(&[0.2, 0.5]).std);
+    }
+
+    #[test]
+    fn the_catch_only_adds_candidates_and_needs_a_set_point() {
+        let task = Pendulum::STANDARD;
+        let p = policy(&[2.0, 2.0, -2.0, -2.0]);
+        let (mut plain, mut caught) = (Guard::with_local_models(), Guard::with_catch());
+        assert_eq!(plain.probe(&task, &p.params.kernel, 1, 1), 0);
+        let probes = caught.probe(&task, &p.params.kernel, 1, 1);
+        assert_eq!(probes, crate::catch::PROBES);
+        assert!(plain.offer(&task, &p, &[]) && caught.offer(&task, &p, &[]));
+        assert_eq!(caught.catch_fitted(), Some(true));
+        assert_eq!((plain.catch_fitted(), plain.caught()), (None, None));
+        // A superset of the candidates: the held return from the start is never lower.
+        assert!(caught.returns().unwrap().fixed >= plain.returns().unwrap().fixed);
+        // Without a set point there is nothing to probe and no catch to offer.
+        let puddle = lawer_shared::puddle::Puddle::<2>;
+        let mut none = Guard::<4, 2>::with_catch();
+        assert_eq!(none.probe(&puddle, &p_kernel_4(), 1, 1), 0);
+    }
+
+    fn p_kernel_4() -> lawer_shared::kernel::Kernel<f64, 4> {
+        lawer_shared::kernel::Kernel::from_bandwidth(&[100.0, 100.0, 10.0, 10.0], [false; 4])
     }
 
     #[test]

@@ -38,6 +38,7 @@ pub mod bandwidth;
 pub mod baselines;
 pub mod batch;
 pub mod bench;
+pub mod catch;
 pub mod cli;
 pub mod collect;
 pub mod compact;

@@ -184,12 +184,45 @@ pub enum Refusal {
     LeavesRegion,
 }
 
+/// The form of a local dynamics fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Dynamics {
+    /// `z' ~ A z + B u + c0` (step 2), the relabelling's model.
+    Linear,
+    /// `z'` over the reward's features `[1, x, x_k x_l]`, `x = [z; u]`: the quadratic terms
+    /// absorb the plant's curvature over the neighbourhood, so the linear part is the
+    /// plant's Jacobian at the centre even where the neighbours are not close
+    /// ([`crate::catch`]).
+    Quadratic,
+}
+
 /// Fits the local model at `centre` (steps 1-3).
 pub fn fit_model<const S: usize, const A: usize>(
     data: &[Transition<S, A>],
     kernel: &Kernel<f64, S>,
     scale: &ActionScale<A>,
     centre: &[f64; S],
+) -> Result<LocalModel, Refusal> {
+    fit_model_of(
+        data,
+        kernel,
+        scale,
+        centre,
+        Dynamics::Linear,
+        DYNAMICS_TOLERANCE,
+    )
+}
+
+/// Steps 1-3 with dynamics of the form `dynamics`, whose refit's weighted RMS residual must
+/// be at most `tolerance` kernel widths. `F` and `G` are the dynamics' linear part at the
+/// centre.
+pub fn fit_model_of<const S: usize, const A: usize>(
+    data: &[Transition<S, A>],
+    kernel: &Kernel<f64, S>,
+    scale: &ActionScale<A>,
+    centre: &[f64; S],
+    dynamics: Dynamics,
+    tolerance: f64,
 ) -> Result<LocalModel, Refusal> {
     let n = S + A;
     let nb = neighbours(data, kernel, centre);
@@ -206,20 +239,7 @@ pub fn fit_model<const S: usize, const A: usize>(
             DVector::from_iterator(n, z.into_iter().chain(u))
         })
         .collect();
-    // Dynamics over [1, z, u].
-    let phi: Vec<DVector<f64>> = x
-        .iter()
-        .map(|x| DVector::from_iterator(n + 1, std::iter::once(1.0).chain(x.iter().copied())))
-        .collect();
-    let next: Vec<DVector<f64>> = nb
-        .iter()
-        .map(|&(j, _)| DVector::from_row_slice(&kernel.scaled_difference(&data[j].next, centre)))
-        .collect();
-    let (dyn_theta, dyn_rms) = robust_fit(&phi, &next, &w).ok_or(Refusal::NotLinear)?;
-    if dyn_rms > DYNAMICS_TOLERANCE {
-        return Err(Refusal::NotLinear);
-    }
-    // Reward over [1, x, x_k x_l (k <= l)].
+    // Reward features [1, x, x_k x_l (k <= l)].
     let pairs: Vec<(usize, usize)> = (0..n).flat_map(|k| (k..n).map(move |l| (k, l))).collect();
     let psi: Vec<DVector<f64>> = x
         .iter()
@@ -231,6 +251,23 @@ pub fn fit_model<const S: usize, const A: usize>(
             )
         })
         .collect();
+    // Dynamics over [1, z, u], or over the reward's features; both begin with [1, z, u].
+    let phi: Vec<DVector<f64>> = match dynamics {
+        Dynamics::Linear => x
+            .iter()
+            .map(|x| DVector::from_iterator(n + 1, std::iter::once(1.0).chain(x.iter().copied())))
+            .collect(),
+        Dynamics::Quadratic => psi.clone(),
+    };
+    let next: Vec<DVector<f64>> = nb
+        .iter()
+        .map(|&(j, _)| DVector::from_row_slice(&kernel.scaled_difference(&data[j].next, centre)))
+        .collect();
+    let fit = robust_fit(&phi, &next, &w);
+    let (dyn_theta, dyn_rms) = fit.ok_or(Refusal::NotLinear)?;
+    if dyn_rms > tolerance {
+        return Err(Refusal::NotLinear);
+    }
     let r: Vec<DVector<f64>> = nb
         .iter()
         .map(|&(j, _)| DVector::from_element(1, data[j].r))
@@ -304,7 +341,7 @@ pub fn lqr_gain(model: &LocalModel, gamma: f64) -> Option<DMatrix<f64>> {
 }
 
 /// Step 5: whether the model's clipped closed loop from the centre stays within [`REACH`].
-fn trusted(model: &LocalModel, gain: &DMatrix<f64>) -> bool {
+pub(crate) fn trusted(model: &LocalModel, gain: &DMatrix<f64>) -> bool {
     let sx = model.f.nrows();
     let mut xi = DVector::<f64>::zeros(sx);
     xi[sx - 1] = 1.0;

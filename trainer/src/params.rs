@@ -155,18 +155,28 @@ pub enum Variant {
     /// local linear plant and quadratic reward, the support actions are relabelled by the
     /// local LQR controller, and these candidates compete with the guard's own.
     GuardLq,
+    /// The guard with local models and the balancing catch ([`crate::catch`]): at a
+    /// task's unstable set point every candidate is also offered with the saturated LQR
+    /// feedback of a plant model fitted to the data there, written into its support.
+    GuardCatch,
 }
 
 impl Variant {
     /// Every variant.
-    pub const ALL: [Variant; 3] = [Variant::Paper, Variant::Guard, Variant::GuardLq];
+    pub const ALL: [Variant; 4] = [
+        Variant::Paper,
+        Variant::Guard,
+        Variant::GuardLq,
+        Variant::GuardCatch,
+    ];
 
-    /// The algorithm name (`lawer`, `lawer-guard`, `lawer-guard-lq`).
+    /// The algorithm name (`lawer`, `lawer-guard`, `lawer-guard-lq`, `lawer-guard-catch`).
     pub fn name(self) -> &'static str {
         match self {
             Variant::Paper => "lawer",
             Variant::Guard => "lawer-guard",
             Variant::GuardLq => "lawer-guard-lq",
+            Variant::GuardCatch => "lawer-guard-catch",
         }
     }
 
@@ -181,7 +191,7 @@ impl Variant {
     pub fn default_export(self) -> Export {
         match self {
             Variant::Paper => Export::Best,
-            Variant::Guard | Variant::GuardLq => Export::Last,
+            Variant::Guard | Variant::GuardLq | Variant::GuardCatch => Export::Last,
         }
     }
 }

@@ -50,6 +50,10 @@ pub struct CycleReport {
     /// relabelled.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub relabelled: Option<usize>,
+    /// For `lawer-guard-catch`: whether the held policy carries the set point's catch
+    /// ([`crate::catch`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub caught: Option<bool>,
     /// Wall time of this collection, FQI run and evaluation.
     pub seconds: f64,
 }
@@ -128,7 +132,8 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
                 let from_starts = robust.then(|| returns_from_starts(task, &fitted));
                 (true, from_starts, &fitted)
             }
-            Variant::Guard | Variant::GuardLq => {
+            Variant::Guard | Variant::GuardLq | Variant::GuardCatch => {
+                guard.probe(task, &fitted.params.kernel, config.seed, cycle);
                 let accepted = guard.offer(task, &fitted, &transitions);
                 let held = guard.policy().unwrap_or(&fitted);
                 (accepted, guard.returns().cloned(), held)
@@ -147,6 +152,7 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
             beta: guard.beta(),
             local: guard.local(),
             relabelled: guard.relabelled(),
+            caught: guard.caught(),
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);

@@ -268,6 +268,7 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
             beta: None,
             local: None,
             relabelled: None,
+            caught: None,
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);

@@ -356,6 +356,7 @@ mod tests {
             beta: None,
             local: None,
             relabelled: None,
+            caught: None,
         }
     }
 
