@@ -145,3 +145,57 @@ fn the_local_lqr_variant_reports_its_relabelling_and_names_itself() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("local LQR actions"));
 }
+
+#[test]
+fn the_catch_variant_exports_a_snapshot_whose_catch_the_runtime_reads() {
+    let dir = tmpdir("guard-catch");
+    let report = train(
+        &dir,
+        &[
+            "--algo",
+            "lawer-guard-catch",
+            "--seed",
+            "3",
+            "--cycles",
+            "3",
+        ],
+    );
+    assert_eq!(report["algorithm"], "lawer-guard-catch");
+    let cycles = report["cycles"].as_array().unwrap();
+    assert!(
+        cycles.iter().all(|c| c["caught"].is_boolean()),
+        "{cycles:?}"
+    );
+    let returns: Vec<f64> = cycles
+        .iter()
+        .map(|c| c["return"].as_f64().unwrap())
+        .collect();
+    assert!(returns.windows(2).all(|w| w[1] >= w[0]), "{returns:?}");
+    let held = cycles.last().unwrap()["caught"].as_bool().unwrap();
+    let policy = dir.join("policy.lawer");
+    let inspect = lawer(&["inspect", "--json", policy.to_str().unwrap()]);
+    assert!(inspect.status.success());
+    let summary: serde_json::Value = serde_json::from_slice(&inspect.stdout).unwrap();
+    // The snapshot has a catch exactly when the held policy does, with a radius per dim.
+    assert_eq!(!summary["catch"].is_null(), held, "{summary}");
+    if held {
+        assert_eq!(summary["catch"]["radius"].as_array().unwrap().len(), 2);
+    }
+    // The runtime's f32 closed loop on the exported bytes returns what the trainer's f64
+    // evaluation reported.
+    let run = lawer(&[
+        "run",
+        "--task",
+        "pendulum",
+        "--json",
+        policy.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let run: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let (got, want) = (run["return"].as_f64().unwrap(), *returns.last().unwrap());
+    assert!((got - want).abs() <= 0.01 * want.abs(), "{got} {want}");
+}

@@ -56,8 +56,9 @@ pub struct ExperimentArgs {
     pub task: TaskId,
     /// Algorithms: lawer, lawer-tauX (LAWER with tau = X), lawer-auto[-tauX] (kernels
     /// chosen from exploring data), the same with lawer-guard (safe policy improvement,
-    /// `lawer train --algo lawer-guard`) or lawer-guard-lq (the guard with local LQR
-    /// candidates) for lawer, ce-tree, ce-net, ce-lwr.
+    /// `lawer train --algo lawer-guard`), lawer-guard-lq (the guard with local LQR
+    /// candidates) or lawer-guard-catch (and a switched LQR catch at the set point) for
+    /// lawer, ce-tree, ce-net, ce-lwr.
     #[arg(long, value_delimiter = ',', default_value = "lawer,ce-tree,ce-net,ce-lwr",
           value_parser = algorithm)]
     pub algo: Vec<Algorithm>,

@@ -72,6 +72,14 @@ impl DimsJob for InspectJob {
             .ok()
             .and_then(|f| f.signature)
             .map(|t| crate::signing::to_hex(t.public_key));
+        let catch = rt.catch().map(|c| {
+            json!({
+                "centre": c.centre.to_vec(),
+                "radius": c.radius.to_vec(),
+                "gain": c.gain.iter().map(|row| row.to_vec()).collect::<Vec<_>>(),
+                "offset": c.offset.to_vec(),
+            })
+        });
         let summary = json!({
             "task": self.task.name(),
             "state_dim": S,
@@ -101,6 +109,7 @@ impl DimsJob for InspectJob {
             "sigma_init": p.sigma_init.to_vec(),
             "action_low": p.action_low.to_vec(),
             "action_high": p.action_high.to_vec(),
+            "catch": catch,
         });
         if self.json {
             say!("{summary}");
@@ -167,6 +176,15 @@ fn print_text(v: &serde_json::Value) {
         "content digest (SHA-256 of the payload): {}",
         v["content_digest"].as_str().unwrap_or("")
     );
+    if !v["catch"].is_null() {
+        say!(
+            "catch: mean = clip(offset - gain (s - centre)) where |s - centre| <= radius; centre {}, radius {}, gain {}, offset {}",
+            v["catch"]["centre"],
+            v["catch"]["radius"],
+            v["catch"]["gain"],
+            v["catch"]["offset"]
+        );
+    }
     match v["signed_by"].as_str() {
         Some(k) => say!("signed: trailer names public key {k} (check it with `lawer verify`)"),
         None => say!("unsigned"),

@@ -30,8 +30,10 @@ pub struct TrainArgs {
     pub cycles: usize,
     /// The learner: `lawer` (the paper's, default), `lawer-guard` (safe policy improvement:
     /// a new policy replaces the held one only when it does better over the fixed set of
-    /// starts) or `lawer-guard-lq` (the guard with candidates whose actions near a goal are
-    /// local LQR controllers' from models fitted to the data; recommended).
+    /// starts), `lawer-guard-lq` (the guard with candidates whose actions near a goal are
+    /// local LQR controllers' from models fitted to the data) or `lawer-guard-catch`
+    /// (`lawer-guard-lq` whose candidates also come with a switched LQR catch at the task's
+    /// set point, fitted to probes there; recommended).
     /// `lawer experiment --algo` takes the same names.
     #[arg(long, default_value = "lawer", value_parser = variant)]
     pub algo: Variant,
@@ -290,11 +292,14 @@ fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
             Some(false) => "  (new policy rejected, the held one stays)",
             _ => "",
         };
-        let local = match (c.relabelled, c.local) {
+        let mut local = match (c.relabelled, c.local) {
             (Some(n), Some(true)) => format!("  {n} local LQR actions, held policy uses them"),
             (Some(n), _) => format!("  {n} local LQR actions"),
             _ => String::new(),
         };
+        if c.caught == Some(true) {
+            local.push_str(", held policy has the catch");
+        }
         say!(
             "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s{held}{local}",
             c.cycle,
