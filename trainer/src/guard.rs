@@ -55,6 +55,7 @@ use crate::lq::{self, ActionScale};
 use crate::params::Variant;
 use crate::policy::LawerPolicy;
 use crate::starts::{return_from, returns_from_starts, StartReturns};
+use lawer_shared::catch::CatchLaw;
 use lawer_shared::kernel::Kernel;
 use lawer_shared::Task;
 use rayon::prelude::*;
@@ -196,6 +197,21 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         }
     }
 
+    /// The catch's law for the FQI run `fitted`, from the probes so far ([`crate::catch`]);
+    /// `None` without the catch, without a set point, or where the model is refused.
+    fn fit_catch<T: Task<S, A>>(
+        &mut self,
+        task: &T,
+        fitted: &LawerPolicy<S, A>,
+    ) -> Option<CatchLaw<f64, S, A>> {
+        let centre = task.set_point().filter(|_| self.catch)?;
+        let kernel = &fitted.params.kernel;
+        let scale = ActionScale::of(&task.action_low(), &task.action_high());
+        let fit = Catch::fit(&self.probes, kernel, &scale, task.gamma(), &centre);
+        self.caught = Some(fit.is_ok());
+        fit.ok().map(|c| c.law(kernel))
+    }
+
     /// Steps 1-3 for the policy `fitted` of a new FQI run on `data` (its support, in order):
     /// returns whether a candidate was accepted.
     pub fn offer<T: Task<S, A>>(
@@ -215,18 +231,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 bases.push((relabelled(fitted, &actions), true));
             }
         }
-        let catch = match (self.catch, task.set_point()) {
-            (true, Some(centre)) => {
-                let kernel = &fitted.params.kernel;
-                let fit = Catch::fit(&self.probes, kernel, &scale, task.gamma(), &centre);
-                fit.ok()
-            }
-            _ => None,
-        };
-        if self.catch {
-            self.caught = Some(catch.is_some());
-        }
-        let law = catch.as_ref().map(|c| c.law(&fitted.params.kernel));
+        let law = self.fit_catch(task, fitted);
         let catches: &[bool] = if law.is_some() {
             &[false, true]
         } else {
@@ -326,7 +331,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
     }
 
     /// Whether the catch could be fitted for the last offered FQI run (`None` without the
-    /// catch).
+    /// catch or without a set point).
     pub fn catch_fitted(&self) -> Option<bool> {
         self.caught
     }

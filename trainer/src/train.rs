@@ -6,12 +6,12 @@
 
 use crate::collect::collect;
 use crate::guard::Guard;
-use crate::history::Dataset;
+use crate::history::{Dataset, Transition};
 use crate::lawer;
 use crate::params::{Export, TrainParams, Variant};
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
-use crate::starts::returns_from_starts;
+use crate::starts::{returns_from_starts, StartReturns};
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
 use serde::Serialize;
@@ -98,6 +98,30 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     train_on::<T, S, A, SA>(task, settings, &problem, params, progress)
 }
 
+/// Whether the policy held after collection `cycle` is new, and its returns from the starts
+/// where they were needed: the paper's LAWER takes every FQI run's policy, a guard variant
+/// offers it to `guard` (which probes the set point first, for the catch).
+fn hold<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    config: &TrainParams,
+    guard: &mut Guard<S, A>,
+    fitted: &LawerPolicy<S, A>,
+    transitions: &[Transition<S, A>],
+    cycle: usize,
+) -> (bool, Option<StartReturns>) {
+    match config.variant {
+        Variant::Paper => {
+            let robust = config.export == Export::Robust;
+            (true, robust.then(|| returns_from_starts(task, fitted)))
+        }
+        Variant::Guard | Variant::GuardLq | Variant::GuardCatch => {
+            guard.probe(task, &fitted.params.kernel, config.seed, cycle);
+            let accepted = guard.offer(task, fitted, transitions);
+            (accepted, guard.returns().cloned())
+        }
+    }
+}
+
 /// Trains LAWER on `task` with the kernels of `problem` (e.g. chosen by
 /// [`crate::bandwidth::select_for_task`]); local forgetting uses the same state kernel.
 pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
@@ -123,22 +147,10 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         data.forget(&sk, &config.forgetting);
         let transitions: Vec<_> = data.transitions().copied().collect();
         let fitted = lawer::fit::<S, A, SA>(&config.lawer, problem, &transitions, iterations);
-        // Whether the policy held after this collection is new, its returns from the starts
-        // where they were needed, and the policy: the newest for the paper's LAWER, the
-        // guard's otherwise.
-        let (accepted, from_starts, held) = match config.variant {
-            Variant::Paper => {
-                let robust = config.export == Export::Robust;
-                let from_starts = robust.then(|| returns_from_starts(task, &fitted));
-                (true, from_starts, &fitted)
-            }
-            Variant::Guard | Variant::GuardLq | Variant::GuardCatch => {
-                guard.probe(task, &fitted.params.kernel, config.seed, cycle);
-                let accepted = guard.offer(task, &fitted, &transitions);
-                let held = guard.policy().unwrap_or(&fitted);
-                (accepted, guard.returns().cloned(), held)
-            }
-        };
+        let (accepted, from_starts) = hold(task, config, &mut guard, &fitted, &transitions, cycle);
+        // The policy held after this collection: the newest for the paper's LAWER (the guard
+        // holds none), the guard's otherwise.
+        let held = guard.policy().unwrap_or(&fitted);
         let return_ = from_starts
             .as_ref()
             .map_or_else(|| evaluate(task, held), |r| r.fixed);
