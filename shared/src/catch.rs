@@ -44,16 +44,23 @@ impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
 
     /// Whether `s` is inside the box.
     pub fn applies(&self, s: &[T; S]) -> bool {
-        let d = self.deviation(s);
+        self.inside(&self.deviation(s))
+    }
+
+    fn inside(&self, d: &[T; S]) -> bool {
         d.iter().zip(&self.radius).all(|(d, r)| d.abs() <= *r)
     }
 
     /// The feedback `b - K (s - c)`, not clipped.
     pub fn action(&self, s: &[T; S]) -> [T; A] {
-        let d = self.deviation(s);
+        self.feedback(&self.deviation(s))
+    }
+
+    /// `b - K d`.
+    fn feedback(&self, d: &[T; S]) -> [T; A] {
         core::array::from_fn(|k| {
             let mut a = self.offset[k];
-            for (g, dm) in self.gain[k].iter().zip(&d) {
+            for (g, dm) in self.gain[k].iter().zip(d) {
                 a -= *g * *dm;
             }
             a
@@ -63,10 +70,12 @@ impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
     /// `out`, eq. 15's output at `s`, with its mean replaced by the clipped feedback if `s`
     /// is inside the box.
     pub fn apply(&self, params: &PolicyParams<T, S, A>, s: &[T; S], out: &mut PolicyOutput<T, A>) {
-        if !self.applies(s) {
+        // The deviation once: this runs on every evaluation of the runtime.
+        let d = self.deviation(s);
+        if !self.inside(&d) {
             return;
         }
-        let a = self.action(s);
+        let a = self.feedback(&d);
         for k in 0..A {
             let v = if a[k].is_finite() { a[k] } else { out.mean[k] };
             out.mean[k] = v.clamp(params.action_low[k], params.action_high[k]);

@@ -203,11 +203,11 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         &mut self,
         task: &T,
         fitted: &LawerPolicy<S, A>,
+        scale: &ActionScale<A>,
     ) -> Option<CatchLaw<f64, S, A>> {
         let centre = task.set_point().filter(|_| self.catch)?;
         let kernel = &fitted.params.kernel;
-        let scale = ActionScale::of(&task.action_low(), &task.action_high());
-        let fit = Catch::fit(&self.probes, kernel, &scale, task.gamma(), &centre);
+        let fit = Catch::fit(&self.probes, kernel, scale, task.gamma(), &centre);
         self.caught = Some(fit.is_ok());
         fit.ok().map(|c| c.law(kernel))
     }
@@ -231,7 +231,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 bases.push((relabelled(fitted, &actions), true));
             }
         }
-        let law = self.fit_catch(task, fitted);
+        let law = self.fit_catch(task, fitted, &scale);
         let catches: &[bool] = if law.is_some() {
             &[false, true]
         } else {
