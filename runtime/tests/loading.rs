@@ -132,9 +132,9 @@ fn framing_errors_are_distinct() {
     let mid = bad.len() / 2;
     bad[mid] ^= 0x10;
     assert!(matches!(load(&bad), Err(SnapshotError::BadCrc { .. })));
-    // Header flags this build does not know (bits 0, signed, 1, fixed point, and 2, catch,
-    // are defined; 1 and 2 together are not).
-    for flags in [8u16, 0x8000, 7, 6] {
+    // Header flags this build does not know (bits 0, signed, 1, fixed point, 2, catch, and
+    // 3, the catch's gate, are defined; 1 and 2 together are not, nor 3 without 2).
+    for flags in [16u16, 0x8000, 7, 6, 8, 9] {
         let mut bad = good.clone();
         bad[6..8].copy_from_slice(&flags.to_le_bytes());
         assert_eq!(
@@ -481,6 +481,7 @@ fn with_catch<'a>(p: Payload<'a>, c: &'a CatchArrays) -> Payload<'a> {
             radius: F32s(&c.radius),
             gain: F32s(&c.gain),
             offset: F32s(&c.offset),
+            unsaturated: false,
         }),
         ..p
     }
@@ -510,6 +511,43 @@ fn a_catch_replaces_the_mean_inside_its_box_only() {
             "{s:?}"
         );
     }
+}
+
+#[test]
+fn an_unsaturated_catch_acts_only_where_its_feedback_is_within_the_bounds() {
+    use lawer_shared::snapshot::{self, FLAG_CATCH};
+    let (a, c) = (arrays(10), catch_arrays());
+    let mut gated = with_catch(payload(&a), &c);
+    if let Some(section) = gated.catch.as_mut() {
+        section.unsaturated = true;
+    }
+    let gated_bytes = bytes(&gated);
+    let frame = snapshot::frame(&gated_bytes).unwrap();
+    assert!(frame.catch && frame.unsaturated);
+    let plain_bytes = bytes(&payload(&a));
+    let plain = load(&plain_bytes).unwrap();
+    let caught = load(&gated_bytes).unwrap();
+    assert!(caught.catch().expect("the catch loads").unsaturated);
+    // Inside the box, a = 1 - 20 phi - 2 phi' within the bounds +-5: the feedback.
+    for s in [[0.19f32, 0.0], [-0.19, 1.0], [0.15, -0.5]] {
+        let want = 1.0 - 20.0 * s[0] - 2.0 * s[1];
+        assert!(want.abs() < 5.0);
+        for q in [caught.evaluate(&s), caught.evaluate_exhaustive(&s)] {
+            assert!((q.unwrap().mean[0] - want).abs() < 1e-5, "{s:?}");
+        }
+    }
+    // Inside the box but beyond the bounds (6.8, 6): eq. 15, where the ungated law clips.
+    let ungated_bytes = bytes(&with_catch(payload(&a), &c));
+    let ungated = load(&ungated_bytes).unwrap();
+    for s in [[-0.19f32, -1.0], [-0.2, -0.5]] {
+        assert_eq!(plain.evaluate(&s).unwrap(), caught.evaluate(&s).unwrap());
+        assert_eq!(ungated.evaluate(&s).unwrap().mean, [5.0]);
+    }
+    // The header bit is what carries the gate: cleared, the same body is the ungated law.
+    let mut cleared = gated_bytes.clone();
+    let body = cleared.len() - snapshot::HEADER_LEN - snapshot::TRAILER_LEN;
+    snapshot::seal(&mut cleared, body, FLAG_CATCH).unwrap();
+    assert_eq!(cleared, ungated_bytes);
 }
 
 #[test]

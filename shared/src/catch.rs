@@ -3,7 +3,8 @@
 //! trainer (`f64`) and the runtime (`f32`):
 //!
 //! `d = s - c` (angles wrapped), and where `|d_k| <= r_k` for every `k`,
-//! `mu(s) = clip(b - K d)`; elsewhere `mu(s)` is eq. 15's. The standard deviation and the
+//! `mu(s) = clip(b - K d)`; elsewhere `mu(s)` is eq. 15's. An `unsaturated` law acts only
+//! where `b - K d` is within the action bounds. The standard deviation and the
 //! kernel weight stay eq. 15's, so a caller can still tell how far from the data it is.
 //!
 //! Why a switch and not more support: eq. 15's kernels are wider than the region an
@@ -27,6 +28,11 @@ pub struct CatchLaw<T, const S: usize, const A: usize> {
     pub offset: [T; A],
     /// Which state components are angles (compared by wrapped difference).
     pub angle: [bool; S],
+    /// Whether the feedback acts only where it is within the action bounds, unclipped
+    /// (elsewhere in the box the mean stays eq. 15's): a state that crosses the box too fast
+    /// to be held asks for more than the bounds, and a saturated kick there leaves it worse
+    /// off than eq. 15 alone.
+    pub unsaturated: bool,
 }
 
 impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
@@ -68,7 +74,7 @@ impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
     }
 
     /// `out`, eq. 15's output at `s`, with its mean replaced by the clipped feedback if `s`
-    /// is inside the box.
+    /// is inside the box (and, for an `unsaturated` law, the feedback within the bounds).
     pub fn apply(&self, params: &PolicyParams<T, S, A>, s: &[T; S], out: &mut PolicyOutput<T, A>) {
         // The deviation once: this runs on every evaluation of the runtime.
         let d = self.deviation(s);
@@ -76,6 +82,11 @@ impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
             return;
         }
         let a = self.feedback(&d);
+        if self.unsaturated
+            && (0..A).any(|k| !(a[k] >= params.action_low[k] && a[k] <= params.action_high[k]))
+        {
+            return;
+        }
         for k in 0..A {
             let v = if a[k].is_finite() { a[k] } else { out.mean[k] };
             out.mean[k] = v.clamp(params.action_low[k], params.action_high[k]);
@@ -96,6 +107,7 @@ mod tests {
             gain: [[10.0, 1.0]],
             offset: [0.5],
             angle: [true, false],
+            unsaturated: false,
         }
     }
 
@@ -153,6 +165,7 @@ mod tests {
             gain: [[10.0, 1.0]],
             offset: [0.5],
             angle: [true, false],
+            unsaturated: false,
         };
         let s = [0.07, -0.4];
         let a = law64.action(&s)[0];

@@ -166,6 +166,7 @@ impl<const S: usize, const A: usize> Catch<S, A> {
                 self.scale.mid[k] - self.scale.half[k] * self.gain[(k, S)]
             }),
             angle: kernel.angle,
+            unsaturated: false,
         }
     }
 }

@@ -106,6 +106,7 @@ impl<'a> Payload<'a> {
             gain,
             offset: array(&c.offset)?,
             angle: self.angles(),
+            unsaturated: c.unsaturated,
         }))
     }
 

@@ -18,8 +18,10 @@ pub enum SnapshotError {
     BadMagic,
     /// A format version this build does not read.
     UnknownVersion(u16),
-    /// Header flags this build does not understand (bits 0, [`super::FLAG_SIGNED`], and 1,
-    /// [`super::FLAG_QUANTIZED`], are defined).
+    /// Header flags this build does not understand or that do not go together (bits 0,
+    /// [`super::FLAG_SIGNED`], 1, [`super::FLAG_QUANTIZED`], 2, [`super::FLAG_CATCH`], and
+    /// 3, [`super::FLAG_CATCH_UNSATURATED`], are defined; 1 and 2 exclude each other, and 3
+    /// needs 2).
     UnsupportedFlags(u16),
     /// More bytes than [`MAX_SNAPSHOT_LEN`].
     TooLarge {

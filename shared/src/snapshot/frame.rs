@@ -3,8 +3,9 @@
 //! verifier (`lawer_runtime`, feature `signature`) checks them.
 
 use super::{
-    SnapshotError, FLAG_CATCH, FLAG_QUANTIZED, FLAG_SIGNED, HEADER_LEN, MAGIC, MAX_SNAPSHOT_LEN,
-    PUBLIC_KEY_LEN, SIGNATURE_LEN, SIGNATURE_TRAILER_LEN, TRAILER_LEN, VERSION,
+    SnapshotError, FLAG_CATCH, FLAG_CATCH_UNSATURATED, FLAG_QUANTIZED, FLAG_SIGNED, HEADER_LEN,
+    MAGIC, MAX_SNAPSHOT_LEN, PUBLIC_KEY_LEN, SIGNATURE_LEN, SIGNATURE_TRAILER_LEN, TRAILER_LEN,
+    VERSION,
 };
 use sha2::{Digest, Sha256};
 
@@ -23,6 +24,9 @@ pub struct Frame<'a> {
     pub quantized: bool,
     /// Whether a [`super::CatchSection`] follows the payload ([`FLAG_CATCH`]).
     pub catch: bool,
+    /// Whether that catch acts only where its feedback is within the action bounds
+    /// ([`FLAG_CATCH_UNSATURATED`]).
+    pub unsaturated: bool,
 }
 
 /// The signature trailer of a signed snapshot.
@@ -57,7 +61,9 @@ pub fn frame(bytes: &[u8]) -> Result<Frame<'_>, SnapshotError> {
     }
     let flags = u16::from_le_bytes([header[6], header[7]]);
     let both = FLAG_QUANTIZED | FLAG_CATCH;
-    if flags & !(FLAG_SIGNED | FLAG_QUANTIZED | FLAG_CATCH) != 0 || flags & both == both {
+    let known = FLAG_SIGNED | FLAG_QUANTIZED | FLAG_CATCH | FLAG_CATCH_UNSATURATED;
+    let gate_alone = flags & (FLAG_CATCH | FLAG_CATCH_UNSATURATED) == FLAG_CATCH_UNSATURATED;
+    if flags & !known != 0 || flags & both == both || gate_alone {
         return Err(SnapshotError::UnsupportedFlags(flags));
     }
     let signed = flags & FLAG_SIGNED != 0;
@@ -99,6 +105,7 @@ pub fn frame(bytes: &[u8]) -> Result<Frame<'_>, SnapshotError> {
         signature,
         quantized: flags & FLAG_QUANTIZED != 0,
         catch: flags & FLAG_CATCH != 0,
+        unsaturated: flags & FLAG_CATCH_UNSATURATED != 0,
     })
 }
 

@@ -9,7 +9,9 @@
 //!               bit 1 (FLAG_QUANTIZED) the payload is a fixed-point policy
 //!               ([`crate::quant::QuantPayload`], its own layout) instead of [`Payload`];
 //!               bit 2 (FLAG_CATCH) a postcard [`CatchSection`] follows the [`Payload`]
-//!               in the body (not with FLAG_QUANTIZED); every other bit 0
+//!               in the body (not with FLAG_QUANTIZED); bit 3 (FLAG_CATCH_UNSATURATED,
+//!               only with FLAG_CATCH) the catch acts only where its feedback is within
+//!               the action bounds; every other bit 0
 //! 8       4     payload length P, u32 little-endian (at most MAX_SNAPSHOT_LEN in all)
 //! 12      P     postcard-encoded [`Payload`] (then [`CatchSection`] with FLAG_CATCH)
 //! 12+P    4     CRC-32 (ISO-HDLC) of bytes 0 .. 12+P, u32 little-endian
@@ -73,6 +75,9 @@ pub const FLAG_SIGNED: u16 = 1;
 pub const FLAG_QUANTIZED: u16 = 2;
 /// Flag bit: a [`CatchSection`] follows the [`Payload`] in the body.
 pub const FLAG_CATCH: u16 = 4;
+/// Flag bit, only with [`FLAG_CATCH`]: the catch acts only where its feedback is within the
+/// action bounds ([`CatchSection::unsaturated`], [`crate::catch::CatchLaw::unsaturated`]).
+pub const FLAG_CATCH_UNSATURATED: u16 = 8;
 /// Bytes of an Ed25519 public key.
 pub const PUBLIC_KEY_LEN: usize = 32;
 /// Bytes of an Ed25519 signature.
@@ -87,7 +92,16 @@ pub const MAX_DIM: usize = 16;
 pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotError> {
     match &payload.catch {
         None => encode_framed(payload, out, 0),
-        Some(catch) => encode_framed(&(payload, catch), out, FLAG_CATCH),
+        Some(catch) => encode_framed(&(payload, catch), out, catch_flags(catch)),
+    }
+}
+
+/// The header flags of a body with `catch`.
+fn catch_flags(catch: &CatchSection<'_>) -> u16 {
+    if catch.unsaturated {
+        FLAG_CATCH | FLAG_CATCH_UNSATURATED
+    } else {
+        FLAG_CATCH
     }
 }
 
@@ -146,7 +160,10 @@ pub fn decode_frame<'a>(f: &Frame<'a>) -> Result<Payload<'a>, SnapshotError> {
     if !rest.is_empty() {
         return Err(SnapshotError::TrailingBytes { extra: rest.len() });
     }
-    decoded.catch = Some(catch);
+    decoded.catch = Some(CatchSection {
+        unsaturated: f.unsaturated,
+        ..catch
+    });
     validate::validate(&decoded)?;
     Ok(decoded)
 }

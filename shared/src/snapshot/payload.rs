@@ -91,6 +91,10 @@ pub struct CatchSection<'a> {
     /// The action `b` at the set point (`A` values).
     #[serde(borrow)]
     pub offset: F32s<'a>,
+    /// Whether the feedback acts only where it is within the action bounds: not part of
+    /// the postcard value but the header's [`super::FLAG_CATCH_UNSATURATED`].
+    #[serde(skip)]
+    pub unsaturated: bool,
 }
 
 /// The decoded contents of a snapshot (format version 2). Arrays are plain little-endian

@@ -78,6 +78,7 @@ impl DimsJob for InspectJob {
                 "radius": c.radius.to_vec(),
                 "gain": c.gain.iter().map(|row| row.to_vec()).collect::<Vec<_>>(),
                 "offset": c.offset.to_vec(),
+                "unsaturated": c.unsaturated,
             })
         });
         let summary = json!({
@@ -177,8 +178,13 @@ fn print_text(v: &serde_json::Value) {
         v["content_digest"].as_str().unwrap_or("")
     );
     if !v["catch"].is_null() {
+        let gate = if v["catch"]["unsaturated"].as_bool() == Some(true) {
+            " and the feedback is within the action bounds"
+        } else {
+            ""
+        };
         say!(
-            "catch: mean = clip(offset - gain (s - centre)) where |s - centre| <= radius; centre {}, radius {}, gain {}, offset {}",
+            "catch: mean = clip(offset - gain (s - centre)) where |s - centre| <= radius{gate}; centre {}, radius {}, gain {}, offset {}",
             v["catch"]["centre"],
             v["catch"]["radius"],
             v["catch"]["gain"],

@@ -70,6 +70,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
                 le_f32(law.radius),
                 le_f32(law.gain.iter().flatten().copied()),
                 le_f32(law.offset),
+                law.unsaturated,
             )
         });
         let payload = Payload {
@@ -95,12 +96,15 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
                 trainer: TRAINER,
                 settings: clip(&self.settings, snapshot::MAX_IDENTITY_LEN),
             },
-            catch: catch.as_ref().map(|(c, r, g, b)| CatchSection {
-                centre: F32s(c),
-                radius: F32s(r),
-                gain: F32s(g),
-                offset: F32s(b),
-            }),
+            catch: catch
+                .as_ref()
+                .map(|(c, r, g, b, unsaturated)| CatchSection {
+                    centre: F32s(c),
+                    radius: F32s(r),
+                    gain: F32s(g),
+                    offset: F32s(b),
+                    unsaturated: *unsaturated,
+                }),
         };
         let mut out = vec![0u8; snapshot::encoded_len(&payload)];
         let n = snapshot::encode(&payload, &mut out).expect("buffer sized by encoded_len");
