@@ -27,17 +27,21 @@
 //!    (`xi = [z; 1]`) is the plant's Jacobian at `c`. The refit's residual must be at most
 //!    [`TOLERANCE`] kernel widths.
 //! 2. **Gain** ([`lq::lqr_gain`]): the discounted LQR feedback `u = -K xi` of that model and
-//!    the fitted quadratic reward, trusted only if the model's own clipped closed loop stays
+//!    the fitted quadratic reward less `lambda |sqrt(D)(s - c)|^2`, for each extra cost
+//!    `lambda` of [`PENALTIES`], trusted only if the model's own clipped closed loop stays
 //!    near `c` (as in [`crate::lq`] step 5).
-//! 3. **Switch** ([`Catch::law`]): where `|s_k - c_k| <= RADIUS / sqrt(D_k)` for every `k`
-//!    ([`RADIUS`] widths of the state kernel), `mu(s) = clip(mid + half (-K xi))`; elsewhere
-//!    eq. 15's.
+//! 3. **Switch** ([`Catch::law`]): for each box `(rho_a, rho_o)` of [`BOXES`], where
+//!    `|s_k - c_k| <= rho_k / sqrt(D_k)` for every `k` (`rho_k = rho_a` on the angle dims,
+//!    `rho_o` on the others: widths of the state kernel), `mu(s) = clip(mid + half (-K xi))`;
+//!    elsewhere eq. 15's; with the gate of [`GATES`], only where that feedback is within
+//!    the action bounds (unclipped). [`laws`] gives the `|PENALTIES| |GATES| |BOXES|` laws.
 //!
-//! The guard ([`crate::guard`]) offers every candidate with and without the catch and keeps
-//! whichever returns more, so the catch never lowers the return from the task's start. Cost:
-//! [`PROBES`] plant steps per collection (on a real plant: the arm set near upright and
-//! released under a small random torque for one control period, by hand or by a fixture),
-//! one model fit, and twice the guard's candidate episodes.
+//! The guard ([`crate::guard`]) offers every candidate without a catch and with each law,
+//! and keeps whichever returns more, so the catch never lowers the return from the task's
+//! start. Cost: [`PROBES`] plant steps per collection (on a real plant: the arm set near
+//! upright and released under a small random torque for one control period, by hand or by a
+//! fixture), `|PENALTIES|` model fits, and `1 + |PENALTIES| |GATES| |BOXES|` times the
+//! guard's candidate episodes.
 
 use crate::history::Transition;
 use crate::lq::{self, ActionScale, Dynamics, Refusal};
@@ -53,8 +57,26 @@ use rand_chacha::ChaCha8Rng;
 /// widths (the quadratic model is asked for half the accuracy of the relabelling's linear
 /// one: the LQR gain tolerates model error that a one-step plan does not).
 pub const TOLERANCE: f64 = 0.1;
-/// The half width of the catch's box, per state dim, in widths of the state kernel.
-pub const RADIUS: f64 = 1.5;
+/// The catch's boxes: the half widths `(angles, others)` in widths of the state kernel,
+/// for the angle dims and for the other dims of the state (the rates, on the swing-ups).
+/// The feedback is switched on at the first state inside its box; where a swing-up enters
+/// a wide box too fast to be held, a narrower or an angles-first box switches it on later,
+/// nearer the top, where it may hold (docs/acrobot.md).
+pub const BOXES: [(f64, f64); 4] = [(1.5, 1.5), (1.0, 1.0), (0.75, 0.75), (0.8, 3.0)];
+/// The catch's extra costs `lambda |z|^2` on the state's deviation `z` in widths of the
+/// state kernel, beside the fitted reward: `0` is the task's own reward, which weighs the
+/// acrobot's angles only; `1` weighs every dim, rates too, and its saturated feedback holds
+/// more of the acrobot's rest starts (lab/examples/catch_gain.rs, seeds 1, 6 and 9: within
+/// 0.02 rad of upright 84-88%, against 52-56% with `0`; within 0.05 rad 35-37% against
+/// 19-20%).
+pub const PENALTIES: [f64; 2] = [0.0, 1.0];
+/// Whether the catch acts only where its feedback is within the action bounds
+/// ([`CatchLaw::unsaturated`]), each law coming both ways. A swing-up that crosses the box
+/// too fast to be held gets a saturated feedback there, whose kick leaves it worse off than
+/// eq. 15 alone: on the acrobot the ungated catch cost the other starts 60-190 in return
+/// (seed 9: every caught candidate failed the guard's robustness test), the gated one at
+/// most 3.
+pub const GATES: [bool; 2] = [false, true];
 /// Probes per collection ([`probe`]).
 pub const PROBES: usize = 100;
 /// The probing actions' range, as a fraction of the action bounds' half range around
@@ -104,6 +126,36 @@ pub fn probe<T: Task<S, A>, const S: usize, const A: usize>(
         .collect()
 }
 
+/// Steps 1-3 for every extra cost of [`PENALTIES`], gate of [`GATES`] and box of [`BOXES`]
+/// (in that order, the boxes inner): the laws of the gains that are accepted, or why none
+/// is.
+pub fn laws<const S: usize, const A: usize>(
+    data: &[Transition<S, A>],
+    kernel: &Kernel<f64, S>,
+    scale: &ActionScale<A>,
+    gamma: f64,
+    centre: &[f64; S],
+) -> Result<Vec<CatchLaw<f64, S, A>>, Refusal> {
+    let mut laws = Vec::new();
+    let mut refusal = Refusal::NotConcave;
+    for penalty in PENALTIES {
+        match Catch::fit(data, kernel, scale, gamma, centre, penalty) {
+            Ok(c) => laws.extend(
+                GATES
+                    .iter()
+                    .flat_map(|&g| BOXES.iter().map(move |&b| (b, g)))
+                    .map(|(b, g)| c.law(kernel, b, g)),
+            ),
+            Err(e) => refusal = e,
+        }
+    }
+    if laws.is_empty() {
+        Err(refusal)
+    } else {
+        Ok(laws)
+    }
+}
+
 /// The fitted feedback at the set point: `a(s) = mid + half (-K [z(s); 1])`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Catch<const S: usize, const A: usize> {
@@ -114,19 +166,26 @@ pub struct Catch<const S: usize, const A: usize> {
 }
 
 impl<const S: usize, const A: usize> Catch<S, A> {
-    /// Steps 1-2 at `centre` on `data`, with `kernel` the state kernel of the FQI run.
+    /// Steps 1-2 at `centre` on `data`, with `kernel` the state kernel of the FQI run and
+    /// `penalty` the extra cost of [`PENALTIES`].
     pub fn fit(
         data: &[Transition<S, A>],
         kernel: &Kernel<f64, S>,
         scale: &ActionScale<A>,
         gamma: f64,
         centre: &[f64; S],
+        penalty: f64,
     ) -> Result<Self, Refusal> {
         let mut wide = *kernel;
         for s in &mut wide.scale {
             *s /= lq::MODEL_WIDTH;
         }
-        let model = lq::fit_model_of(data, &wide, scale, centre, Dynamics::Quadratic, TOLERANCE)?;
+        let mut model =
+            lq::fit_model_of(data, &wide, scale, centre, Dynamics::Quadratic, TOLERANCE)?;
+        // z = MODEL_WIDTH z_m, with z_m the model's coordinates.
+        for k in 0..S {
+            model.w[(k, k)] -= penalty * lq::MODEL_WIDTH * lq::MODEL_WIDTH;
+        }
         let gain = lq::lqr_gain(&model, gamma).ok_or(Refusal::NotConcave)?;
         if !lq::trusted(&model, &gain) {
             return Err(Refusal::LeavesRegion);
@@ -152,21 +211,30 @@ impl<const S: usize, const A: usize> Catch<S, A> {
         })
     }
 
-    /// Step 3: the switched law, its box [`RADIUS`] widths of `kernel` (the FQI's state
-    /// kernel) around the set point.
-    pub fn law(&self, kernel: &Kernel<f64, S>) -> CatchLaw<f64, S, A> {
+    /// Step 3: the switched law, its box `bounds` (one of [`BOXES`]) in widths of `kernel`
+    /// (the FQI's state kernel) around the set point, and acting only where the feedback is
+    /// within the action bounds if `unsaturated` (one of [`GATES`]).
+    pub fn law(
+        &self,
+        kernel: &Kernel<f64, S>,
+        bounds: (f64, f64),
+        unsaturated: bool,
+    ) -> CatchLaw<f64, S, A> {
         let gain = std::array::from_fn(|k| {
             std::array::from_fn(|m| self.scale.half[k] * self.gain[(k, m)] * self.kernel.scale[m])
         });
         CatchLaw {
             centre: self.centre,
-            radius: std::array::from_fn(|k| RADIUS / kernel.scale[k]),
+            radius: std::array::from_fn(|k| {
+                let widths = if kernel.angle[k] { bounds.0 } else { bounds.1 };
+                widths / kernel.scale[k]
+            }),
             gain,
             offset: std::array::from_fn(|k| {
                 self.scale.mid[k] - self.scale.half[k] * self.gain[(k, S)]
             }),
             angle: kernel.angle,
-            unsaturated: false,
+            unsaturated,
         }
     }
 }
@@ -181,20 +249,28 @@ mod tests {
     use lawer_shared::Task;
 
     fn fitted() -> (LawerPolicy<2, 1>, Catch<2, 1>) {
+        fitted_with(PENALTIES[0])
+    }
+
+    fn probes_of(kernel: &Kernel<f64, 2>) -> Vec<Transition<2, 1>> {
+        (1..=3)
+            .flat_map(|cycle| probe(&Pendulum::STANDARD, kernel, &[0.0; 2], 5, cycle))
+            .collect()
+    }
+
+    fn fitted_with(penalty: f64) -> (LawerPolicy<2, 1>, Catch<2, 1>) {
         let task = Pendulum::STANDARD;
         let problem = Problem::of(&task, &Pendulum::SETTINGS);
         let policy = LawerPolicy::initial(&problem, &LawerParams::default());
         let scale = ActionScale::of(&task.action_low(), &task.action_high());
-        let kernel = &policy.params.kernel;
-        let data: Vec<_> = (1..=3)
-            .flat_map(|cycle| probe(&task, kernel, &[0.0; 2], 5, cycle))
-            .collect();
+        let data = probes_of(&policy.params.kernel);
         let catch = Catch::fit(
             &data,
             &policy.params.kernel,
             &scale,
             task.gamma(),
             &[0.0; 2],
+            penalty,
         )
         .expect("the pendulum's upright fits a model");
         (policy, catch)
@@ -222,14 +298,49 @@ mod tests {
     #[test]
     fn the_fitted_feedback_holds_the_pendulum_upright() {
         let task = Pendulum::STANDARD;
-        let (_, catch) = fitted();
-        for start in [[0.3, 0.0], [-0.2, 0.5], [0.1, -0.8]] {
-            let mut s = start;
-            for _ in 0..100 {
-                s = task.step(&s, &task.clip_action(&catch.action(&s))).next;
+        for penalty in PENALTIES {
+            let (_, catch) = fitted_with(penalty);
+            for start in [[0.3, 0.0], [-0.2, 0.5], [0.1, -0.8]] {
+                let mut s = start;
+                for _ in 0..100 {
+                    s = task.step(&s, &task.clip_action(&catch.action(&s))).next;
+                }
+                assert!(
+                    s[0].abs() < 0.02 && s[1].abs() < 0.05,
+                    "{penalty}: {start:?} -> {s:?}"
+                );
             }
-            assert!(s[0].abs() < 0.02 && s[1].abs() < 0.05, "{start:?} -> {s:?}");
         }
+    }
+
+    #[test]
+    fn every_cost_gate_and_box_gives_a_law_and_the_extra_cost_a_gain_of_its_own() {
+        let task = Pendulum::STANDARD;
+        let (policy, _) = fitted();
+        let kernel = policy.params.kernel;
+        let scale = ActionScale::of(&task.action_low(), &task.action_high());
+        let data = probes_of(&kernel);
+        let all = laws(&data, &kernel, &scale, task.gamma(), &[0.0; 2]).unwrap();
+        let per_cost = GATES.len() * BOXES.len();
+        assert_eq!(all.len(), PENALTIES.len() * per_cost);
+        let norm = |l: &CatchLaw<f64, 2, 1>| l.gain[0][0].hypot(l.gain[0][1]);
+        let (plain, costly) = (&all[0], &all[per_cost]);
+        // The pendulum's stiffer cost gives a stiffer feedback (both hold it: the test above).
+        assert!(
+            norm(costly) > 1.2 * norm(plain),
+            "{:?} {:?}",
+            costly.gain,
+            plain.gain
+        );
+        for (i, law) in all.iter().enumerate() {
+            let (angles, others) = BOXES[i % BOXES.len()];
+            assert!((law.radius[0] * kernel.scale[0] - angles).abs() < 1e-12);
+            assert!((law.radius[1] * kernel.scale[1] - others).abs() < 1e-12);
+            assert_eq!(law.unsaturated, GATES[(i / BOXES.len()) % GATES.len()]);
+            assert_eq!(law.gain, all[i - i % per_cost].gain);
+        }
+        // No probes, no model: the refusal says why.
+        assert!(laws(&[], &kernel, &scale, task.gamma(), &[0.0; 2]).is_err());
     }
 
     #[test]
@@ -237,7 +348,8 @@ mod tests {
         let task = Pendulum::STANDARD;
         let (base, catch) = fitted();
         let kernel = base.params.kernel;
-        let law = catch.law(&kernel);
+        let bounds = BOXES[3];
+        let law = catch.law(&kernel, bounds, false);
         let support = (0..40)
             .map(|i| {
                 (
@@ -255,10 +367,25 @@ mod tests {
             assert!((law.action(&s)[0] - a).abs() < 1e-9);
             assert!((caught.mean(&s)[0] - task.clip_action(&[a])[0]).abs() < 1e-9);
         }
-        let edge: [f64; 2] = std::array::from_fn(|k| 1.01 * RADIUS / kernel.scale[k]);
+        // The pendulum's angle has the box's angle width, its rate the other one.
+        let edge = [
+            1.01 * bounds.0 / kernel.scale[0],
+            1.01 * bounds.1 / kernel.scale[1],
+        ];
         for s in [[edge[0], 0.0], [0.0, -edge[1]], [-2.9, 0.0]] {
             assert_eq!(caught.mean(&s), plain.mean(&s), "{s:?}");
         }
+        // Gated, the law keeps eq. 15's mean where the feedback is beyond the bounds.
+        let mut gated = plain.clone();
+        gated.catch = Some(catch.law(&kernel, bounds, true));
+        let high = task.action_high()[0];
+        let (inside, beyond) = ([0.05, -0.1], [0.5 * edge[0], 0.5 * edge[1]]);
+        assert!(catch.action(&inside)[0].abs() < high && catch.action(&beyond)[0].abs() > high);
+        assert_eq!(gated.mean(&inside), caught.mean(&inside));
+        assert_eq!(gated.mean(&beyond), plain.mean(&beyond));
+        assert_ne!(caught.mean(&beyond), plain.mean(&beyond));
+        let back = LawerPolicy::<2, 1>::from_snapshot(&gated.to_snapshot()).unwrap();
+        assert!(back.catch.expect("the gated law survives").unsaturated);
         // The snapshot carries the law, in f32.
         let back = LawerPolicy::<2, 1>::from_snapshot(&caught.to_snapshot()).unwrap();
         let got = back.catch.expect("the law survives the snapshot");

@@ -21,9 +21,9 @@
 //!    comes twice: as above, and with the support actions that [`crate::lq`] relabels
 //!    replaced by the local LQR controllers' actions (the log weights unchanged).
 //!    With the catch (`lawer-guard-catch`, [`Guard::with_catch`]) every candidate so far
-//!    comes twice again: as it is, and with the set point's LQR feedback written into its
-//!    support ([`crate::catch`]), where the task has a set point and the data there fit a
-//!    model.
+//!    comes 17 times: as it is, and with each of the set point's 16 switched LQR laws
+//!    ([`crate::catch::laws`]: two costs, gated or not, four boxes), where the task has a
+//!    set point and the probes there fit a model.
 //! 2. **Scores.** `R_0(pi)`, the exploration-free return from the task's fixed start (the
 //!    paper's criterion), and `R_o(pi)`, the mean return from the fixed other starts of
 //!    [`crate::starts`].
@@ -49,7 +49,7 @@
 //! one local fit per support point (the models need no episodes). The timing table
 //! (docs/results.md) gives the seconds.
 
-use crate::catch::{self, Catch};
+use crate::catch;
 use crate::history::Transition;
 use crate::lq::{self, ActionScale};
 use crate::params::Variant;
@@ -134,8 +134,9 @@ pub struct Candidate {
     pub beta: f64,
     /// Whether the support actions were relabelled by the local LQR controllers.
     pub local: bool,
-    /// Whether the set point's LQR feedback was written into the support.
-    pub catch: bool,
+    /// Which of the set point's catch laws it carries ([`crate::catch::laws`], in their
+    /// order), if any.
+    pub catch: Option<usize>,
 }
 
 /// The held policy of the acceptance test, its returns from the starts and its settings.
@@ -197,19 +198,22 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         }
     }
 
-    /// The catch's law for the FQI run `fitted`, from the probes so far ([`crate::catch`]);
-    /// `None` without the catch, without a set point, or where the model is refused.
+    /// The catch's laws for the FQI run `fitted`, from the probes so far
+    /// ([`crate::catch::laws`]); none without the catch, without a set point, or where the
+    /// model is refused.
     fn fit_catch<T: Task<S, A>>(
         &mut self,
         task: &T,
         fitted: &LawerPolicy<S, A>,
         scale: &ActionScale<A>,
-    ) -> Option<CatchLaw<f64, S, A>> {
-        let centre = task.set_point().filter(|_| self.catch)?;
+    ) -> Vec<CatchLaw<f64, S, A>> {
+        let Some(centre) = task.set_point().filter(|_| self.catch) else {
+            return Vec::new();
+        };
         let kernel = &fitted.params.kernel;
-        let fit = Catch::fit(&self.probes, kernel, scale, task.gamma(), &centre);
+        let fit = catch::laws(&self.probes, kernel, scale, task.gamma(), &centre);
         self.caught = Some(fit.is_ok());
-        fit.ok().map(|c| c.law(kernel))
+        fit.unwrap_or_default()
     }
 
     /// Steps 1-3 for the policy `fitted` of a new FQI run on `data` (its support, in order):
@@ -231,12 +235,11 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 bases.push((relabelled(fitted, &actions), true));
             }
         }
-        let law = self.fit_catch(task, fitted, &scale);
-        let catches: &[bool] = if law.is_some() {
-            &[false, true]
-        } else {
-            &[false]
-        };
+        let laws = self.fit_catch(task, fitted, &scale);
+        let catches: Vec<Option<usize>> = std::iter::once(None)
+            .chain((0..laws.len()).map(Some))
+            .collect();
+        let catches = &catches;
         let grid: Vec<(usize, Candidate)> = (0..bases.len())
             .flat_map(|b| {
                 catches.iter().flat_map(move |&catch| {
@@ -261,9 +264,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
             .par_iter()
             .map(|&(b, c)| {
                 let mut p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
-                if let (true, Some(law)) = (c.catch, &law) {
-                    p.catch = Some(*law);
-                }
+                p.catch = c.catch.and_then(|i| laws.get(i)).copied();
                 let r = return_from(task, &p, task.fixed_start());
                 (p, r, c)
             })
@@ -281,7 +282,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
             if robust {
                 // The fitted policy's residuals are already its own.
                 let full = match (c.kappa, c.beta, c.local, c.catch) {
-                    (1.0, 1.0, false, false) => fitted.clone(),
+                    (1.0, 1.0, false, None) => fitted.clone(),
                     _ => with_residuals(p),
                 };
                 self.held = Some((full, r, c));
@@ -327,7 +328,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
     /// Whether the held policy carries the set point's catch (`None` without the catch).
     pub fn caught(&self) -> Option<bool> {
         let held = self.held.as_ref().filter(|_| self.catch);
-        held.map(|(_, _, c)| c.catch)
+        held.map(|(_, _, c)| c.catch.is_some())
     }
 
     /// Whether the catch could be fitted for the last offered FQI run (`None` without the
