@@ -57,6 +57,14 @@ impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
         d.iter().zip(&self.radius).all(|(d, r)| d.abs() <= *r)
     }
 
+    /// Whether the law replaces eq. 15's mean at `s` ([`CatchLaw::apply`]): inside the box
+    /// and, for an `unsaturated` law, with the feedback within the bounds. Where it does
+    /// not, the mean is eq. 15's to the bit.
+    pub fn acts(&self, params: &PolicyParams<T, S, A>, s: &[T; S]) -> bool {
+        let d = self.deviation(s);
+        self.inside(&d) && (!self.unsaturated || within(params, &self.feedback(&d)))
+    }
+
     /// The feedback `b - K (s - c)`, not clipped.
     pub fn action(&self, s: &[T; S]) -> [T; A] {
         self.feedback(&self.deviation(s))
@@ -82,9 +90,7 @@ impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
             return;
         }
         let a = self.feedback(&d);
-        if self.unsaturated
-            && (0..A).any(|k| !(a[k] >= params.action_low[k] && a[k] <= params.action_high[k]))
-        {
+        if self.unsaturated && !within(params, &a) {
             return;
         }
         for k in 0..A {
@@ -92,6 +98,14 @@ impl<T: Real, const S: usize, const A: usize> CatchLaw<T, S, A> {
             out.mean[k] = v.clamp(params.action_low[k], params.action_high[k]);
         }
     }
+}
+
+/// Whether every component of `a` lies within the bounds (`false` for NaN).
+fn within<T: Real, const S: usize, const A: usize>(
+    params: &PolicyParams<T, S, A>,
+    a: &[T; A],
+) -> bool {
+    (0..A).all(|k| a[k] >= params.action_low[k] && a[k] <= params.action_high[k])
 }
 
 #[cfg(test)]

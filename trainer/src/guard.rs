@@ -50,15 +50,17 @@
 //! (docs/results.md) gives the seconds.
 
 use crate::catch;
+use crate::collect::evaluation_episode;
 use crate::history::Transition;
 use crate::lq::{self, ActionScale};
 use crate::params::Variant;
 use crate::policy::LawerPolicy;
-use crate::starts::{return_from, returns_from_starts, StartReturns};
+use crate::starts::{return_after, returns_from_starts, StartReturns};
 use lawer_shared::catch::CatchLaw;
 use lawer_shared::kernel::Kernel;
 use lawer_shared::Task;
 use rayon::prelude::*;
+use std::collections::HashMap;
 
 /// The policy greediness multipliers `kappa` of the candidates.
 pub const GREEDINESS: [f64; 6] = [1.0, 0.5, 2.0, 4.0, 8.0, 16.0];
@@ -260,12 +262,30 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 })
             })
             .collect();
+        // Each candidate's episode without a catch once; with a catch, only the steps from
+        // the first where the law acts are run again (`return_after`, the same sums).
+        let plain: Vec<_> = grid
+            .par_iter()
+            .filter(|(_, c)| c.catch.is_none())
+            .map(|&(b, c)| {
+                let p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
+                let e = evaluation_episode(task, &p);
+                ((b, c.kappa.to_bits(), c.beta.to_bits()), (p, e))
+            })
+            .collect();
+        let plain: HashMap<_, _> = plain.into_iter().collect();
         let mut candidates: Vec<(LawerPolicy<S, A>, f64, Candidate)> = grid
             .par_iter()
             .map(|&(b, c)| {
-                let mut p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
-                p.catch = c.catch.and_then(|i| laws.get(i)).copied();
-                let r = return_from(task, &p, task.fixed_start());
+                let (base, e) = &plain[&(b, c.kappa.to_bits(), c.beta.to_bits())];
+                let mut p = base.clone();
+                let r = match c.catch.and_then(|i| laws.get(i)) {
+                    None => e.iter().map(|x| x.r).sum(),
+                    Some(law) => {
+                        p.catch = Some(*law);
+                        return_after(task, e, &p, |s| law.acts(&p.params, s))
+                    }
+                };
                 (p, r, c)
             })
             .collect();
@@ -410,6 +430,34 @@ mod tests {
         let puddle = lawer_shared::puddle::Puddle::<2>;
         let mut none = Guard::<4, 2>::with_catch();
         assert_eq!(none.probe(&puddle, &p_kernel_4(), 1, 1), 0);
+    }
+
+    #[test]
+    fn a_catch_candidate_reuses_the_plain_episode_and_returns_the_same_to_the_bit() {
+        let task = Pendulum::STANDARD;
+        let plain = policy(&[2.0, 2.0, -2.0, -2.0, 1.0, -1.0]);
+        let episode = evaluation_episode(&task, &plain);
+        let law = |centre: f64, radius: f64, unsaturated| CatchLaw {
+            centre: [centre, 0.0],
+            radius: [radius, 3.0],
+            gain: [[8.0, 2.0]],
+            offset: [0.0],
+            angle: [true, false],
+            unsaturated,
+        };
+        let mut acted = 0;
+        for (centre, radius) in [(0.0, 0.5), (0.0, 4.0), (3.0, 0.3), (-2.0, 0.8)] {
+            for unsaturated in [false, true] {
+                let law = law(centre, radius, unsaturated);
+                let mut caught = plain.clone();
+                caught.catch = Some(law);
+                acted += usize::from(episode.iter().any(|x| law.acts(&plain.params, &x.s)));
+                let reused = return_after(&task, &episode, &caught, |s| law.acts(&plain.params, s));
+                let full = crate::starts::return_from(&task, &caught, task.fixed_start());
+                assert_eq!(reused.to_bits(), full.to_bits(), "{law:?}");
+            }
+        }
+        assert!(acted >= 4, "the laws act on the episode: {acted}");
     }
 
     fn p_kernel_4() -> lawer_shared::kernel::Kernel<f64, 4> {

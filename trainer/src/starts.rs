@@ -5,6 +5,7 @@
 //! Halton sequence (bases 2, 3, 5, ..), the same for every run and every machine.
 
 use crate::collect::episode;
+use crate::history::Transition;
 use crate::policy::LawerPolicy;
 use lawer_shared::Task;
 use serde::Serialize;
@@ -62,6 +63,26 @@ pub fn return_from<T: Task<S, A>, const S: usize, const A: usize>(
     episode(task, policy, start, task.episode_steps(), None)
         .iter()
         .map(|t| t.r)
+        .sum()
+}
+
+/// [`return_from`] the task's fixed start for `policy`, given `base`: the exploration-free
+/// episode from there of a policy whose mean equals `policy`'s wherever `differs` is false.
+/// The steps before the first state where `differs` holds are `base`'s, so only the rest is
+/// run; the rewards are added in the same order, so the sum is [`return_from`]'s to the bit.
+pub fn return_after<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    base: &[Transition<S, A>],
+    policy: &LawerPolicy<S, A>,
+    differs: impl Fn(&[f64; S]) -> bool,
+) -> f64 {
+    let Some(t) = base.iter().position(|x| differs(&x.s)) else {
+        return base.iter().map(|x| x.r).sum();
+    };
+    let prefix: f64 = base[..t].iter().map(|x| x.r).sum();
+    let rest = episode(task, policy, base[t].s, task.episode_steps() - t, None);
+    std::iter::once(prefix)
+        .chain(rest.iter().map(|x| x.r))
         .sum()
 }
 
