@@ -73,9 +73,10 @@ pub const PENALTIES: [f64; 2] = [0.0, 1.0];
 /// Whether the catch acts only where its feedback is within the action bounds
 /// ([`CatchLaw::unsaturated`]), each law coming both ways. A swing-up that crosses the box
 /// too fast to be held gets a saturated feedback there, whose kick leaves it worse off than
-/// eq. 15 alone: on the acrobot the ungated catch cost the other starts 60-190 in return
-/// (seed 9: every caught candidate failed the guard's robustness test), the gated one at
-/// most 3.
+/// eq. 15 alone: on the acrobot (seed 9) every ungated caught candidate that beat the held
+/// policy from the task's start lost 39-145 in mean return from the guard's other starts,
+/// against the same candidate without a catch, and failed its robustness test; the gated
+/// one it then accepted lost 3.
 pub const GATES: [bool; 2] = [false, true];
 /// Probes per collection ([`probe`]).
 pub const PROBES: usize = 100;
