@@ -156,8 +156,9 @@ pub enum Variant {
     /// local LQR controller, and these candidates compete with the guard's own.
     GuardLq,
     /// The guard with local models and the balancing catch ([`crate::catch`]): at a
-    /// task's unstable set point every candidate is also offered with the saturated LQR
-    /// feedback of a plant model fitted to the data there, written into its support.
+    /// task's unstable set point every candidate is also offered with each of 16 switched
+    /// laws, the saturated LQR feedbacks of a plant model fitted to probes there (two
+    /// costs, four boxes, gated or not to where the feedback is within the bounds).
     GuardCatch,
 }
 
