@@ -125,6 +125,41 @@ fn relabelled<const S: usize, const A: usize>(
     p
 }
 
+/// Step 2's `R_0` of every candidate of `grid` (in its order), built from `bases` and
+/// `laws`. Each candidate's episode without a catch runs once; with a catch, only the steps
+/// from the first where its law acts run again ([`return_after`], the same sums).
+fn scored<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    bases: &[(LawerPolicy<S, A>, bool)],
+    grid: &[(usize, Candidate)],
+    laws: &[CatchLaw<f64, S, A>],
+) -> Vec<(LawerPolicy<S, A>, f64, Candidate)> {
+    let plain: Vec<_> = grid
+        .par_iter()
+        .filter(|(_, c)| c.catch.is_none())
+        .map(|&(b, c)| {
+            let p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
+            let e = evaluation_episode(task, &p);
+            ((b, c.kappa.to_bits(), c.beta.to_bits()), (p, e))
+        })
+        .collect();
+    let plain: HashMap<_, _> = plain.into_iter().collect();
+    grid.par_iter()
+        .map(|&(b, c)| {
+            let (base, e) = &plain[&(b, c.kappa.to_bits(), c.beta.to_bits())];
+            let mut p = base.clone();
+            let r = match c.catch.and_then(|i| laws.get(i)) {
+                None => e.iter().map(|x| x.r).sum(),
+                Some(law) => {
+                    p.catch = Some(*law);
+                    return_after(task, e, &p, |s| law.acts(&p.params, s))
+                }
+            };
+            (p, r, c)
+        })
+        .collect()
+}
+
 /// A candidate's settings: greediness `kappa`, kernel multiplier `beta`, whether its
 /// support actions are the local LQR ones ([`crate::lq`]) and whether it carries the catch
 /// ([`crate::catch`]).
@@ -262,33 +297,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 })
             })
             .collect();
-        // Each candidate's episode without a catch once; with a catch, only the steps from
-        // the first where the law acts are run again (`return_after`, the same sums).
-        let plain: Vec<_> = grid
-            .par_iter()
-            .filter(|(_, c)| c.catch.is_none())
-            .map(|&(b, c)| {
-                let p = narrowed(sharpened_mean(&bases[b].0, c.kappa), c.beta);
-                let e = evaluation_episode(task, &p);
-                ((b, c.kappa.to_bits(), c.beta.to_bits()), (p, e))
-            })
-            .collect();
-        let plain: HashMap<_, _> = plain.into_iter().collect();
-        let mut candidates: Vec<(LawerPolicy<S, A>, f64, Candidate)> = grid
-            .par_iter()
-            .map(|&(b, c)| {
-                let (base, e) = &plain[&(b, c.kappa.to_bits(), c.beta.to_bits())];
-                let mut p = base.clone();
-                let r = match c.catch.and_then(|i| laws.get(i)) {
-                    None => e.iter().map(|x| x.r).sum(),
-                    Some(law) => {
-                        p.catch = Some(*law);
-                        return_after(task, e, &p, |s| law.acts(&p.params, s))
-                    }
-                };
-                (p, r, c)
-            })
-            .collect();
+        let mut candidates = scored(task, &bases, &grid, &laws);
         // By decreasing R_0; on a tie the one first in the grid (a stable sort).
         candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
         for (p, fixed, c) in candidates {
