@@ -115,14 +115,7 @@ pub fn probe<T: Task<S, A>, const S: usize, const A: usize>(
             let a: [f64; A] = std::array::from_fn(|k| {
                 scale.mid[k] + PROBE_ACTION * scale.half[k] * rng.gen_range(-1.0..1.0)
             });
-            let step = task.step(&s, &a);
-            Transition {
-                s,
-                a,
-                r: step.reward,
-                next: step.next,
-                terminal: false,
-            }
+            Transition::of_step(task, s, a)
         })
         .collect()
 }
@@ -137,10 +130,11 @@ pub fn laws<const S: usize, const A: usize>(
     gamma: f64,
     centre: &[f64; S],
 ) -> Result<Vec<CatchLaw<f64, S, A>>, Refusal> {
+    let (model, wide) = Catch::model(data, kernel, scale, centre)?;
     let mut laws = Vec::new();
     let mut refusal = Refusal::NotConcave;
     for penalty in PENALTIES {
-        match Catch::fit(data, kernel, scale, gamma, centre, penalty) {
+        match Catch::from_model(&model, &wide, scale, gamma, centre, penalty) {
             Ok(c) => laws.extend(
                 GATES
                     .iter()
@@ -177,12 +171,35 @@ impl<const S: usize, const A: usize> Catch<S, A> {
         centre: &[f64; S],
         penalty: f64,
     ) -> Result<Self, Refusal> {
+        let (model, wide) = Self::model(data, kernel, scale, centre)?;
+        Self::from_model(&model, &wide, scale, gamma, centre, penalty)
+    }
+
+    /// Step 1: the quadratic model at `centre` and the model kernel it is fitted in.
+    fn model(
+        data: &[Transition<S, A>],
+        kernel: &Kernel<f64, S>,
+        scale: &ActionScale<A>,
+        centre: &[f64; S],
+    ) -> Result<(lq::LocalModel, Kernel<f64, S>), Refusal> {
         let mut wide = *kernel;
         for s in &mut wide.scale {
             *s /= lq::MODEL_WIDTH;
         }
-        let mut model =
-            lq::fit_model_of(data, &wide, scale, centre, Dynamics::Quadratic, TOLERANCE)?;
+        let model = lq::fit_model_of(data, &wide, scale, centre, Dynamics::Quadratic, TOLERANCE)?;
+        Ok((model, wide))
+    }
+
+    /// Step 2 for the extra cost `penalty` on the fitted `model` (kernel `wide`).
+    fn from_model(
+        model: &lq::LocalModel,
+        wide: &Kernel<f64, S>,
+        scale: &ActionScale<A>,
+        gamma: f64,
+        centre: &[f64; S],
+        penalty: f64,
+    ) -> Result<Self, Refusal> {
+        let mut model = model.clone();
         // z = MODEL_WIDTH z_m, with z_m the model's coordinates.
         for k in 0..S {
             model.w[(k, k)] -= penalty * lq::MODEL_WIDTH * lq::MODEL_WIDTH;
@@ -193,7 +210,7 @@ impl<const S: usize, const A: usize> Catch<S, A> {
         }
         Ok(Catch {
             centre: *centre,
-            kernel: wide,
+            kernel: *wide,
             gain,
             scale: *scale,
         })

@@ -20,6 +20,24 @@ pub struct Transition<const S: usize, const A: usize> {
     pub terminal: bool,
 }
 
+impl<const S: usize, const A: usize> Transition<S, A> {
+    /// One step of `task` from `s` under `a` (not terminal: the paper's tasks have none).
+    pub fn of_step<T: lawer_shared::Task<S, A> + ?Sized>(
+        task: &T,
+        s: [f64; S],
+        a: [f64; A],
+    ) -> Self {
+        let step = task.step(&s, &a);
+        Transition {
+            s,
+            a,
+            r: step.reward,
+            next: step.next,
+            terminal: false,
+        }
+    }
+}
+
 /// A transition with the order in which it entered the history.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stamped<const S: usize, const A: usize> {

@@ -415,14 +415,7 @@ mod tests {
                     rng.gen_range(-vmax..vmax),
                 ];
                 let a = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0)];
-                let step = task.step(&s, &a);
-                Transition {
-                    s,
-                    a,
-                    r: step.reward,
-                    next: step.next,
-                    terminal: false,
-                }
+                Transition::of_step(&task, s, a)
             })
             .collect()
     }
