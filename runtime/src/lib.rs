@@ -33,5 +33,6 @@ pub mod signature;
 
 pub use lawer_shared::policy::{EvalError, PolicyOutput};
 pub use lawer_shared::snapshot::SnapshotError;
+pub use lawer_shared::worst_case::WorstCase;
 pub use policy::{Policy, Trace};
 pub use quantized::QuantizedPolicy;

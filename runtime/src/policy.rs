@@ -11,6 +11,7 @@ use lawer_shared::policy::{
     RELATIVE_LOG_CUTOFF,
 };
 use lawer_shared::snapshot::{self, Identity, Payload, SnapshotError};
+use lawer_shared::worst_case::WorstCase;
 use lawer_shared::TaskId;
 
 /// A loaded policy with `S` state dims and `A` action dims, borrowing its snapshot bytes.
@@ -97,6 +98,21 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
         self.cutoff.distance2
     }
 
+    /// The most cells one evaluation visits and the most support points it reads, for any
+    /// finite state, far from the data included ([`lawer_shared::worst_case`]): computed from
+    /// the cell table on each call, in at most `budget` row sums
+    /// ([`lawer_shared::worst_case::DEFAULT_BUDGET`] is a good default; past it the figures
+    /// are the trivial bound and `exact` is false). It reads no support point.
+    pub fn worst_case(&self, budget: u64) -> WorstCase {
+        WorstCase::of_grid(
+            &self.grid,
+            self.payload.index.cell_start,
+            &self.params.kernel.scale,
+            self.cutoff.distance2,
+            budget,
+        )
+    }
+
     /// Where the snapshot comes from (trainer and settings).
     pub fn identity(&self) -> Identity<'a> {
         self.payload.identity
@@ -148,8 +164,8 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
                     trace.within += usize::from(sums.add_scaled::<FastExp>(&z, &p, &self.cutoff));
                 }
             });
-        if sums.is_empty() {
-            trace.nearest = true;
+        trace.nearest = sums.is_empty();
+        if trace.nearest && self.support_len() > 0 {
             sums = WeightedSums::new();
             let all = Cutoff::none();
             let mut ring = 0;

@@ -7,6 +7,7 @@ use lawer_shared::policy::{EvalError, PolicyOutput, PolicyParams};
 use lawer_shared::quant::eval::{self, Geometry};
 use lawer_shared::quant::{self, QuantPayload};
 use lawer_shared::snapshot::{self, Identity, SnapshotError};
+use lawer_shared::worst_case::{CellTable, WorstCase};
 use lawer_shared::TaskId;
 
 /// A loaded fixed-point policy with `S` state dims and `A` action dims, borrowing its
@@ -68,6 +69,21 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
     /// The decoded payload (scales, codes, the cell table).
     pub fn payload(&self) -> &QuantPayload<'a> {
         &self.payload
+    }
+
+    /// The most cells one evaluation visits and the most support points it reads, for any
+    /// finite state ([`lawer_shared::worst_case`], as [`crate::Policy::worst_case`]).
+    pub fn worst_case(&self, budget: u64) -> WorstCase {
+        let table = CellTable {
+            count: core::array::from_fn(|k| self.geometry.axes[k].count),
+            angle: core::array::from_fn(|k| self.geometry.axes[k].period > 0),
+            start: self.payload.cell_start,
+        };
+        let window: [i32; S] = core::array::from_fn(|k| {
+            let ax = &self.geometry.axes[k];
+            ax.reach_cells.saturating_mul(2).saturating_add(1)
+        });
+        WorstCase::compute(&table, &window, budget)
     }
 
     /// Where the snapshot comes from (trainer and settings).

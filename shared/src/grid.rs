@@ -128,7 +128,8 @@ impl<const S: usize> Grid<S> {
     /// Calls `visit` with every cell at Chebyshev distance exactly `ring` (in cells, around the
     /// circle for angles) from the cell nearest `query`; returns whether the grid has any cell
     /// that far. Rings `0, 1, 2, ...` reach every cell: the way to the nearest data when no
-    /// support point is within the cut-off.
+    /// support point is within the cut-off. One ring costs time in proportion to its cells
+    /// ([`ring_cells`]), so the rings up to `r` cost what the box of radius `r` holds.
     pub fn for_each_cell_on_ring(
         &self,
         query: &[f32; S],
@@ -136,33 +137,39 @@ impl<const S: usize> Grid<S> {
         mut visit: impl FnMut(usize),
     ) -> bool {
         let r = ring.min(MAX_CELLS as u32) as i32;
+        let count = self.counts();
         let mut base = [0i32; S];
-        let mut lo = [0i32; S];
-        let mut len = [0i32; S];
-        let mut reaches = false;
         for k in 0..S {
-            let count = self.count[k].min(MAX_CELLS as u32) as i32;
-            let u = self.position(k, query[k]);
-            base[k] = floor_i32(u).clamp(0, (count - 1).max(0));
-            let (a, b) = if self.angle[k] {
-                (r.min((count - 1) / 2), r.min(count / 2))
-            } else {
-                (r.min(base[k]), r.min(count - 1 - base[k]))
-            };
-            reaches |= a == r || b == r;
-            lo[k] = base[k] - a;
-            len[k] = a + b + 1;
+            base[k] = floor_i32(self.position(k, query[k])).clamp(0, (count[k] - 1).max(0));
         }
-        if !reaches {
+        let Some((lo, len)) = ring_box(&count, &self.angle, &base, r) else {
             return false;
-        }
-        odometer(&lo, &len, |idx| {
-            let on_ring = (0..S).any(|k| (idx[k] - base[k]).abs() == r);
-            if on_ring {
-                visit(self.linear(idx));
-            }
-        });
+        };
+        ring_cells(&lo, &len, &base, r, |idx| visit(self.linear(idx)));
         true
+    }
+
+    /// The cells per dim, as the index arithmetic reads them (at most [`MAX_CELLS`]).
+    pub fn counts(&self) -> [i32; S] {
+        core::array::from_fn(|k| self.count[k].min(MAX_CELLS as u32) as i32)
+    }
+
+    /// The most cells along each dim that the window of [`Grid::for_each_cell_near`] spans
+    /// for a kernel of `scale` and cut-off `cutoff`, whatever the query: the near search
+    /// visits at most the product of these ([`crate::worst_case`]).
+    pub fn window(&self, scale: &[f32; S], cutoff: f32) -> [i32; S] {
+        let radius = libm::sqrtf(cutoff);
+        let count = self.counts();
+        core::array::from_fn(|k| {
+            let reach = radius / (self.width[k] * scale[k]);
+            // floor(u + reach) - floor(u - reach) + 1 <= 2 reach + 2; one more for rounding.
+            let span = libm::ceilf(2.0 * reach) + 3.0;
+            if span.is_nan() || span >= count[k] as f32 {
+                count[k]
+            } else {
+                span as i32
+            }
+        })
     }
 
     /// The distance, in cells, from position `u` to cell `i` of dim `k` (0 inside it); with
@@ -188,6 +195,70 @@ impl<const S: usize> Grid<S> {
         }
         cell
     }
+}
+
+/// The box that rings `0 ..= ring` around cell `base` cover in a grid of `count` cells per
+/// dim (`angle`: wrapping dims, whose box goes at most once around), as unwrapped lower
+/// indices and lengths; `None` once no dim has a cell `ring` away (every cell was reached).
+/// The one definition of the nearest-data search's extent: the `f32` and fixed-point
+/// evaluations and [`crate::worst_case`] use it.
+pub fn ring_box<const S: usize>(
+    count: &[i32; S],
+    angle: &[bool; S],
+    base: &[i32; S],
+    ring: i32,
+) -> Option<([i32; S], [i32; S])> {
+    let mut lo = [0i32; S];
+    let mut len = [0i32; S];
+    let mut reaches = false;
+    for k in 0..S {
+        let n = count[k].max(1);
+        let (a, b) = if angle[k] {
+            (ring.min((n - 1) / 2), ring.min(n / 2))
+        } else {
+            (ring.min(base[k]), ring.min(n - 1 - base[k]))
+        };
+        reaches |= a == ring || b == ring;
+        lo[k] = base[k] - a;
+        len[k] = a + b + 1;
+    }
+    reaches.then_some((lo, len))
+}
+
+/// Calls `f` with the index vectors of the box `lo .. lo + len` at Chebyshev distance exactly
+/// `ring` from `base` (last dim fastest), in time proportional to their number: a row along
+/// the last dim is walked whole only where another dim is on the ring, else only its two
+/// ends are visited.
+pub(crate) fn ring_cells<const S: usize>(
+    lo: &[i32; S],
+    len: &[i32; S],
+    base: &[i32; S],
+    ring: i32,
+    mut f: impl FnMut(&[i32; S]),
+) {
+    let Some(last) = S.checked_sub(1) else {
+        return;
+    };
+    let mut rows = *len;
+    rows[last] = 1;
+    let (first, end) = (lo[last], lo[last].saturating_add(len[last]));
+    odometer(lo, &rows, |row| {
+        let mut idx = *row;
+        if (0..last).any(|k| (row[k] - base[k]).abs() == ring) {
+            for i in first..end {
+                idx[last] = i;
+                f(&idx);
+            }
+        } else {
+            let (a, b) = (base[last] - ring, base[last] + ring);
+            for i in [Some(a), (b != a).then_some(b)].into_iter().flatten() {
+                if (first..end).contains(&i) {
+                    idx[last] = i;
+                    f(&idx);
+                }
+            }
+        }
+    });
 }
 
 /// `floor(x)` as an integer, saturating (and `0` for NaN, which callers never pass): a

@@ -11,6 +11,7 @@
 //! - [`real`]: `f32`/`f64` with `exp`/`ln` from `libm` in every build;
 //! - [`snapshot`]: the byte format of an exported policy (framing, schema, CRC).
 //! - [`quant`]: fixed-point policies for cores without an FPU (format and integer eq. 15).
+//! - [`worst_case`]: the most cells and points one evaluation of a snapshot can read.
 #![no_std]
 #![forbid(unsafe_code)]
 // Index loops read like the equations they implement.
@@ -34,5 +35,6 @@ pub mod rk4;
 pub mod settings;
 pub mod snapshot;
 pub mod task;
+pub mod worst_case;
 
 pub use task::{Step, Task, TaskId};

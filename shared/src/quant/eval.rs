@@ -25,6 +25,7 @@ use super::geometry::{for_each_cell, on_ring};
 pub use super::geometry::{Axis, Geometry};
 use super::sums::{finish, record_bytes, state_codes, values, Sums};
 use super::QuantPayload;
+use crate::grid::{ring_box, MAX_CELLS};
 use crate::policy::{check_state, EvalError, PolicyOutput, PolicyParams, Trace};
 
 /// Evaluates eq. 15 at `state` in fixed point (see the module docs): the mean action, its
@@ -127,23 +128,19 @@ fn nearest<const S: usize, const A: usize>(
         }
         d2
     };
-    let max_ring = geo.axes.iter().map(|a| a.count).max().unwrap_or(1);
-    for ring in 0..max_ring {
-        let mut lo = [0i32; S];
-        let mut len = [0i32; S];
-        for k in 0..S {
-            let ax = &geo.axes[k];
-            let (a, b) = if ax.period > 0 {
-                (ring.min((ax.count - 1) / 2), ring.min(ax.count / 2))
-            } else {
-                (ring.min(base[k]), ring.min(ax.count - 1 - base[k]))
-            };
-            lo[k] = base[k] - a;
-            len[k] = a + b + 1;
-        }
+    let count: [i32; S] = core::array::from_fn(|k| geo.axes[k].count);
+    let angle: [bool; S] = core::array::from_fn(|k| geo.axes[k].period > 0);
+    if p.support_len() == 0 {
+        return;
+    }
+    for ring in 0..=MAX_CELLS as i32 {
+        let Some((lo, len)) = ring_box(&count, &angle, &base, ring) else {
+            return;
+        };
         // Two passes over the ring: the nearest distance, then the weights relative to it.
         let mut d_min = i64::MAX;
         on_ring(&lo, &len, &base, ring, geo, |cell| {
+            trace.cells += 1;
             for j in p.cell_points(cell) {
                 if let Some(b) = record_bytes::<S, A>(p, j) {
                     d_min = d_min.min(far(&state_codes::<S>(b)));
@@ -154,7 +151,6 @@ fn nearest<const S: usize, const A: usize>(
             continue;
         }
         on_ring(&lo, &len, &base, ring, geo, |cell| {
-            trace.cells += 1;
             for j in p.cell_points(cell) {
                 if let Some(b) = record_bytes::<S, A>(p, j) {
                     trace.points += 1;

@@ -4,7 +4,7 @@
 
 use super::exp::ONE_Q24;
 use super::QuantPayload;
-use crate::grid::odometer;
+use crate::grid::{odometer, ring_cells};
 use crate::snapshot::SnapshotError;
 
 /// One state dim's integer geometry, derived from the payload's steps and the kernel.
@@ -207,7 +207,8 @@ impl<const S: usize> Geometry<S> {
 }
 
 /// Calls `visit` with the cells of the box `lo .. lo + len` that lie on the ring `ring`
-/// around `base` (Chebyshev distance in cells, around the circle for angles).
+/// around `base` (Chebyshev distance in cells, around the circle for angles), in time
+/// proportional to their number ([`crate::grid::ring_cells`]).
 pub(super) fn on_ring<const S: usize>(
     lo: &[i32; S],
     len: &[i32; S],
@@ -216,11 +217,7 @@ pub(super) fn on_ring<const S: usize>(
     geo: &Geometry<S>,
     mut visit: impl FnMut(usize),
 ) {
-    odometer(lo, len, |idx| {
-        if (0..S).any(|k| (idx[k] - base[k]).abs() == ring) {
-            visit(linear(idx, geo));
-        }
-    });
+    ring_cells(lo, len, base, ring, |idx| visit(linear(idx, geo)));
 }
 
 /// Calls `visit` with every cell of the box `lo .. lo + len`: its unwrapped indices and its

@@ -1,0 +1,148 @@
+//! The stated worst case holds: crafted snapshots that are valid to the last CRC, with an
+//! index that puts a query tens of thousands of cells from the data, cost what
+//! `Policy::worst_case` says and no more, and an evaluation stays linear in the cells it
+//! visits (the ring walk was quadratic: 1.4 s for one evaluation of the 1 x 65,536 grid).
+
+use lawer_runtime::{Policy, WorstCase};
+use lawer_shared::snapshot::{encode, encoded_len, F32s, Identity, Index, Payload, U32s};
+use lawer_shared::worst_case::DEFAULT_BUDGET;
+use std::time::Instant;
+
+fn f32s(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+fn u32s(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// A pendulum-shaped (2 x 1) snapshot: one angle cell by `cells` velocity cells of width
+/// 0.01, with `m` points in velocity cell `occupied`.
+fn snapshot(cells: u32, occupied: u32, m: usize) -> Vec<u8> {
+    let v = 0.01 * occupied as f32 + 0.005;
+    let points: Vec<f32> = (0..m).flat_map(|_| [0.0, v, 0.0, 1.0, 0.01]).collect();
+    let mut starts = vec![0u32; cells as usize + 1];
+    for s in starts.iter_mut().skip(occupied as usize + 1) {
+        *s = m as u32;
+    }
+    let (bandwidth, low, high, sigma) = (
+        f32s(&[30.0, 3.0]),
+        f32s(&[-2.0]),
+        f32s(&[2.0]),
+        f32s(&[2.0]),
+    );
+    let (origin, width, count, starts, points) = (
+        f32s(&[-std::f32::consts::PI, 0.0]),
+        f32s(&[2.0 * std::f32::consts::PI, 0.01]),
+        u32s(&[1, cells]),
+        u32s(&starts),
+        f32s(&points),
+    );
+    let p = Payload {
+        task: 1,
+        state_dim: 2,
+        action_dim: 1,
+        angle_mask: 1,
+        ridge: 0.01,
+        alpha0: 3.0,
+        cutoff: 25.0,
+        bandwidth: F32s(&bandwidth),
+        action_low: F32s(&low),
+        action_high: F32s(&high),
+        sigma_init: F32s(&sigma),
+        index: Index {
+            origin: F32s(&origin),
+            width: F32s(&width),
+            count: U32s(&count),
+            cell_start: U32s(&starts),
+        },
+        points: F32s(&points),
+        identity: Identity {
+            trainer: "test",
+            settings: "",
+        },
+        catch: None,
+    };
+    let mut out = vec![0; encoded_len(&p)];
+    let n = encode(&p, &mut out).unwrap();
+    out.truncate(n);
+    out
+}
+
+/// States along the grid, two cells and far beyond it, and the extremes of `f32`.
+fn sweep() -> Vec<[f32; 2]> {
+    let mut states = Vec::new();
+    for v in [
+        -3e38f32, -1e30, -1.0, -0.02, 0.0, 0.3, 1.7, 655.0, 655.4, 700.0, 1e30, 3e38,
+    ] {
+        for th in [-3.0f32, 0.0, 2.0, 1e30] {
+            states.push([th, v]);
+        }
+    }
+    states
+}
+
+fn check_sweep(p: &Policy<'_, 2, 1>, w: &WorstCase) -> (usize, usize) {
+    let (mut cells, mut points) = (0, 0);
+    for s in sweep() {
+        let (out, trace) = p.evaluate_traced(&s).unwrap();
+        assert!(out.mean[0].is_finite() && out.std[0].is_finite());
+        assert!(
+            trace.cells <= w.cells as usize,
+            "{s:?}: {trace:?} beyond {w:?}"
+        );
+        assert!(
+            trace.points <= w.points as usize,
+            "{s:?}: {trace:?} beyond {w:?}"
+        );
+        cells = cells.max(trace.cells);
+        points = points.max(trace.points);
+    }
+    (cells, points)
+}
+
+#[test]
+fn one_occupied_cell_at_the_end_of_a_long_line_costs_what_the_bound_says() {
+    let bytes = snapshot(65_536, 0, 3);
+    let p = Policy::<2, 1>::load(&bytes).unwrap();
+    let w = p.worst_case(DEFAULT_BUDGET);
+    assert!(w.exact, "{w:?}");
+    // From the far end every one of the 65,536 cells is on a ring before the data.
+    assert_eq!(w.nearest_cells, 65_536);
+    assert_eq!(w.nearest_points, 3);
+    let (cells, points) = check_sweep(&p, &w);
+    // The sweep reaches the far end: the bound is attained.
+    assert!(cells > 65_000 && points >= 3, "{cells} {points}");
+    // 200 evaluations from the far end: an episode. Linear in the cells it takes
+    // milliseconds; the quadratic walk took 1.4 s each.
+    let t = Instant::now();
+    for _ in 0..200 {
+        p.evaluate(&[0.0, 655.0]).unwrap();
+    }
+    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
+}
+
+#[test]
+fn a_snapshot_without_points_never_searches() {
+    let bytes = snapshot(65_536, 0, 0);
+    let p = Policy::<2, 1>::load(&bytes).unwrap();
+    let w = p.worst_case(DEFAULT_BUDGET);
+    assert_eq!((w.nearest_cells, w.nearest_points, w.points), (0, 0, 0));
+    let (cells, points) = check_sweep(&p, &w);
+    assert_eq!(points, 0);
+    assert!(cells <= w.near_cells as usize);
+    let (out, trace) = p.evaluate_traced(&[0.0, 100.0]).unwrap();
+    assert!(trace.nearest);
+    assert_eq!((out.mean[0], out.kernel_weight), (0.0, 0.0));
+}
+
+#[test]
+fn data_in_the_middle_halves_the_far_search() {
+    let bytes = snapshot(1_000, 500, 4);
+    let p = Policy::<2, 1>::load(&bytes).unwrap();
+    let w = p.worst_case(DEFAULT_BUDGET);
+    // From either end the box of rings reaches cell 500: 501 cells from cell 0.
+    assert_eq!(w.nearest_cells, 501);
+    let (cells, _) = check_sweep(&p, &w);
+    assert!(cells <= w.cells as usize);
+}
