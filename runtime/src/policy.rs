@@ -27,6 +27,7 @@ pub struct Policy<'a, const S: usize, const A: usize> {
     grid: Grid<S>,
     cutoff: Cutoff<f32>,
     catch: Option<CatchLaw<f32, S, A>>,
+    flags: u16,
 }
 
 impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
@@ -44,6 +45,7 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
             return Err(SnapshotError::Quantized);
         }
         let raw = frame.payload;
+        let flags = frame.content_flags();
         let payload = snapshot::decode_frame(&frame)?;
         let params = payload.params::<f32, S, A>()?;
         let catch = payload.catch_law::<f32, S, A>()?;
@@ -57,6 +59,7 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
             },
             params,
             raw,
+            flags,
             payload,
             catch,
         })
@@ -118,10 +121,10 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
         self.payload.identity
     }
 
-    /// The policy's content digest, SHA-256 of the payload bytes
+    /// The policy's content digest, SHA-256 of the content flags and the payload bytes
     /// ([`snapshot::content_digest`]; computed on each call, about one pass over the snapshot).
     pub fn content_digest(&self) -> [u8; 32] {
-        snapshot::content_digest(self.raw)
+        snapshot::content_digest(self.flags, self.raw)
     }
 
     /// Support point `j` (in the snapshot's cell order), `None` past the end.

@@ -20,6 +20,7 @@ pub struct QuantizedPolicy<'a, const S: usize, const A: usize> {
     task: TaskId,
     params: PolicyParams<f32, S, A>,
     geometry: Geometry<S>,
+    flags: u16,
 }
 
 impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
@@ -35,6 +36,7 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
             return Err(SnapshotError::NotQuantized);
         }
         let raw = frame.payload;
+        let flags = frame.content_flags();
         let payload = quant::decode(raw)?;
         Ok(QuantizedPolicy {
             task: TaskId::from_code(payload.task)
@@ -42,6 +44,7 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
             params: payload.params::<f32, S, A>()?,
             geometry: payload.geometry::<S>()?,
             raw,
+            flags,
             payload,
         })
     }
@@ -91,9 +94,9 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
         self.payload.identity
     }
 
-    /// The policy's content digest, SHA-256 of the payload bytes.
+    /// The policy's content digest, SHA-256 of the content flags and the payload bytes.
     pub fn content_digest(&self) -> [u8; 32] {
-        snapshot::content_digest(self.raw)
+        snapshot::content_digest(self.flags, self.raw)
     }
 
     /// Evaluates eq. 15 at `state` in fixed point over the support points within the kernel

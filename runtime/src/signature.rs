@@ -11,7 +11,7 @@
 //! sign these bytes: changed after signing, or a forged trailer). A byte changed without
 //! re-computing the CRC is [`SnapshotError::BadCrc`] before any of them.
 
-use crate::Policy;
+use crate::{Policy, QuantizedPolicy};
 use ed25519_dalek::{Signature, VerifyingKey};
 use lawer_shared::snapshot::{self, Frame, SnapshotError, PUBLIC_KEY_LEN};
 
@@ -29,6 +29,20 @@ pub fn verify(frame: &Frame<'_>, trusted: &[u8; PUBLIC_KEY_LEN]) -> Result<(), S
 impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
     /// [`Policy::load`] for a snapshot that must be signed by `trusted`: the frame is checked,
     /// then the signature ([`verify`]), and only then is the payload decoded and validated.
+    pub fn load_signed(
+        bytes: &'a [u8],
+        trusted: &[u8; PUBLIC_KEY_LEN],
+    ) -> Result<Self, SnapshotError> {
+        let frame = snapshot::frame(bytes)?;
+        verify(&frame, trusted)?;
+        Self::from_frame(frame)
+    }
+}
+
+impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
+    /// [`QuantizedPolicy::load`] for a fixed-point snapshot that must be signed by `trusted`:
+    /// the frame, then the signature ([`verify`]), then the payload, as
+    /// [`Policy::load_signed`].
     pub fn load_signed(
         bytes: &'a [u8],
         trusted: &[u8; PUBLIC_KEY_LEN],

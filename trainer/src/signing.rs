@@ -23,14 +23,16 @@ pub fn public_key(key: &SigningKey) -> [u8; PUBLIC_KEY_LEN] {
     key.verifying_key().to_bytes()
 }
 
-/// `bytes` (a snapshot, signed or not) signed by `key`: the same payload, framed with
-/// [`FLAG_SIGNED`], the public key and the signature of everything before it. A previous
-/// signature is replaced.
+/// `bytes` (a snapshot, signed or not, `f32` or fixed point) signed by `key`: the same payload
+/// and content flags, framed with [`FLAG_SIGNED`], the public key and the signature of
+/// everything before it. A previous signature is replaced.
 pub fn sign(bytes: &[u8], key: &SigningKey) -> Result<Vec<u8>, SnapshotError> {
-    let payload = snapshot::frame(bytes)?.payload;
+    let frame = snapshot::frame(bytes)?;
+    let payload = frame.payload;
     let mut out = vec![0u8; HEADER_LEN + payload.len() + snapshot::TRAILER_LEN];
     out[HEADER_LEN..HEADER_LEN + payload.len()].copy_from_slice(payload);
-    let n = snapshot::seal(&mut out, payload.len(), FLAG_SIGNED)?;
+    // Every flag that says what the payload is (quantized, catch, its gate) is kept.
+    let n = snapshot::seal(&mut out, payload.len(), frame.content_flags() | FLAG_SIGNED)?;
     out.truncate(n);
     out.extend_from_slice(&public_key(key));
     let signature = key.sign(&out);

@@ -57,9 +57,10 @@ fn keygen_sign_verify_and_each_rejection() {
     assert_eq!(a["content_digest"], b["content_digest"]);
     assert_eq!(a["content_digest"], v["content_digest"]);
     assert_eq!(a["content_digest"].as_str().unwrap().len(), 64);
-    assert!(a["signed_by"].is_null());
+    assert!(a["claimed_signer"].is_null());
+    assert_eq!(b["signature_verified"], false);
     let pub_hex = std::fs::read_to_string(format!("{key}.pub")).unwrap();
-    assert_eq!(b["signed_by"], pub_hex.trim());
+    assert_eq!(b["claimed_signer"], pub_hex.trim());
     // The three rejections, each with its own reason.
     let other_pub = format!("{other}.pub");
     bad(

@@ -136,8 +136,36 @@ pub fn seal(out: &mut [u8], used: usize, flags: u16) -> Result<usize, SnapshotEr
     Ok(crc_end)
 }
 
-/// The policy's content digest: SHA-256 of the payload bytes ([`Frame::payload`]). It is the
-/// same for a snapshot and its signed copy, and `lawer inspect` and the firmware print it.
-pub fn content_digest(payload: &[u8]) -> [u8; 32] {
-    Sha256::digest(payload).into()
+/// The policy's content digest: SHA-256 of the header flags that change what the policy
+/// computes ([`Frame::content_flags`]: every flag but [`FLAG_SIGNED`], two bytes little-endian)
+/// followed by the payload bytes ([`Frame::payload`]). It is the same for a snapshot and its
+/// signed copy, differs between a gated and an ungated catch, and `lawer inspect` and the
+/// firmware print it.
+pub fn content_digest(content_flags: u16, payload: &[u8]) -> [u8; 32] {
+    let mut h = Sha256::new();
+    h.update((content_flags & !FLAG_SIGNED).to_le_bytes());
+    h.update(payload);
+    h.finalize().into()
+}
+
+impl Frame<'_> {
+    /// The header flags this frame was read with.
+    pub fn flags(&self) -> u16 {
+        let bit = |on: bool, flag: u16| if on { flag } else { 0 };
+        bit(self.signature.is_some(), FLAG_SIGNED)
+            | bit(self.quantized, FLAG_QUANTIZED)
+            | bit(self.catch, FLAG_CATCH)
+            | bit(self.unsaturated, FLAG_CATCH_UNSATURATED)
+    }
+
+    /// The flags that say what the payload means (all but [`FLAG_SIGNED`]): a signer keeps
+    /// them, the [`content_digest`] covers them.
+    pub fn content_flags(&self) -> u16 {
+        self.flags() & !FLAG_SIGNED
+    }
+
+    /// The [`content_digest`] of this frame.
+    pub fn content_digest(&self) -> [u8; 32] {
+        content_digest(self.content_flags(), self.payload)
+    }
 }

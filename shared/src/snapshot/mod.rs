@@ -25,7 +25,7 @@
 //! "changed after signing" and is never trusted by itself: the verifier compares it with
 //! the key it was built with (`lawer_runtime::Policy::load_signed`). A reader that does not
 //! verify ([`parse`]) checks the trailer's length only. The [`content_digest`] (SHA-256 of the
-//! payload bytes) names a policy whether or not it is signed.
+//! content flags and the payload bytes) names a policy whether or not it is signed.
 //!
 //! The payload holds the policy's parameters, the kernel cut-off, the spatial index (a grid
 //! over the state space, cells a fraction of the cut-off radius wide, and a table of where each

@@ -1,9 +1,11 @@
 //! `lawer inspect`: a snapshot loaded by the runtime, summarised.
 
 use super::plumbing::{read_snapshot, CliError};
+use super::stdout::printable;
 use crate::tasks::{dispatch_dims, DimsJob};
-use lawer_runtime::Policy;
+use lawer_runtime::{Policy, WorstCase};
 use lawer_shared::snapshot;
+use lawer_shared::worst_case::DEFAULT_BUDGET;
 use lawer_shared::TaskId;
 use serde_json::json;
 use std::path::PathBuf;
@@ -72,6 +74,7 @@ impl DimsJob for InspectJob {
             .ok()
             .and_then(|f| f.signature)
             .map(|t| crate::signing::to_hex(t.public_key));
+        let worst = rt.worst_case(DEFAULT_BUDGET);
         let catch = rt.catch().map(|c| {
             json!({
                 "centre": c.centre.to_vec(),
@@ -98,11 +101,14 @@ impl DimsJob for InspectJob {
                 "points_per_occupied_cell_mean": mean_per_cell,
                 "table_bytes": 4 * (cells + 1),
                 "points_read_per_evaluation_mean": visits.0,
+                "sampled_support_states": visits.2,
                 "points_within_cutoff_mean": visits.1,
             },
             "identity": { "trainer": identity.trainer, "settings": identity.settings },
             "content_digest": digest,
-            "signed_by": signer,
+            "claimed_signer": signer,
+            "signature_verified": false,
+            "worst_case": worst_case_json(&worst),
             "bandwidth": bandwidth,
             "angle_dims": angle_dims,
             "ridge": p.ridge,
@@ -121,13 +127,19 @@ impl DimsJob for InspectJob {
     }
 }
 
-/// Mean points read and points within the cut-off per indexed evaluation, over the snapshot's
-/// own support states (where a controller spends its time).
-fn visits_at_support<const S: usize, const A: usize>(rt: &Policy<'_, S, A>) -> (f64, f64) {
+/// Support states `lawer inspect` evaluates at most: the cost of a summary stays at most
+/// this many evaluations, each bounded by the snapshot's worst case, whatever `M`.
+pub const SAMPLED_STATES: usize = 256;
+
+/// Mean points read and points within the cut-off per indexed evaluation, over at most
+/// [`SAMPLED_STATES`] of the snapshot's own support states, evenly spaced in its order (where
+/// a controller spends its time), and how many were evaluated.
+fn visits_at_support<const S: usize, const A: usize>(rt: &Policy<'_, S, A>) -> (f64, f64, usize) {
     let m = rt.support_len();
+    let n = m.min(SAMPLED_STATES);
     let (mut read, mut within) = (0usize, 0usize);
-    for j in 0..m {
-        let Some(point) = rt.support_point(j) else {
+    for i in 0..n {
+        let Some(point) = rt.support_point(i * m / n) else {
             continue;
         };
         if let Ok((_, t)) = rt.evaluate_traced(&point.state) {
@@ -135,8 +147,36 @@ fn visits_at_support<const S: usize, const A: usize>(rt: &Policy<'_, S, A>) -> (
             within += t.within;
         }
     }
-    let n = m.max(1) as f64;
-    (read as f64 / n, within as f64 / n)
+    let d = n.max(1) as f64;
+    (read as f64 / d, within as f64 / d, n)
+}
+
+/// The worst case of one evaluation as JSON (shared with the fixed-point summary).
+pub(crate) fn worst_case_json(w: &WorstCase) -> serde_json::Value {
+    json!({
+        "cells": w.cells,
+        "points": w.points,
+        "near_cells": w.near_cells,
+        "near_points": w.near_points,
+        "nearest_cells": w.nearest_cells,
+        "nearest_points": w.nearest_points,
+        "exact": w.exact,
+    })
+}
+
+/// The worst case as one line of text.
+pub(crate) fn worst_case_text(v: &serde_json::Value) -> String {
+    let w = &v["worst_case"];
+    format!(
+        "worst case of one evaluation, any finite state: at most {} cells visited and {} support points read ({} and {} within the cut-off, {} and {} in the nearest-data fallback){}",
+        w["cells"],
+        w["points"],
+        w["near_cells"],
+        w["near_points"],
+        w["nearest_cells"],
+        w["nearest_points"],
+        if w["exact"].as_bool() == Some(true) { "" } else { "; an upper bound: the exact figures cost more than the budget to compute" }
+    )
 }
 
 /// The summary of `lawer inspect` as text.
@@ -157,7 +197,7 @@ fn print_text(v: &serde_json::Value) {
         v["policy_ram_bytes"]
     );
     say!(
-        "index: {} cells ({}), {} occupied, points per cell max {}, mean {:.1}; cut-off d^2 <= {}: {:.1} points read, {:.1} within, per evaluation at the support states",
+        "index: {} cells ({}), {} occupied, points per cell max {}, mean {:.1}; cut-off d^2 <= {}: {:.1} points read, {:.1} within, per evaluation at {} support states",
         ix["cells"],
         dims.join(" x "),
         ix["occupied_cells"],
@@ -165,16 +205,22 @@ fn print_text(v: &serde_json::Value) {
         ix["points_per_occupied_cell_mean"].as_f64().unwrap_or(0.0),
         v["cutoff"],
         ix["points_read_per_evaluation_mean"].as_f64().unwrap_or(0.0),
-        ix["points_within_cutoff_mean"].as_f64().unwrap_or(0.0)
+        ix["points_within_cutoff_mean"].as_f64().unwrap_or(0.0),
+        ix["sampled_support_states"]
     );
     let (trainer, settings) = (
         v["identity"]["trainer"].as_str().unwrap_or(""),
         v["identity"]["settings"].as_str().unwrap_or(""),
     );
     let sep = if settings.is_empty() { "" } else { "; " };
-    say!("identity: {trainer}{sep}{settings}");
+    say!("{}", worst_case_text(v));
     say!(
-        "content digest (SHA-256 of the payload): {}",
+        "identity: {}{sep}{}",
+        printable(trainer),
+        printable(settings)
+    );
+    say!(
+        "content digest (SHA-256 of the content flags and the payload): {}",
         v["content_digest"].as_str().unwrap_or("")
     );
     if !v["catch"].is_null() {
@@ -191,8 +237,10 @@ fn print_text(v: &serde_json::Value) {
             v["catch"]["offset"]
         );
     }
-    match v["signed_by"].as_str() {
-        Some(k) => say!("signed: trailer names public key {k} (check it with `lawer verify`)"),
+    match v["claimed_signer"].as_str() {
+        Some(k) => say!(
+            "signature trailer present, NOT verified: it names public key {k} (check it with `lawer verify --public-key`)"
+        ),
         None => say!("unsigned"),
     }
 }

@@ -2,21 +2,25 @@
 //! and the RAM the runtime's `QuantizedPolicy` needs.
 
 use super::plumbing::CliError;
+use super::stdout::printable;
 use crate::tasks::{dispatch_dims, DimsJob};
-use lawer_runtime::QuantizedPolicy;
+use lawer_runtime::{QuantizedPolicy, SnapshotError, WorstCase};
 use lawer_shared::quant;
 use lawer_shared::snapshot;
+use lawer_shared::worst_case::DEFAULT_BUDGET;
 use serde_json::json;
 
 /// Summarises the fixed-point snapshot `bytes` (already framed as quantized).
 pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
     let p = quant::parse(bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let (s, a) = (p.state_dim as usize, p.action_dim as usize);
-    let ram = dispatch_dims(s, a, Ram).map_err(|_| {
-        CliError::input(format!(
-            "{name}: {s} state and {a} action dims are not supported by this build"
-        ))
-    })?;
+    let (ram, worst) = dispatch_dims(s, a, Loaded { bytes })
+        .map_err(|_| {
+            CliError::input(format!(
+                "{name}: {s} state and {a} action dims are not supported by this build"
+            ))
+        })?
+        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let cells = p.cells();
     let sizes: Vec<usize> = (0..cells).map(|c| p.cell_points(c).len()).collect();
     let occupied = sizes.iter().filter(|&&n| n > 0).count();
@@ -50,8 +54,10 @@ pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
             "residual_step": p.residual_step.iter().collect::<Vec<_>>(),
         },
         "identity": { "trainer": p.identity.trainer, "settings": p.identity.settings },
-        "content_digest": crate::signing::to_hex(&snapshot::content_digest(frame.payload)),
-        "signed_by": frame.signature.map(|t| crate::signing::to_hex(t.public_key)),
+        "content_digest": crate::signing::to_hex(&frame.content_digest()),
+        "claimed_signer": frame.signature.map(|t| crate::signing::to_hex(t.public_key)),
+        "signature_verified": false,
+        "worst_case": super::inspect::worst_case_json(&worst),
     });
     if as_json {
         say!("{summary}");
@@ -69,7 +75,18 @@ pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
             summary["index"]["points_per_cell_max"]
         );
         say!("scales: {}", summary["scales"]);
-        say!("identity: {} ({})", p.identity.trainer, p.identity.settings);
+        say!("{}", super::inspect::worst_case_text(&summary));
+        say!(
+            "identity: {} ({})",
+            printable(p.identity.trainer),
+            printable(p.identity.settings)
+        );
+        match summary["claimed_signer"].as_str() {
+            Some(k) => say!(
+                "signature trailer present, NOT verified: it names public key {k} (check it with `lawer verify --public-key`)"
+            ),
+            None => say!("unsigned"),
+        }
         say!(
             "content digest: {}",
             summary["content_digest"].as_str().unwrap_or("")
@@ -78,12 +95,18 @@ pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The RAM of a `QuantizedPolicy` of the snapshot's dims.
-struct Ram;
+/// The RAM of a `QuantizedPolicy` of the snapshot's dims and the loaded policy's worst case.
+struct Loaded<'b> {
+    bytes: &'b [u8],
+}
 
-impl DimsJob for Ram {
-    type Output = usize;
-    fn run<const S: usize, const A: usize, const SA: usize>(self) -> usize {
-        QuantizedPolicy::<S, A>::ram_bytes()
+impl DimsJob for Loaded<'_> {
+    type Output = Result<(usize, WorstCase), SnapshotError>;
+    fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
+        let q = QuantizedPolicy::<S, A>::load(self.bytes)?;
+        Ok((
+            QuantizedPolicy::<S, A>::ram_bytes(),
+            q.worst_case(DEFAULT_BUDGET),
+        ))
     }
 }

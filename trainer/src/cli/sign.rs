@@ -1,5 +1,5 @@
-//! `lawer sign`: a snapshot signed with an Ed25519 key from `lawer keygen` (in place, or to
-//! `--out`), and `lawer verify`: exit 0 if a snapshot is signed by a public key, 2 with the
+//! `lawer sign`: a snapshot signed with an Ed25519 key from `lawer keygen` (to `--out`, or
+//! in place with `--in-place`), and `lawer verify`: exit 0 if a snapshot is signed by a public key, 2 with the
 //! reason if not.
 
 use super::plumbing::{read_snapshot, write_atomic, CliError};
@@ -16,9 +16,12 @@ pub struct SignArgs {
     /// The secret key file written by `lawer keygen`.
     #[arg(long)]
     pub key: PathBuf,
-    /// Output file (default: the snapshot itself, replaced atomically).
-    #[arg(long)]
+    /// Output file (never the input unless `--in-place` is given).
+    #[arg(long, conflicts_with = "in_place")]
     pub out: Option<PathBuf>,
+    /// Replace the snapshot itself with its signed copy (atomically).
+    #[arg(long)]
+    pub in_place: bool,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -46,12 +49,26 @@ fn read_key(path: &Path) -> Result<[u8; 32], CliError> {
 /// Runs `lawer sign`.
 pub fn run_sign(args: SignArgs) -> Result<(), CliError> {
     let key = signing::from_seed(&read_key(&args.key)?);
+    let out = match (args.out, args.in_place) {
+        (Some(out), _) => out,
+        (None, true) => args.snapshot.clone(),
+        (None, false) => {
+            return Err(CliError::input(
+                "lawer sign: give --out FILE, or --in-place to replace the snapshot",
+            ))
+        }
+    };
+    if !args.in_place && same_file(&out, &args.snapshot) {
+        return Err(CliError::input(format!(
+            "{} is the input: the signed copy never replaces it unless --in-place is given",
+            out.display()
+        )));
+    }
     let bytes = read_snapshot(&args.snapshot)?;
     // The whole snapshot must load before it is signed: a signature vouches for a policy.
-    snapshot::parse(&bytes)
+    check_payload(&bytes)
         .map_err(|e| CliError::input(format!("{}: {e}", args.snapshot.display())))?;
     let signed = signing::sign(&bytes, &key).map_err(|e| CliError::input(e.to_string()))?;
-    let out = args.out.unwrap_or(args.snapshot);
     write_atomic(&out, &signed)?;
     let public = signing::to_hex(&signing::public_key(&key));
     if args.json {
@@ -74,9 +91,9 @@ pub fn run_verify(args: VerifyArgs) -> Result<(), CliError> {
     let name = args.snapshot.display();
     let frame = snapshot::frame(&bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
     lawer_runtime::signature::verify(&frame, &trusted)
-        .and_then(|()| snapshot::decode_frame(&frame).map(|_| ()))
+        .and_then(|()| check_payload(&bytes))
         .map_err(|e| CliError::input(format!("{name}: {e}")))?;
-    let digest = signing::to_hex(&snapshot::content_digest(frame.payload));
+    let digest = signing::to_hex(&frame.content_digest());
     if args.json {
         say!(
             "{}",
@@ -86,4 +103,24 @@ pub fn run_verify(args: VerifyArgs) -> Result<(), CliError> {
         say!("{name}: signed by the trusted key, content digest {digest}");
     }
     Ok(())
+}
+
+/// Every check the runtime makes of `bytes` before it evaluates them: an `f32` snapshot with
+/// its catch, or a fixed-point one.
+fn check_payload(bytes: &[u8]) -> Result<(), snapshot::SnapshotError> {
+    let frame = snapshot::frame(bytes)?;
+    if frame.quantized {
+        lawer_shared::quant::decode(frame.payload).map(|_| ())
+    } else {
+        snapshot::decode_frame(&frame).map(|_| ())
+    }
+}
+
+/// Whether `a` and `b` name the same existing file (the same path, or the same file through
+/// links).
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
 }
