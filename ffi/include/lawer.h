@@ -94,6 +94,17 @@ int32_t lawer_evaluate(const void *storage, size_t storage_len, const float *sta
                        size_t state_len, float *mean, float *std, size_t action_len,
                        float *kernel_weight);
 
+/* Cost bound of lawer_evaluate(), for any finite state, far from the data included: with
+ * cells and points the loaded snapshot's worst case (the most cells of the index one
+ * evaluation visits and support points it reads, as lawer inspect prints it; lawer-runtime's
+ * Policy::worst_case), an f32 snapshot on a Cortex-M4F (hardware float) takes at most
+ *     6000 + 250 * cells + 250 * points  instructions
+ * (instructions, not cycles; soft float on a Cortex-M3: 50000 + 2500 * cells + 8000 * points;
+ * a fixed-point snapshot on the M3: 20000 + 250 * cells + 400 * points). The constants are
+ * measured and checked in CI by the Rust firmware, which evaluates a sweep of over 10,000
+ * states through the same runtime: tests/firmware/src/sweep.rs, docs/firmware.md
+ * "Worst case". */
+
 /* Marks the storage as holding no policy. Returns LAWER_OK, LAWER_E_NULL,
  * LAWER_E_STORAGE_SIZE or LAWER_E_MISALIGNED. */
 int32_t lawer_unload(void *storage, size_t storage_len);

@@ -2,7 +2,9 @@
 # Footprint and cost of the firmware: builds it, flies it under QEMU with the fixture and with
 # the same policy compacted to M = 256, 1024, 4096, reads the section sizes of each ELF and
 # writes docs/firmware.md. Fails if a flight's return leaves its tolerance (host runtime 1e-3,
-# exhaustive evaluation 1e-2) or the fixture does not end upright.
+# exhaustive evaluation 1e-2), the fixture does not end upright, or any firmware's worst-case
+# sweep fails (a trace beyond the loader's worst case, a state above the cost model, the
+# largest evaluation above the documented bound, far from the data above twice in it).
 # Run from anywhere: bash tests/firmware/footprint.sh
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -49,6 +51,34 @@ def sections(path):
         if m:
             sizes[m.group(1)] = int(m.group(2), 16)
     return sizes
+def worst(name, log):
+    """The worst-case sweep's figures from a firmware log, judged again here."""
+    def num(pattern):
+        m = re.search(pattern, log)
+        if not m:
+            print(log); sys.exit(f"{name}: no match for {pattern!r}")
+        return m.groups()
+    wc = num(r"worst case: cells (\d+) \(near (\d+), nearest (\d+)\), points (\d+) \(near (\d+), nearest (\d+)\), exact (\w+), computed in (\d+)")
+    sw = num(r"sweep of (\d+) states \((\d+\^\d+) lattice.*: in data (\d+), max instructions (\d+); far (\d+), max instructions (\d+); max cells (\d+), max points (\d+); (\d+) beyond the worst case")
+    cb = num(r"cost bound \((.*)\): (\d+) \+ (\d+) cells \+ (\d+) points = (\d+) instructions at the worst case; a state's instructions at most (\d+)% of the model at its own trace; worst-case sweep (\w+)")
+    w = dict(zip("cells near_cells nearest_cells points near_points nearest_points".split(), map(int, wc[:6])))
+    w.update(exact=wc[6], wc_instr=int(wc[7]), states=int(sw[0]), lattice=sw[1], per_dim=sw[1].split("^")[0],
+             in_n=int(sw[2]), in_max=int(sw[3]), far_n=int(sw[4]), far_max=int(sw[5]),
+             max_cells=int(sw[6]), max_points=int(sw[7]), beyond=int(sw[8]), kind=cb[0], base=int(cb[1]), per_cell=int(cb[2]), per_point=int(cb[3]),
+             bound=int(cb[4]), model_pct=int(cb[5]), verdict=cb[6])
+    w["max"] = max(w["in_max"], w["far_max"])
+    bad = [why for why, failed in [
+        ("the firmware's worst-case sweep failed", w["verdict"] != "ok"),
+        ("fewer than 10,000 states swept", w["states"] < 10_000),
+        ("a trace beyond the worst case", w["beyond"] > 0 or w["max_cells"] > w["cells"] or w["max_points"] > w["points"]),
+        ("the bound is not the cost model at the worst case", w["bound"] != w["base"] + w["per_cell"] * w["cells"] + w["per_point"] * w["points"]),
+        ("the largest evaluation exceeds the bound", w["max"] > w["bound"]),
+        ("a state exceeds the cost model at its trace", w["model_pct"] > 100),
+        ("far from the data above twice the in-data largest", w["far_max"] > 2 * w["in_max"]),
+    ] if failed]
+    if bad:
+        print(log); sys.exit(f"{name}: " + "; ".join(bad))
+    return w
 def figures(name):
     log = open(f"{logs}/{name}.log").read()
     s = sections(f"{logs}/{name}.sections")
@@ -71,7 +101,7 @@ def figures(name):
         exhaustive=num(r"exhaustive evaluation: return (\S+)"),
         index_ppb=int(num(r"indexed differs by (\d+) ppb")),
         upright="PASS" in log or "upright: true" in log,
-        snapshot=os.path.getsize(f"{logs}/{name}.lawer"))
+        snapshot=os.path.getsize(f"{logs}/{name}.lawer"), worst=worst(name, log))
     if r["host_ppb"] > 1e6 or r["index_ppb"] > 1e7:
         print(log); sys.exit(f"{name}: return outside its tolerance")
     return r
@@ -112,14 +142,18 @@ text += ["", "## Cost against the number of support points", "",
          "one (every support point, libm `exp`, what the format-1 runtime did) in the same",
          "firmware run. RAM is static + stack high-water mark. The return is the indexed",
          "evaluation's; the exhaustive evaluation's is beside it.", "",
-         "| M | instructions per evaluation | flash bytes | RAM bytes | return | exhaustive: instructions | exhaustive: return |",
-         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+         "| M | instructions per evaluation | max instructions (in data) | max instructions (far) | bound (worst case cells/points -> instructions) | flash bytes | RAM bytes | return | exhaustive: instructions | exhaustive: return |",
+         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+def bound(w):
+    return f"{w['cells']}/{w['points']} -> {w['bound']}"
 for n in names:
     r = rows[n]
-    text.append(f"| {r['support']} | {r['instr']} | {r['flash']} | {r['static'] + r['stack']} | {r['ret']} | {r['exhaustive_instr']} | {r['exhaustive']} |")
+    w = r["worst"]
+    text.append(f"| {r['support']} | {r['instr']} | {w['in_max']} | {w['far_max']} | {bound(w)} | {r['flash']} | {r['static'] + r['stack']} | {r['ret']} | {r['exhaustive_instr']} | {r['exhaustive']} |")
 text += ["", "Instructions are counted with SysTick under `qemu -icount shift=0` and calibrated against",
          "a loop of known length; QEMU executes one instruction per virtual-clock step, so these are",
-         "instructions, not cycles (a real M4 adds wait states, pipeline refills and FPU latencies).", "",
+         "instructions, not cycles (a real M4 adds wait states, pipeline refills and FPU latencies).",
+         "The max columns and the bound are the worst-case sweep's (section \"Worst case\" below).", "",
          f"Closed-loop episode from the bottom with the fixture: return {fx['ret']} on the firmware, {fx['host']} from",
          f"the host runtime (`lawer run`), relative difference {fx['host_ppb']} ppb; the exhaustive evaluation",
          f"returns {fx['exhaustive']} ({fx['index_ppb']} ppb from the indexed one).", "",
@@ -169,7 +203,8 @@ def fixed(name):
              instr=int(num(r"instructions per policy evaluation (\d+)")),
              support=int(num(r"support points (\d+)")), stack=int(num(r"stack high-water (\d+)")),
              flash=get(".vector_table") + get(".text") + get(".rodata") + get(".data"),
-             static=get(".data") + get(".bss"), snapshot=os.path.getsize(f"{logs}/{name}.lawer"))
+             static=get(".data") + get(".bss"), snapshot=os.path.getsize(f"{logs}/{name}.lawer"),
+             worst=worst(name, log))
     if "PASS" not in log or r["host_ppb"] > 1e6 or r["f32_ppb"] > 2e7:
         print(log); sys.exit(f"{name}: the fixed-point flight leaves its tolerance")
     return r
@@ -195,6 +230,64 @@ for n, m3, q in [("pendulum", "m3-pendulum", "m3q-pendulum"), ("pendulum-m1024",
     text.append(f"| {c['support']} | M3, fixed point | {c['instr']} | {c['flash']} | {c['static'] + c['stack']} | {c['snapshot']} | {c['ret']} |")
     text.append(f"| | soft f32 / fixed point on the M3 | {ratio:.1f}x | | | | {100 * (float(c['ret']) - float(b['ret'])) / abs(float(b['ret'])):+.3f}% |")
 text += ["", "Raw firmware output (fixed point, fixture):", "", "```", fixed("m3q-pendulum")["log"], "```", ""]
+runs = [("M4F, f32 (FPU)", rows[n]) for n in names] + [("M4F, f32 (FPU), signed", sg)]
+runs += [("M3, f32 (soft float)", figures(n)) for n in ["m3-pendulum", "m3-pendulum-m1024"]]
+runs += [("M3, fixed point", fixed(n)) for n in ["m3q-pendulum", "m3q-pendulum-m1024"]]
+kinds = {}
+for _, r in runs:
+    w = r["worst"]
+    kinds.setdefault(w["kind"], (w["base"], w["per_cell"], w["per_point"]))
+fw = fx["worst"]
+text += ["## Worst case", "",
+         "After its closed-loop checks every firmware computes the loader's worst case once",
+         "(`Policy::worst_case(DEFAULT_BUDGET)`, `QuantizedPolicy::worst_case`: the most cells one",
+         "evaluation visits and the most support points it reads, for any finite state, near",
+         "search plus nearest-data fallback; `lawer_shared::worst_case`), then evaluates every",
+         f"state of a sweep ({fw['states']} states), each timed on its own with SysTick: a lattice of {fw['per_dim']} values per dim",
+         f"({fw['lattice']} states) from two cells below the grid of the index to two cells above it along",
+         "each dim (for the fixed-point policy the grid of its codes), plus the grid's edges and the",
+         "components 1e30, -1e30, 3e38 and -3e38 as further values of each dim, every value of one",
+         "dim combined with every value of the others (so the grid's corners, and each extreme with",
+         "in-grid values of the other dims). In data: the",
+         "evaluation found a support point within the cut-off (`!trace.nearest`); far: the",
+         "nearest-data fallback answered. The firmware fails (exit status 1) if a trace exceeds the",
+         "worst case's cells or points, a state's instructions exceed the cost model at its own",
+         "trace, the largest exceeds the bound, or the far largest exceeds twice the in-data",
+         "largest; footprint.sh checks the same figures again and fails with it.", "",
+         "The bound is a linear cost model evaluated at the worst case:", "",
+         "    instructions <= I0 + Ic * cells + Ip * points", "",
+         "with its constants per firmware kind stated once, `COSTS` in tests/firmware/src/sweep.rs",
+         "(ffi/include/lawer.h quotes the M4F one for `lawer_evaluate`):", "",
+         "| firmware kind | I0 | Ic (per cell visited) | Ip (per support point read) |",
+         "| --- | ---: | ---: | ---: |"]
+text += [f"| {k} | {b} | {c} | {p} |" for k, (b, c, p) in kinds.items()]
+text += ["", "| firmware | M | mean instructions (episode) | max instructions (in data) | max instructions (far) | far / in data | worst case cells (near + nearest) | worst case points (near + nearest) | bound | measured max / bound | most of the model at a state's trace |",
+         "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+for kind, r in runs:
+    w = r["worst"]
+    text.append(f"| {kind} | {r['support']} | {r['instr']} | {w['in_max']} | {w['far_max']} | {w['far_max'] / w['in_max']:.2f} | "
+                f"{w['cells']} ({w['near_cells']} + {w['nearest_cells']}) | {w['points']} ({w['near_points']} + {w['nearest_points']}) | "
+                f"{w['bound']} | {100 * w['max'] / w['bound']:.0f}% | {w['model_pct']}% |")
+exact = all(r["worst"]["exact"] == "true" for _, r in runs)
+text += ["", f"The worst case figures are {'exact' if exact else 'NOT all exact (the budget ran out: the trivial bound)'}; computing them took the fixture's M4F firmware",
+         f"{fw['wc_instr']} instructions (once per snapshot, as a loader would). No trace went beyond",
+         f"them. The largest far-from-data evaluation is at most {max(r['worst']['far_max'] / r['worst']['in_max'] for _, r in runs):.2f}x the in-data one (the check allows 2x):",
+         "far from the data the fallback reads the first non-empty ring's points, few, while in the",
+         "data the near search reads every point of the cells within the cut-off.", "",
+         "How the constants were chosen: every state's traced cells and points and its instructions",
+         "were dumped from the sweep (a debug print, not kept) at M = 256, 512, 1024 and 4096 on",
+         "both f32 kinds and at M = 512 and 1024 in fixed point, and the smallest linear envelope",
+         "fitted (a linear programme: the least sum of the model over the states, every state at or",
+         "below it), separately over the in-data states and over the far ones, where every point",
+         "read is weighted and so costs the most. Envelopes (I0, Ic, Ip), in data / far: M4F f32",
+         "(1238, 201, 141) / (2092, 142, 192); M3 soft float (18955, 1435, 4635) / (20996, 332,",
+         "5947); M3 fixed point (13346, 160, 196) / (12124, 99, 262). The constants dominate both",
+         "envelopes of their kind, each rounded up generously: Ip at least 1.3x the larger",
+         "envelope's, Ic at least 1.2x, I0 at least 1.5x (I0 also covers the cells the near search",
+         "tests without visiting them, the regression solve, the catch, and the timing's own SysTick",
+         f"reads). No state now comes above {max(r['worst']['model_pct'] for _, r in runs)}% of the model at its own trace (the last column). The",
+         "bound at the worst case is looser than that: the worst case adds the near search's fullest",
+         "window to the fallback's longest walk, which no one state does.", ""]
 open(out, "w").write("\n".join(text))
 print("\n".join(text))
 PY

@@ -10,6 +10,11 @@
 //! `lawer run` on the same snapshot within 1e-3 relative, and the exhaustive evaluation's
 //! return within 1e-2. It logs the snapshot's content digest (its identity).
 //!
+//! After the closed-loop checks every build runs the worst-case sweep ([`sweep`]): the
+//! loader's worst case (cells visited, support points read) against over 10,000 states in
+//! and far from the data, each evaluation timed on its own, and the largest against the
+//! documented instruction bound ([`sweep::COSTS`]); a failed check fails the firmware.
+//!
 //! With the `quantized` feature it flies the fixed-point copy of the snapshot instead
 //! (`fixtures/quantized/`, `QuantizedPolicy`: integer arithmetic per support point, for
 //! cores without an FPU) and checks its return against the host's on the same snapshot
@@ -31,6 +36,8 @@ use lawer_runtime::{EvalError, Policy, PolicyOutput};
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::{episode, Task};
 
+mod sweep;
+
 /// The snapshot, in flash (build.rs copies the chosen fixture into OUT_DIR).
 static SNAPSHOT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/policy.lawer"));
 /// The return the host runtime gets on it (written by `lawer fixtures`).
@@ -50,6 +57,7 @@ fn SysTick() {
 const RELOAD: u32 = 0x00FF_FFFF;
 
 /// SysTick ticks since start (the counter counts down from RELOAD and wraps).
+#[inline(never)]
 fn ticks() -> u64 {
     loop {
         let before = SYSTICK_WRAPS.load(Ordering::Relaxed);
@@ -248,16 +256,34 @@ fn main() -> ! {
         Fixed(instructions, 0),
         Fixed(instr_per_tick, 2)
     );
+    let grid = policy.grid();
+    let spans = core::array::from_fn(|k| sweep::Span {
+        origin: grid.origin[k],
+        width: grid.width[k],
+        count: grid.count[k],
+    });
+    let worst_ok = sweep::check(
+        |budget| policy.worst_case(budget),
+        &spans,
+        &sweep::F32,
+        instr_per_tick,
+        |s| {
+            policy
+                .evaluate_traced(s)
+                .map(|(out, trace)| core::hint::black_box((out, trace)).1)
+        },
+    );
     let index_ok = rel_index <= INDEX_TOLERANCE;
-    if upright && rel <= 1e-3 && index_ok {
+    if upright && rel <= 1e-3 && index_ok && worst_ok {
         hprintln!("lawer-firmware: PASS");
         exit(debug::EXIT_SUCCESS)
     } else {
         hprintln!(
-            "lawer-firmware: FAIL (upright: {}, return within 1e-3 of the host: {}, within 1e-2 of the exhaustive evaluation: {})",
+            "lawer-firmware: FAIL (upright: {}, return within 1e-3 of the host: {}, within 1e-2 of the exhaustive evaluation: {}, worst-case sweep: {})",
             upright,
             rel <= 1e-3,
-            index_ok
+            index_ok,
+            worst_ok
         );
         exit(debug::EXIT_FAILURE)
     }
@@ -267,8 +293,8 @@ fn main() -> ! {
 #[cfg(feature = "quantized")]
 mod quantized {
     use super::{
-        debug, exit, fly, hprintln, libm_abs, parse_return, ppb, stack_high_water, Fixed, Hex,
-        Pendulum, Task, HOST_RETURN,
+        debug, exit, fly, hprintln, libm_abs, parse_return, ppb, stack_high_water, sweep, Fixed,
+        Hex, Pendulum, Task, HOST_RETURN,
     };
     use lawer_runtime::QuantizedPolicy;
 
@@ -334,15 +360,39 @@ mod quantized {
             "lawer-firmware: instructions per policy evaluation {} (fixed point; SysTick under -icount shift=0)",
             Fixed(instructions, 0)
         );
-        if upright && rel_host <= 1e-3 && rel_f32 <= F32_TOLERANCE {
+        // The grid of the codes: code c stands for [origin + (c - 1/2) step, + step), cell i
+        // for codes i * per_cell .. (i + 1) * per_cell.
+        let q = policy.payload();
+        let spans = core::array::from_fn(|k| {
+            let at = |a: &lawer_shared::snapshot::F32s<'_>| a.get(k).unwrap_or(0.0);
+            let (step, per_cell) = (at(&q.state_step), q.codes_per_cell.get(k).unwrap_or(1));
+            sweep::Span {
+                origin: at(&q.state_origin) - 0.5 * step,
+                width: step * per_cell as f32,
+                count: q.cell_count.get(k).unwrap_or(1),
+            }
+        });
+        let worst_ok = sweep::check(
+            |budget| policy.worst_case(budget),
+            &spans,
+            &sweep::FIXED,
+            instr_per_tick,
+            |s| {
+                policy
+                    .evaluate_traced(s)
+                    .map(|(out, trace)| core::hint::black_box((out, trace)).1)
+            },
+        );
+        if upright && rel_host <= 1e-3 && rel_f32 <= F32_TOLERANCE && worst_ok {
             hprintln!("lawer-firmware: PASS");
             exit(debug::EXIT_SUCCESS)
         }
         hprintln!(
-            "lawer-firmware: FAIL (upright: {}, within 1e-3 of the host: {}, within 2% of f32: {})",
+            "lawer-firmware: FAIL (upright: {}, within 1e-3 of the host: {}, within 2% of f32: {}, worst-case sweep: {})",
             upright,
             rel_host <= 1e-3,
-            rel_f32 <= F32_TOLERANCE
+            rel_f32 <= F32_TOLERANCE,
+            worst_ok
         );
         exit(debug::EXIT_FAILURE);
     }
