@@ -32,10 +32,11 @@ codes! {
     E_NOT_LOADED = -2, "E_NOT_LOADED", "the storage holds no loaded policy";
     E_STATE = -3, "E_STATE", "the state has a NaN or infinite component";
     E_STORAGE_SIZE = -4, "E_STORAGE_SIZE", "the storage is smaller than lawer_storage_size()";
-    E_MISALIGNED = -5, "E_MISALIGNED", "the storage is not aligned to lawer_storage_align()";
-    E_WRONG_STORAGE = -6, "E_WRONG_STORAGE", "the storage was loaded at another address (copied or moved)";
+    E_MISALIGNED = -5, "E_MISALIGNED", "the storage is not aligned to lawer_storage_align(), or a float or size_t pointer for its type";
+    E_WRONG_STORAGE = -6, "E_WRONG_STORAGE", "the storage's check word does not match: copied or moved from where it was loaded, or its header overwritten";
     E_SHAPE = -7, "E_SHAPE", "state or action length differs from the loaded policy's dims";
     E_UNSUPPORTED_SHAPE = -8, "E_UNSUPPORTED_SHAPE", "the snapshot's dims are outside 1..=6 state x 1..=3 action";
+    E_OVERLAP = -9, "E_OVERLAP", "an output overlaps another buffer of the call, or the storage overlaps the snapshot or key";
     E_TRUNCATED = -10, "E_TRUNCATED", "truncated snapshot";
     E_BAD_MAGIC = -11, "E_BAD_MAGIC", "bad magic (not a lawer snapshot)";
     E_VERSION = -12, "E_VERSION", "unknown snapshot format version (format 1: convert with lawer upgrade)";

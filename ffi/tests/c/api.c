@@ -73,6 +73,15 @@ int main(int argc, char **argv) {
     expect("evaluate into NULL", lawer_evaluate(storage, size, s, 2, NULL, sd, 1, &w), LAWER_E_NULL);
     expect("evaluate with a short storage length", lawer_evaluate(storage, 8, s, 2, mean, sd, 1, &w), LAWER_E_STORAGE_SIZE);
     expect("evaluate misaligned", lawer_evaluate(storage + 4, size, s, 2, mean, sd, 1, &w), LAWER_E_MISALIGNED);
+    expect("mean overlapping the state", lawer_evaluate(storage, size, s, 2, s + 1, NULL, 1, NULL), LAWER_E_OVERLAP);
+    expect("std overlapping mean", lawer_evaluate(storage, size, s, 2, mean, mean, 1, NULL), LAWER_E_OVERLAP);
+    expect("mean inside the storage", lawer_evaluate(storage, size, s, 2, (float *)(void *)storage, NULL, 1, NULL), LAWER_E_OVERLAP);
+    expect("shape outputs the same", lawer_shape(storage, size, &sdim, &sdim), LAWER_E_OVERLAP);
+    expect("float pointer misaligned", lawer_evaluate(storage, size, s, 2, (float *)(void *)(copy + 2), NULL, 1, NULL), LAWER_E_MISALIGNED);
+    expect("a length past 16 MiB, nothing read", lawer_load(copy, size, fixture, (size_t)1 << 30), LAWER_E_TOO_LARGE);
+    expect("storage overlapping the snapshot", lawer_load(copy, size, copy + 8, 64), LAWER_E_OVERLAP);
+    expect("a key inside the storage", lawer_load_signed(copy, size, fixture, len, copy), LAWER_E_OVERLAP);
+    if (s[0] != 0.5f || s[1] != -1.0f) { fprintf(stderr, "a refused call wrote the state\n"); return 1; }
     float nan_state[2] = {NAN, 0.0f};
     expect("NaN state", lawer_evaluate(storage, size, nan_state, 2, mean, sd, 1, &w), LAWER_E_STATE);
     memcpy(copy, storage, size);
