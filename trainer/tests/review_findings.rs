@@ -233,3 +233,173 @@ fn identity_text_cannot_drive_the_terminal() {
     let v = json(&lawer(&["inspect", f.to_str().unwrap(), "--json"]));
     assert_eq!(v["identity"]["trainer"], evil);
 }
+
+/// Format 1's payload, written here as old lawer wrote it.
+#[derive(serde::Serialize)]
+struct PayloadV1<'a> {
+    task: u8,
+    state_dim: u8,
+    action_dim: u8,
+    angle_mask: u16,
+    ridge: f32,
+    alpha0: f32,
+    bandwidth: F32s<'a>,
+    action_low: F32s<'a>,
+    action_high: F32s<'a>,
+    sigma_init: F32s<'a>,
+    states: F32s<'a>,
+    actions: F32s<'a>,
+    log_weights: F32s<'a>,
+    residuals: F32s<'a>,
+}
+
+/// A format-1 pendulum snapshot of 20 points with `ridge`, one state value set to `poison`.
+fn v1(ridge: f32, poison: f32) -> Vec<u8> {
+    let mut states: Vec<f32> = (0..40).map(|i| (i as f32 * 0.37).sin() * 3.0).collect();
+    states[7] = poison;
+    let (bw, lo, hi, sig) = (
+        f32s(&[30.0, 3.0]),
+        f32s(&[-2.0]),
+        f32s(&[2.0]),
+        f32s(&[2.0]),
+    );
+    let (st, ac, lw, re) = (
+        f32s(&states),
+        f32s(&vec![0.5; 20]),
+        f32s(&vec![0.0; 20]),
+        f32s(&vec![0.01; 20]),
+    );
+    let p = PayloadV1 {
+        task: 1,
+        state_dim: 2,
+        action_dim: 1,
+        angle_mask: 1,
+        ridge,
+        alpha0: 3.0,
+        bandwidth: F32s(&bw),
+        action_low: F32s(&lo),
+        action_high: F32s(&hi),
+        sigma_init: F32s(&sig),
+        states: F32s(&st),
+        actions: F32s(&ac),
+        log_weights: F32s(&lw),
+        residuals: F32s(&re),
+    };
+    let body = postcard::to_allocvec(&p).unwrap();
+    let mut out = b"LAWR".to_vec();
+    out.extend(1u16.to_le_bytes());
+    out.extend((body.len() as u32).to_le_bytes());
+    out.extend(body);
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&out);
+    out.extend(crc.to_le_bytes());
+    out
+}
+
+/// Finding 9: format-1 input is validated as strictly as format 2: a NaN or a negative ridge
+/// is bad input for `upgrade` and `compact` (they exited 101, or wrote a file `inspect`
+/// rejected), a good one upgrades.
+#[test]
+fn format_1_input_is_validated() {
+    let d = tmpdir("v1");
+    let path = |n: &str| d.join(n).display().to_string();
+    std::fs::write(path("good"), v1(0.01, 1.0)).unwrap();
+    std::fs::write(path("nan"), v1(0.01, f32::NAN)).unwrap();
+    std::fs::write(path("ridge"), v1(-0.5, 1.0)).unwrap();
+    std::fs::write(path("turns"), v1(0.01, 6.0 * std::f32::consts::PI + 0.1)).unwrap();
+    for (f, why) in [("nan", "NaN"), ("ridge", "ridge")] {
+        bad(
+            &lawer(&["upgrade", &path(f), "--out", &path("up.lawer")]),
+            why,
+        );
+        let out = lawer(&[
+            "compact",
+            &path(f),
+            "--budget",
+            "5",
+            "--out",
+            &path("c.lawer"),
+        ]);
+        bad(&out, why);
+    }
+    assert!(!d.join("up.lawer").exists() && !d.join("c.lawer").exists());
+    for f in ["good", "turns"] {
+        ok(&lawer(&["upgrade", &path(f), "--out", &path("up.lawer")]));
+        ok(&lawer(&["inspect", &path("up.lawer")]));
+        ok(&lawer(&[
+            "compact",
+            &path(f),
+            "--budget",
+            "5",
+            "--out",
+            &path("c.lawer"),
+        ]));
+        ok(&lawer(&["inspect", &path("c.lawer")]));
+    }
+}
+
+/// Finding 5: a support angle 6 pi off flew differently from what the trainer reports; the
+/// loader refuses it.
+#[test]
+fn support_angles_out_of_range_are_refused() {
+    let bytes = std::fs::read(fixture("pendulum.lawer")).unwrap();
+    let mut p = snapshot::parse(&bytes).unwrap();
+    let mut points: Vec<u8> = p.points.0.to_vec();
+    let first = f32::from_le_bytes(points[..4].try_into().unwrap());
+    points[..4].copy_from_slice(&(first + 6.0 * std::f32::consts::PI).to_le_bytes());
+    p.points = F32s(&points);
+    let d = tmpdir("angles");
+    let f = d.join("turned.lawer");
+    std::fs::write(&f, encode(&p)).unwrap();
+    bad(
+        &lawer(&["inspect", f.to_str().unwrap()]),
+        "outside [-pi, pi]",
+    );
+    let run = lawer(&["run", f.to_str().unwrap(), "--task", "pendulum"]);
+    bad(&run, "outside [-pi, pi]");
+}
+
+/// Finding 4: huge kernels and spans neither panic nor write a snapshot its loader rejects.
+#[test]
+fn extreme_kernels_give_valid_snapshots() {
+    let d = tmpdir("extreme");
+    let data = fixture("batch/pendulum-600.csv");
+    for bw in ["1e20,1e20,1", "1e19,1e19,1", "1.42e16,1.42e16,1"] {
+        let out = d.join(bw).display().to_string();
+        let args = [
+            "fit",
+            "--data",
+            &data,
+            "--task",
+            "pendulum",
+            "--bandwidth",
+            bw,
+            "--out",
+            &out,
+        ];
+        ok(&lawer(&args));
+        ok(&lawer(&["inspect", &format!("{out}/policy.lawer")]));
+    }
+    let mut csv = String::from("s0,a0,reward,next_s0,terminal\n");
+    for i in 0..200 {
+        let s = ((i * 7919) % 200) as f64 * 1e10 - 1e12;
+        let a = (i as f64 * 0.1).sin();
+        csv += &format!("{s},{a},{},{},0\n", -s.abs() / 1e12, 0.9 * s);
+    }
+    std::fs::write(d.join("wide.csv"), csv).unwrap();
+    let (wide, fit) = (d.join("wide.csv"), d.join("wide"));
+    let fit_args = [
+        "fit",
+        "--data",
+        wide.to_str().unwrap(),
+        "--state-dims",
+        "1",
+        "--action-bounds=-1:1",
+        "--out",
+        fit.to_str().unwrap(),
+    ];
+    ok(&lawer(&fit_args));
+    let (policy, small) = (fit.join("policy.lawer"), d.join("small.lawer"));
+    let (p, s) = (policy.to_str().unwrap(), small.to_str().unwrap());
+    ok(&lawer(&["compact", p, "--budget", "2", "--out", s]));
+    ok(&lawer(&["inspect", s]));
+}

@@ -118,6 +118,13 @@ pub enum SnapshotError {
         /// Which scale.
         field: &'static str,
     },
+    /// A support point's angle component lies outside `[-pi, pi]`.
+    AngleOutOfRange {
+        /// The point's position in the records.
+        point: usize,
+        /// The state dim.
+        dim: usize,
+    },
     /// A fixed-point support point's code lies outside the grid.
     CodeOutOfRange {
         /// The point's position in the records.
@@ -171,6 +178,7 @@ impl fmt::Display for SnapshotError {
             Quantized => f.write_str("snapshot is fixed-point (quantized): load it with the fixed-point policy (lawer_runtime::QuantizedPolicy)"),
             NotQuantized => f.write_str("snapshot is f32, not fixed-point: load it with lawer_runtime::Policy, or make a fixed-point one with `lawer compact --quantize`"),
             BadScale { field } => write!(f, "fixed-point snapshot: scale {field} is out of range"),
+            AngleOutOfRange { point, dim } => write!(f, "support point {point}: state component {dim} is an angle outside [-pi, pi]"),
             CodeOutOfRange { point } => write!(f, "fixed-point snapshot: support point {point} has a code outside the grid"),
         }
     }

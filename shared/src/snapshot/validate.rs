@@ -209,6 +209,12 @@ fn validate_index(p: &Payload<'_>, g: &Grid<MAX_DIM>) -> Result<(), SnapshotErro
             let mut state = [0.0f32; MAX_DIM];
             for (k, x) in state.iter_mut().take(s).enumerate() {
                 *x = p.points.get(j * record + k).unwrap_or(f32::NAN);
+                // The evaluation's inner loop wraps a difference of two angles once
+                // (`angle::wrap_near`): it needs every stored angle within [-pi, pi].
+                let pi = core::f32::consts::PI;
+                if g.angle[k] && !(-pi..=pi).contains(x) {
+                    return Err(SnapshotError::AngleOutOfRange { point, dim: k });
+                }
             }
             if g.cell_of(&state) != Some(cell) {
                 return Err(SnapshotError::PointInWrongCell { point });

@@ -103,7 +103,9 @@ impl CompactJob {
         let full = LawerPolicy::<S, A>::from_snapshot(&self.bytes)
             .map_err(|e| CliError::input(e.to_string()))?;
         let small = compact(&full, self.budget);
-        let f32_bytes = small.to_snapshot();
+        let f32_bytes = small.try_snapshot().map_err(|e| {
+            CliError::input(format!("the compacted policy has no valid snapshot: {e}"))
+        })?;
         let bytes = if self.quantize {
             small
                 .to_quantized_snapshot()

@@ -241,7 +241,9 @@ impl TaskJob for TrainJob {
             None => trained,
         };
         let from_starts = crate::starts::returns_from_starts(task, &exported);
-        let bytes = exported.to_snapshot();
+        let bytes = exported.try_snapshot().map_err(|e| {
+            CliError::input(format!("the trained policy has no valid snapshot: {e}"))
+        })?;
         if let Some(path) = &self.save_data {
             let data: Vec<_> = outcome.exported_data.transitions().copied().collect();
             let mut buf = Vec::new();

@@ -44,9 +44,10 @@ impl DimsJob for UpgradeJob {
     fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
         let policy = LawerPolicy::<S, A>::from_snapshot(&self.bytes)
             .map_err(|e| CliError::input(e.to_string()))?;
-        let bytes = policy.to_snapshot();
-        // The writer's output must pass the loader's every check before it replaces anything.
-        snapshot::parse(&bytes).map_err(|e| CliError::input(format!("upgraded snapshot: {e}")))?;
+        // The writer's output passes the loader's every check before it replaces anything.
+        let bytes = policy
+            .try_snapshot()
+            .map_err(|e| CliError::input(format!("upgraded snapshot: {e}")))?;
         write_atomic(&self.out, &bytes)?;
         say!(
             "{} support points: {} bytes (format {}) -> {} bytes (format {}); wrote {}",

@@ -18,8 +18,14 @@ pub fn cell_limit(m: usize, s: usize) -> usize {
     (2 * m * s).clamp(64, MAX_CELLS)
 }
 
-/// The grid over `states` for a kernel of `scale` (`sqrt(D)`) and cut-off `d^2 = cutoff`,
-/// every state inside it (checked with [`Grid::cell_of`], the loader's own function).
+/// Most times [`grid_for`] widens the cells by 1.25 (a factor of `1.25^400 = 4e38`, past any
+/// `f32` ratio of span to width).
+const MAX_WIDENINGS: usize = 400;
+
+/// The grid over `states` for a kernel of `scale` and cut-off `d^2 = cutoff`. Counts saturate
+/// and the widening goes on until the cells fit [`cell_limit`] or the width would overflow, so
+/// any finite kernel and states give a grid; [`sort_into_cells`] then checks every state
+/// against it with the loader's own function (and the snapshot writer parses what it wrote).
 pub fn grid_for<const S: usize>(
     states: &[[f32; S]],
     scale: &[f32; S],
@@ -29,15 +35,25 @@ pub fn grid_for<const S: usize>(
     let pi = std::f32::consts::PI;
     let radius = cutoff.sqrt() / CELLS_PER_RADIUS;
     let mut factor = 1.0f32;
-    loop {
-        let mut g = Grid {
+    let mut g = Grid {
+        origin: [0.0; S],
+        width: [1.0; S],
+        count: [1; S],
+        angle,
+    };
+    for _ in 0..MAX_WIDENINGS {
+        let widths: [f32; S] = std::array::from_fn(|k| radius * factor / scale[k]);
+        if widths.iter().any(|w| !w.is_finite()) {
+            return g;
+        }
+        g = Grid {
             origin: [0.0; S],
             width: [1.0; S],
             count: [1; S],
             angle,
         };
         for k in 0..S {
-            let target = radius * factor / scale[k];
+            let target = widths[k];
             if angle[k] {
                 let count = ((2.0 * pi / target).floor() as u32).clamp(1, MAX_CELLS as u32);
                 g.origin[k] = -pi;
@@ -50,36 +66,40 @@ pub fn grid_for<const S: usize>(
                     .map(|s| s[k])
                     .fold(f32::NEG_INFINITY, f32::max);
                 let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };
-                let count = ((hi - lo) / target).floor() as u32 + 1;
+                // Saturating: a span of 1e20 widths is MAX_CELLS cells, not an overflow.
+                let cells = ((hi - lo) / target).floor().min(MAX_CELLS as f32 - 1.0);
                 g.origin[k] = lo;
                 g.width[k] = target;
-                g.count[k] = count.clamp(1, MAX_CELLS as u32);
+                g.count[k] = cells.max(0.0) as u32 + 1;
                 // Rounding can put the largest state one cell past the count.
                 while g.count[k] < MAX_CELLS as u32 && g.cell_along(k, hi).is_none() {
                     g.count[k] += 1;
                 }
             }
         }
-        if g.cells() <= cell_limit(states.len(), S) || factor > 1e6 {
+        if g.cells() <= cell_limit(states.len(), S) {
             return g;
         }
         factor *= 1.25;
     }
+    g
 }
 
 /// The order of `states` by cell (stable, so deterministic) and the cell table:
-/// `(order, cell_start)` with `cell_start.len() == cells + 1`.
+/// `(order, cell_start)` with `cell_start.len() == cells + 1`; `PointInWrongCell` if a state
+/// lies outside the grid (an `f32` grid cannot resolve it).
 pub fn sort_into_cells<const S: usize>(
     grid: &Grid<S>,
     states: &[[f32; S]],
-) -> (Vec<usize>, Vec<u32>) {
-    let cells: Vec<usize> = states
+) -> Result<(Vec<usize>, Vec<u32>), lawer_shared::snapshot::SnapshotError> {
+    let cells = states
         .iter()
-        .map(|s| {
+        .enumerate()
+        .map(|(point, s)| {
             grid.cell_of(s)
-                .expect("the grid covers every support state")
+                .ok_or(lawer_shared::snapshot::SnapshotError::PointInWrongCell { point })
         })
-        .collect();
+        .collect::<Result<Vec<usize>, _>>()?;
     let mut order: Vec<usize> = (0..states.len()).collect();
     order.sort_by_key(|&j| cells[j]);
     let mut start = vec![0u32; grid.cells() + 1];
@@ -89,7 +109,7 @@ pub fn sort_into_cells<const S: usize>(
     for c in 0..grid.cells() {
         start[c + 1] += start[c];
     }
-    (order, start)
+    Ok((order, start))
 }
 
 #[cfg(test)]
@@ -106,7 +126,7 @@ mod tests {
             .collect();
         let g = grid_for(&states, &[5.48, 1.73], [true, false], 25.0);
         assert!(g.cells() <= cell_limit(500, 2));
-        let (order, start) = sort_into_cells(&g, &states);
+        let (order, start) = sort_into_cells(&g, &states).unwrap();
         assert_eq!(*start.last().unwrap() as usize, states.len());
         for c in 0..g.cells() {
             for &j in &order[start[c] as usize..start[c + 1] as usize] {

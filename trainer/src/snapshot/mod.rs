@@ -7,6 +7,7 @@ pub mod quantized;
 pub mod v1;
 
 use crate::policy::LawerPolicy;
+use lawer_shared::angle::wrap_difference;
 use lawer_shared::policy::SupportPoint;
 use lawer_shared::snapshot::{
     self, CatchSection, F32s, Identity, Index, Payload, SnapshotError, U32s, DEFAULT_CUTOFF,
@@ -36,19 +37,42 @@ fn le_u32(values: impl IntoIterator<Item = u32>) -> Vec<u8> {
 
 impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     /// The snapshot bytes of this policy (format 2, values rounded to `f32`, support points
-    /// sorted by the cells of a grid for the default cut-off).
+    /// sorted by the cells of a grid for the default cut-off). Panics where
+    /// [`LawerPolicy::try_snapshot`] fails: for a policy the trainer made from its own
+    /// settings; a command given a user's kernel or snapshot calls `try_snapshot`.
     pub fn to_snapshot(&self) -> Vec<u8> {
+        self.try_snapshot()
+            .unwrap_or_else(|e| panic!("the trainer's own policy cannot be written: {e}"))
+    }
+
+    /// [`LawerPolicy::to_snapshot`], or why this policy has no valid snapshot (over the
+    /// format's size, or values `f32` cannot hold): the bytes are parsed back with the
+    /// loader's own checks before they are returned, so a writer never hands out a snapshot
+    /// its loader rejects.
+    pub fn try_snapshot(&self) -> Result<Vec<u8>, SnapshotError> {
+        let bytes = self.encode_snapshot()?;
+        snapshot::parse(&bytes)?;
+        Ok(bytes)
+    }
+
+    fn encode_snapshot(&self) -> Result<Vec<u8>, SnapshotError> {
         let kernel = &self.params.kernel;
         let scale: [f32; S] = std::array::from_fn(|k| kernel.scale[k] as f32);
-        let states: Vec<[f32; S]> = self
-            .support
-            .iter()
-            .map(|p| p.state.map(|x| x as f32))
-            .collect();
+        // Angles are stored within [-pi, pi], what the loader requires (the kernel sees only
+        // wrapped differences, so this changes no evaluation).
+        let pi = std::f32::consts::PI;
+        let stored = |p: &SupportPoint<f64, S, A>| -> [f32; S] {
+            std::array::from_fn(|k| match kernel.angle[k] {
+                true => (wrap_difference(p.state[k]) as f32).clamp(-pi, pi),
+                false => p.state[k] as f32,
+            })
+        };
+        let states: Vec<[f32; S]> = self.support.iter().map(stored).collect();
         let grid = index::grid_for(&states, &scale, kernel.angle, DEFAULT_CUTOFF);
-        let (order, cell_start) = index::sort_into_cells(&grid, &states);
+        let (order, cell_start) = index::sort_into_cells(&grid, &states)?;
         let record = |p: &SupportPoint<f64, S, A>| {
-            p.state
+            stored(p)
+                .map(f64::from)
                 .into_iter()
                 .chain([p.log_weight])
                 .chain(p.action)
@@ -106,10 +130,14 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
                     unsaturated: *unsaturated,
                 }),
         };
-        let mut out = vec![0u8; snapshot::encoded_len(&payload)];
-        let n = snapshot::encode(&payload, &mut out).expect("buffer sized by encoded_len");
+        let len = snapshot::encoded_len(&payload);
+        if len > snapshot::MAX_SNAPSHOT_LEN {
+            return Err(SnapshotError::TooLarge { len });
+        }
+        let mut out = vec![0u8; len];
+        let n = snapshot::encode(&payload, &mut out)?;
         out.truncate(n);
-        out
+        Ok(out)
     }
 
     /// Reads a snapshot of format 2, or of format 1, back into an `f64` policy (the values are

@@ -127,14 +127,14 @@ pub fn read<const S: usize, const A: usize>(
         alpha0: f64::from(p.alpha0),
     };
     let m = p.log_weights.len();
-    let value = |a: &F32s<'_>, i: usize, field| {
-        a.get(i)
-            .map(f64::from)
-            .ok_or(SnapshotError::BadArrayLength {
-                field,
-                expected: i + 1,
-                found: a.len(),
-            })
+    let value = |a: &F32s<'_>, i: usize, field| match a.get(i) {
+        Some(v) if v.is_finite() => Ok(f64::from(v)),
+        Some(_) => Err(SnapshotError::NonFinite { field }),
+        None => Err(SnapshotError::BadArrayLength {
+            field,
+            expected: i + 1,
+            found: a.len(),
+        }),
     };
     let mut support = Vec::with_capacity(m);
     for j in 0..m {
@@ -153,11 +153,16 @@ pub fn read<const S: usize, const A: usize>(
         }
         support.push(point);
     }
-    Ok(LawerPolicy {
+    let policy = LawerPolicy {
         params,
         support,
         task: TaskId::from_code(p.task).ok_or(SnapshotError::UnknownTask(p.task))?,
         settings: "upgraded from format 1".to_string(),
         catch: None,
-    })
+    };
+    // Format 1 had no validator of its own: the policy must pass every check of the current
+    // format (finite values, positive ridge and kernels, ordered bounds, angles in range)
+    // before anything reads it, as the runtime would demand of its upgraded bytes.
+    policy.try_snapshot()?;
+    Ok(policy)
 }

@@ -277,7 +277,9 @@ impl FitJob {
         bar.finish_and_clear();
         policy.settings = self.settings(n, iterations, &problem);
         let seconds = start.elapsed().as_secs_f64();
-        let bytes = policy.to_snapshot();
+        let bytes = policy.try_snapshot().map_err(|e| {
+            CliError::input(format!("the fitted policy has no valid snapshot: {e}"))
+        })?;
         let snapshot_path = self.out.join("policy.lawer");
         write_atomic(&snapshot_path, &bytes)?;
         let returns = plant.map(|f| f(&policy));
