@@ -61,9 +61,12 @@ impl<const S: usize, const A: usize> Sums<S, A> {
             self.started = true;
             self.e_ref = e.div_euclid(LN2_Q24) * LN2_Q24;
         } else if e.saturating_sub(self.e_ref) >= LN2_Q24 {
-            let k = (e - self.e_ref) / LN2_Q24;
-            self.shift(k);
-            self.e_ref += k * LN2_Q24;
+            // In 64 bits: the validator admits log weights spanning about 2^31 + 2^29 in
+            // Q24 (ln u codes times the step, less the cut-off), past what `i32` holds.
+            let k = (i64::from(e) - i64::from(self.e_ref)) / i64::from(LN2_Q24);
+            self.shift(k.min(63) as i32);
+            // e_ref + k ln 2 <= e: it fits.
+            self.e_ref = (i64::from(self.e_ref) + k * i64::from(LN2_Q24)) as i32;
         }
         // e - e_ref < ln 2: w = 2 e^(e - e_ref - ln 2) in Q16, below 2^17.
         let x = LN2_Q24.saturating_sub(e.saturating_sub(self.e_ref));
@@ -191,4 +194,34 @@ pub(super) fn finish<const S: usize, const A: usize>(
         log_ref,
         kernel_weight,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The validator's extremes: `ln u` codes of -32768 and 32767 at the largest step
+    /// (`|ln u| <= 2^30` in Q24), the first point at the cut-off (`d^2 = 2^29`). The
+    /// difference of the two log weights is past `i32`: the sums must not depend on which
+    /// point comes first (they gave torques -0.81 and +1.0 before the difference was taken
+    /// in 64 bits).
+    #[test]
+    fn log_weights_at_the_validator_extremes_do_not_overflow() {
+        let step = super::super::MAX_LOG_WEIGHT_STEP as i32;
+        let light = -32_768 * step - (32 << 24);
+        let heavy = 32_767 * step;
+        let run = |order: [(i32, i32); 2]| {
+            let mut s = Sums::<1, 1>::new();
+            for (e, y) in order {
+                s.add(e, &[0], &[y], &[0]);
+            }
+            (s.e_ref, s.w, s.wy[0])
+        };
+        let a = run([(light, 100), (heavy, -100)]);
+        let b = run([(heavy, -100), (light, 100)]);
+        assert_eq!(a, b);
+        // Only the heavy point counts: the weighted mean action is its -100.
+        assert_eq!(a.2, -100 * a.1);
+        assert!(a.0 <= heavy && heavy - a.0 < LN2_Q24);
+    }
 }
