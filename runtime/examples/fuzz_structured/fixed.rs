@@ -5,6 +5,7 @@
 
 use crate::mutate::{payload_of, Rng, EDGE_F32};
 use lawer_runtime::{QuantizedPolicy, SnapshotError};
+use lawer_shared::quant;
 use lawer_shared::snapshot::{self, FLAG_QUANTIZED, HEADER_LEN, TRAILER_LEN};
 
 /// The fixed-point fixture.
@@ -12,6 +13,9 @@ pub(crate) const FIXED: &[u8] = include_bytes!("../../../fixtures/quantized/pend
 
 /// A mutated, re-framed copy of [`FIXED`].
 pub(crate) fn mutate_fixed(rng: &mut Rng) -> Vec<u8> {
+    if rng.below(3) == 0 {
+        return extremes(rng);
+    }
     let mut b = payload_of(FIXED).to_vec();
     match rng.below(4) {
         0 => {
@@ -39,9 +43,34 @@ pub(crate) fn mutate_fixed(rng: &mut Rng) -> Vec<u8> {
     out
 }
 
+/// [`FIXED`] with its fixed-point sums pushed to the validator's extremes: the largest log
+/// weight step, some `ln u` codes set to -32768, 32767 or random values, sometimes the
+/// largest cut-off. Valid, so it loads; then evaluated like every input.
+fn extremes(rng: &mut Rng) -> Vec<u8> {
+    let mut p = quant::parse(FIXED).expect("the fixture loads");
+    let mut points = p.points.0.to_vec();
+    let record = 2 * p.record_len();
+    let lnu = 2 * p.state_dim as usize;
+    for _ in 0..1 + rng.below(64) {
+        let j = rng.below(points.len() / record);
+        let v = [0x8000u16, 0x7FFF, rng.next() as u16][rng.below(3)];
+        points[j * record + lnu..j * record + lnu + 2].copy_from_slice(&v.to_le_bytes());
+    }
+    p.points = quant::U16s(&points);
+    p.log_weight_step = quant::MAX_LOG_WEIGHT_STEP >> rng.below(3);
+    if rng.below(2) == 0 {
+        p.cutoff = quant::MAX_CUTOFF;
+    }
+    let mut out = vec![0u8; quant::encoded_len(&p)];
+    let n = quant::encode(&p, &mut out).expect("fits");
+    out.truncate(n);
+    out
+}
+
 /// Loads a fixed-point snapshot and evaluates what loads; panics only on a real bug.
 pub(crate) fn exercise_fixed(bytes: &[u8]) -> Result<(), SnapshotError> {
     let p = QuantizedPolicy::<2, 1>::load(bytes)?;
+    let worst = p.worst_case(crate::WORST_CASE_BUDGET);
     for s in [
         [0.0f32, 0.0],
         [0.3, 0.3],
@@ -49,7 +78,11 @@ pub(crate) fn exercise_fixed(bytes: &[u8]) -> Result<(), SnapshotError> {
         [1e30, -1e30],
         [3e38, -3e38],
     ] {
-        let out = p.evaluate(&s).expect("finite state evaluates");
+        let (out, trace) = p.evaluate_traced(&s).expect("finite state evaluates");
+        assert!(
+            trace.cells <= worst.cells as usize && trace.points <= worst.points as usize,
+            "evaluation beyond the stated worst case: {trace:?} > {worst:?}"
+        );
         let (lo, hi) = (p.params().action_low[0], p.params().action_high[0]);
         assert!(out.mean[0] >= lo && out.mean[0] <= hi, "mean out of bounds");
         assert!(

@@ -15,7 +15,9 @@
 //!
 //! Seeds: the pendulum fixture, its M = 256 compaction, its signed copy, and synthetic valid
 //! snapshots of other shapes (4x1, 4x2, 6x3 and 16x1, the last with an angle in bit 15); one
-//! input in eight is a byte mutation of the fixed-point fixture instead ([`fixed`]).
+//! input in eight is a mutation of the fixed-point fixture instead ([`fixed`]: bytes, or the
+//! log weights and cut-off set to the validator's extremes). Every evaluation must stay
+//! within the loaded policy's stated worst case (`Policy::worst_case`).
 
 mod fixed;
 mod mutate;
@@ -25,6 +27,10 @@ use lawer_shared::snapshot::{self, Payload};
 use mutate::{mutate, synthetic, Rng};
 use std::collections::BTreeMap;
 use std::time::Instant;
+
+/// Row sums each input's worst case may cost (the fuzzer's inputs are small; past this the
+/// trivial bound is checked instead).
+pub(crate) const WORST_CASE_BUDGET: u64 = 1 << 16;
 
 const FIXTURE: &[u8] = include_bytes!("../../../fixtures/pendulum.lawer");
 const M256: &[u8] = include_bytes!("../../../fixtures/budgets/pendulum-m256.lawer");
@@ -40,7 +46,15 @@ fn exercise<const S: usize, const A: usize>(bytes: &[u8]) -> Result<(), Snapshot
         [1e30; S],
         core::array::from_fn(|k| if k % 2 == 0 { 3e38 } else { -3e38 }),
     ];
+    // The stated worst case holds for every state (a small budget: past it the trivial
+    // bound, which must hold too).
+    let worst = p.worst_case(WORST_CASE_BUDGET);
     for s in &states {
+        let (_, trace) = p.evaluate_traced(s).expect("finite state evaluates");
+        assert!(
+            trace.cells <= worst.cells as usize && trace.points <= worst.points as usize,
+            "evaluation beyond the stated worst case: {trace:?} > {worst:?}"
+        );
         for out in [p.evaluate(s), p.evaluate_exhaustive(s)] {
             let out = out.expect("finite state evaluates");
             for k in 0..A {
