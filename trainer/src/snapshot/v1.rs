@@ -166,3 +166,121 @@ pub fn read<const S: usize, const A: usize>(
     policy.try_snapshot()?;
     Ok(policy)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Serialize;
+
+    /// Format 1's payload as old lawer wrote it.
+    #[derive(Serialize)]
+    struct Written<'a> {
+        task: u8,
+        state_dim: u8,
+        action_dim: u8,
+        angle_mask: u16,
+        ridge: f32,
+        alpha0: f32,
+        arrays: [F32s<'a>; 8],
+    }
+
+    fn frame(body: &[u8]) -> Vec<u8> {
+        let mut out = MAGIC.to_vec();
+        out.extend(1u16.to_le_bytes());
+        out.extend((body.len() as u32).to_le_bytes());
+        out.extend(body);
+        let crc = CRC.checksum(&out);
+        out.extend(crc.to_le_bytes());
+        out
+    }
+
+    /// Structure-aware fuzzing of the format-1 reader (issue 36): one field or array of a
+    /// valid 2 x 1 snapshot set to an edge value, or payload bytes changed, re-framed with a
+    /// valid CRC. Every input is refused with an error or read into a policy whose snapshot
+    /// the runtime loads and evaluates to a finite action within its bounds; none panics.
+    #[test]
+    fn mutated_format_1_snapshots_are_refused_or_fly() {
+        let edges = [
+            0.0f32,
+            -0.0,
+            -1.0,
+            1e-45,
+            1e38,
+            -1e38,
+            f32::NAN,
+            f32::INFINITY,
+            7.0,
+        ];
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: usize| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng % n as u64) as usize
+        };
+        let (mut loaded, mut refused) = (0, 0);
+        for _ in 0..3000 {
+            let m = 1 + next(12);
+            let mut values: Vec<Vec<f32>> = vec![
+                vec![30.0, 3.0],
+                vec![-2.0],
+                vec![2.0],
+                vec![2.0],
+                (0..2 * m).map(|i| (i as f32 * 0.7).sin() * 3.0).collect(),
+                vec![0.5; m],
+                vec![0.1; m],
+                vec![0.01; m],
+            ];
+            let (mut ridge, mut alpha0, mut dims) = (0.01f32, 3.0f32, (2u8, 1u8));
+            match next(4) {
+                0 => {
+                    let a = next(8);
+                    let len = values[a].len();
+                    if next(3) == 0 {
+                        values[a].truncate(next(len + 1));
+                    } else {
+                        values[a][next(len)] = edges[next(edges.len())];
+                    }
+                }
+                1 => ridge = edges[next(edges.len())],
+                2 => alpha0 = edges[next(edges.len())],
+                _ => dims = (next(4) as u8, next(3) as u8),
+            }
+            let bytes: Vec<Vec<u8>> = values
+                .iter()
+                .map(|v| v.iter().flat_map(|x| x.to_le_bytes()).collect())
+                .collect();
+            let arrays = std::array::from_fn(|i| F32s(&bytes[i]));
+            let written = Written {
+                task: 1,
+                state_dim: dims.0,
+                action_dim: dims.1,
+                angle_mask: 1,
+                ridge,
+                alpha0,
+                arrays,
+            };
+            let mut body = postcard::to_allocvec(&written).unwrap();
+            if next(4) == 0 {
+                let i = next(body.len());
+                body[i] = next(256) as u8;
+            }
+            let Ok(policy) = read::<2, 1>(&frame(&body)) else {
+                refused += 1;
+                continue;
+            };
+            let snap = policy.try_snapshot().expect("read validated it");
+            let rt = lawer_runtime::Policy::<2, 1>::load(&snap).expect("the runtime loads it");
+            for s in [[0.0f32, 0.0], [3.0, -40.0], [1e30, 3e38]] {
+                let out = rt.evaluate(&s).expect("finite state");
+                let (lo, hi) = (rt.params().action_low[0], rt.params().action_high[0]);
+                assert!(out.mean[0] >= lo && out.mean[0] <= hi && out.std[0].is_finite());
+            }
+            loaded += 1;
+        }
+        assert!(
+            loaded > 300 && refused > 300,
+            "{loaded} loaded, {refused} refused"
+        );
+    }
+}
