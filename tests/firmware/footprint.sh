@@ -1,46 +1,59 @@
 #!/usr/bin/env bash
 # Footprint and cost of the firmware: builds it, flies it under QEMU with the fixture and with
 # the same policy compacted to M = 256, 1024, 4096, reads the section sizes of each ELF and
-# writes docs/firmware.md. Fails if a flight's return leaves its tolerance (host runtime 1e-3,
-# exhaustive evaluation 1e-2), the fixture does not end upright, or any firmware's worst-case
-# sweep fails (a trace beyond the loader's worst case, a state above the cost model, the
-# largest evaluation above the documented bound, far from the data above twice in it).
+# writes docs/firmware.md. Every firmware is built and flown twice: as shipped (its flash, RAM
+# and stack figures are the ones reported and held to the targets) and with feature `sweep`,
+# the worst-case sweep, test scaffolding whose figures fill the worst-case columns. Fails if a
+# flight's return leaves its tolerance (host runtime 1e-3, exhaustive evaluation 1e-2), the
+# fixture does not end upright, the sweep build's return is not the shipped one's, or any
+# firmware's worst-case sweep fails (a trace beyond the loader's worst case, a state above the
+# cost model, the largest evaluation above the documented bound, far from the data above twice
+# in it).
 # Run from anywhere: bash tests/firmware/footprint.sh
 set -euo pipefail
 cd "$(dirname "$0")"
-elf=target/thumbv7em-none-eabihf/release/lawer-firmware
 logs=$(mktemp -d)
+# The QEMU command line .cargo/config.toml gives `cargo run` for target $1.
+runner() { sed -n "/^\[target\.$1\]/,/^\[/s/^runner = \"\(.*\)\"$/\1/p" .cargo/config.toml; }
+pids=()
+# fly NAME SNAPSHOT TARGET CARGO_ARGS...: builds the firmware without the sweep ($logs/NAME.elf,
+# .sections) and with it ($logs/NAME.sweep.elf, .sweep.sections) and flies each under QEMU
+# (.log, .sweep.log) in the background while the next one builds: its figures are counted in
+# QEMU's virtual time (-icount), whatever the host's load.
+fly() {
+  local name=$1 snapshot=$2 target=$3 variant
+  shift 3
+  local elf=target/$target/release/lawer-firmware qemu
+  read -ra qemu <<<"$(runner "$target")"
+  [ ${#qemu[@]} -gt 0 ] || { echo "no runner for $target in .cargo/config.toml"; exit 1; }
+  for variant in "" sweep; do
+    local args=(--target "$target" "$@") out=$logs/$name
+    if [ -n "$variant" ]; then args+=(--features sweep) out=$out.sweep; fi
+    cargo build --release -q "${args[@]}"
+    cp "$elf" "$out.elf"
+    readelf -S -W "$out.elf" >"$out.sections"
+    # The firmware exits non-zero on any failed check; the script judges each from its output.
+    "${qemu[@]}" "$out.elf" >"$out.log" 2>&1 &
+    pids+=($!)
+  done
+  cp "$snapshot" "$logs/$name.lawer"
+}
 for f in budgets/pendulum-m256 pendulum budgets/pendulum-m1024 budgets/pendulum-m4096; do
-  b=$(basename "$f")
-  LAWER_FIXTURE=$f cargo build --release -q
-  # The firmware exits non-zero on any failed check; the script judges each from its output.
-  LAWER_FIXTURE=$f cargo run --release -q >"$logs/$b.log" 2>&1 || true
-  readelf -S -W "$elf" >"$logs/$b.sections"
-  cp "../../fixtures/$f.lawer" "$logs/$b.lawer"
+  LAWER_FIXTURE=$f fly "$(basename "$f")" "../../fixtures/$f.lawer" thumbv7em-none-eabihf
 done
 # The signed firmware: the signed fixture, verified before use (feature `signed`).
-cargo build --release -q --features signed
-cargo run --release -q --features signed >"$logs/signed.log" 2>&1 || true
-readelf -S -W "$elf" >"$logs/signed.sections"
-cp ../../fixtures/signed/pendulum.lawer "$logs/signed.lawer"
+fly signed ../../fixtures/signed/pendulum.lawer thumbv7em-none-eabihf --features signed
 # A core without an FPU: the same firmware for thumbv7m-none-eabi (f32 in software) on QEMU
 # mps2-an385 (Cortex-M3), with the fixture and with M = 1024.
-m3elf=target/thumbv7m-none-eabi/release/lawer-firmware
 for f in pendulum budgets/pendulum-m1024; do
-  b=m3-$(basename "$f")
-  LAWER_FIXTURE=$f cargo build --release -q --target thumbv7m-none-eabi
-  LAWER_FIXTURE=$f cargo run --release -q --target thumbv7m-none-eabi >"$logs/$b.log" 2>&1 || true
-  readelf -S -W "$m3elf" >"$logs/$b.sections"
-  cp "../../fixtures/$f.lawer" "$logs/$b.lawer"
+  LAWER_FIXTURE=$f fly "m3-$(basename "$f")" "../../fixtures/$f.lawer" thumbv7m-none-eabi
 done
 # The fixed-point copies (fixtures/quantized/) on the same M3: integer arithmetic per point.
 for f in pendulum budgets/pendulum-m1024; do
-  b=m3q-$(basename "$f")
-  LAWER_FIXTURE=$f cargo build --release -q --target thumbv7m-none-eabi --features quantized
-  LAWER_FIXTURE=$f cargo run --release -q --target thumbv7m-none-eabi --features quantized >"$logs/$b.log" 2>&1 || true
-  readelf -S -W "$m3elf" >"$logs/$b.sections"
-  cp "../../fixtures/quantized/$(basename "$f").lawer" "$logs/$b.lawer"
+  LAWER_FIXTURE=$f fly "m3q-$(basename "$f")" "../../fixtures/quantized/$(basename "$f").lawer" \
+    thumbv7m-none-eabi --features quantized
 done
+for pid in "${pids[@]}"; do wait "$pid" || true; done
 python3 - "$logs" ../../docs/firmware.md <<'PY'
 import re, sys, os
 logs, out = sys.argv[1:3]
@@ -67,6 +80,7 @@ def worst(name, log):
              max_cells=int(sw[6]), max_points=int(sw[7]), beyond=int(sw[8]), kind=cb[0], base=int(cb[1]), per_cell=int(cb[2]), per_point=int(cb[3]),
              bound=int(cb[4]), model_pct=int(cb[5]), verdict=cb[6])
     w["max"] = max(w["in_max"], w["far_max"])
+    w["log"] = log.strip()
     bad = [why for why, failed in [
         ("the firmware's worst-case sweep failed", w["verdict"] != "ok"),
         ("fewer than 10,000 states swept", w["states"] < 10_000),
@@ -78,6 +92,19 @@ def worst(name, log):
     ] if failed]
     if bad:
         print(log); sys.exit(f"{name}: " + "; ".join(bad))
+    return w
+def swept(name, shipped):
+    """The sweep build's figures (feature `sweep`): its log judged by worst(), its flash, and
+    its return checked to be the shipped build's."""
+    log = open(f"{logs}/{name}.sweep.log").read()
+    w = worst(f"{name} (--features sweep)", log)
+    s = sections(f"{logs}/{name}.sweep.sections")
+    w["flash"] = sum(s.get(k, 0) for k in [".vector_table", ".text", ".rodata", ".data"])
+    w["instr"] = int(re.search(r"instructions per policy evaluation (\d+)", log)[1])
+    ret = lambda l: (re.search(r"return (\S+) \(host", l) or [None, None])[1]
+    if ret(log) is None or ret(log) != ret(shipped):
+        print(shipped); print(log)
+        sys.exit(f"{name}: the sweep build's return {ret(log)} is not the shipped build's {ret(shipped)}")
     return w
 def figures(name):
     log = open(f"{logs}/{name}.log").read()
@@ -101,7 +128,7 @@ def figures(name):
         exhaustive=num(r"exhaustive evaluation: return (\S+)"),
         index_ppb=int(num(r"indexed differs by (\d+) ppb")),
         upright="PASS" in log or "upright: true" in log,
-        snapshot=os.path.getsize(f"{logs}/{name}.lawer"), worst=worst(name, log))
+        snapshot=os.path.getsize(f"{logs}/{name}.lawer"), worst=swept(name, log))
     if r["host_ppb"] > 1e6 or r["index_ppb"] > 1e7:
         print(log); sys.exit(f"{name}: return outside its tolerance")
     return r
@@ -123,6 +150,7 @@ main = [
     ("  of which .text", fx["text"], ""),
     ("  of which .rodata (holds the snapshot)", fx["rodata"], ""),
     ("  of which the snapshot", fx["snapshot"], ""),
+    ("flash of the test build with the worst-case sweep (`--features sweep`)", fx["worst"]["flash"], "none: not shipped"),
     ("static RAM: .data + .bss", fx["static"], ""),
     ("stack high-water mark (painted stack)", fx["stack"], ""),
     ("RAM in all: static + stack", ram, "<= 4096"),
@@ -133,6 +161,11 @@ text = ["# Firmware footprint and cost", "",
         f"QEMU `mps2-an386` (Cortex-M4F) with the pendulum fixture ({fx['support']} support points). The",
         "policy is validated once and then evaluated straight from the snapshot in flash: nothing",
         "of it is copied to RAM.", "",
+        "Every firmware is built and flown twice: as shipped, and with feature `sweep`, the",
+        "worst-case sweep (section \"Worst case\"), test scaffolding that times over 10,000",
+        "evaluations. Flash, RAM and stack figures, here and in every table below, are the",
+        "shipped build's; the sweep's figures are the max and bound columns. The sweep build",
+        "flies the same closed loop to the same return (footprint.sh checks it).", "",
         "| figure | bytes | target |", "| --- | ---: | --- |"]
 text += [f"| {n} | {v} | {t} |" for n, v, t in main]
 text += ["", "## Cost against the number of support points", "",
@@ -153,7 +186,8 @@ for n in names:
 text += ["", "Instructions are counted with SysTick under `qemu -icount shift=0` and calibrated against",
          "a loop of known length; QEMU executes one instruction per virtual-clock step, so these are",
          "instructions, not cycles (a real M4 adds wait states, pipeline refills and FPU latencies).",
-         "The max columns and the bound are the worst-case sweep's (section \"Worst case\" below).", "",
+         "The max columns and the bound are the worst-case sweep's (section \"Worst case\" below),",
+         "from the build with `--features sweep`; the other columns are the shipped build's.", "",
          f"Closed-loop episode from the bottom with the fixture: return {fx['ret']} on the firmware, {fx['host']} from",
          f"the host runtime (`lawer run`), relative difference {fx['host_ppb']} ppb; the exhaustive evaluation",
          f"returns {fx['exhaustive']} ({fx['index_ppb']} ppb from the indexed one).", "",
@@ -204,7 +238,7 @@ def fixed(name):
              support=int(num(r"support points (\d+)")), stack=int(num(r"stack high-water (\d+)")),
              flash=get(".vector_table") + get(".text") + get(".rodata") + get(".data"),
              static=get(".data") + get(".bss"), snapshot=os.path.getsize(f"{logs}/{name}.lawer"),
-             worst=worst(name, log))
+             worst=swept(name, log))
     if "PASS" not in log or r["host_ppb"] > 1e6 or r["f32_ppb"] > 2e7:
         print(log); sys.exit(f"{name}: the fixed-point flight leaves its tolerance")
     return r
@@ -239,7 +273,9 @@ for _, r in runs:
     kinds.setdefault(w["kind"], (w["base"], w["per_cell"], w["per_point"]))
 fw = fx["worst"]
 text += ["## Worst case", "",
-         "After its closed-loop checks every firmware computes the loader's worst case once",
+         "Built with `--features sweep` (the test build; footprint.sh builds every firmware with",
+         f"it too: {fx['worst']['flash']} bytes of flash for the fixture's M4F firmware, {fx['worst']['flash'] - fx['flash']} more than shipped),",
+         "after its closed-loop checks every firmware computes the loader's worst case once",
          "(`Policy::worst_case(DEFAULT_BUDGET)`, `QuantizedPolicy::worst_case`: the most cells one",
          "evaluation visits and the most support points it reads, for any finite state, near",
          "search plus nearest-data fallback; `lawer_shared::worst_case`), then evaluates every",
@@ -261,11 +297,14 @@ text += ["## Worst case", "",
          "| firmware kind | I0 | Ic (per cell visited) | Ip (per support point read) |",
          "| --- | ---: | ---: | ---: |"]
 text += [f"| {k} | {b} | {c} | {p} |" for k, (b, c, p) in kinds.items()]
-text += ["", "| firmware | M | mean instructions (episode) | max instructions (in data) | max instructions (far) | far / in data | worst case cells (near + nearest) | worst case points (near + nearest) | bound | measured max / bound | most of the model at a state's trace |",
+text += ["", "The mean is the sweep build's own, over its closed-loop episode (the shipped build, with",
+         "the evaluation inlined into the flight's loop, can differ by a few percent; its mean is in",
+         "the tables above).", "",
+         "| firmware | M | mean instructions (episode) | max instructions (in data) | max instructions (far) | far / in data | worst case cells (near + nearest) | worst case points (near + nearest) | bound | measured max / bound | most of the model at a state's trace |",
          "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
 for kind, r in runs:
     w = r["worst"]
-    text.append(f"| {kind} | {r['support']} | {r['instr']} | {w['in_max']} | {w['far_max']} | {w['far_max'] / w['in_max']:.2f} | "
+    text.append(f"| {kind} | {r['support']} | {w['instr']} | {w['in_max']} | {w['far_max']} | {w['far_max'] / w['in_max']:.2f} | "
                 f"{w['cells']} ({w['near_cells']} + {w['nearest_cells']}) | {w['points']} ({w['near_points']} + {w['nearest_points']}) | "
                 f"{w['bound']} | {100 * w['max'] / w['bound']:.0f}% | {w['model_pct']}% |")
 exact = all(r["worst"]["exact"] == "true" for _, r in runs)
@@ -287,7 +326,10 @@ text += ["", f"The worst case figures are {'exact' if exact else 'NOT all exact 
          "tests without visiting them, the regression solve, the catch, and the timing's own SysTick",
          f"reads). No state now comes above {max(r['worst']['model_pct'] for _, r in runs)}% of the model at its own trace (the last column). The",
          "bound at the worst case is looser than that: the worst case adds the near search's fullest",
-         "window to the fallback's longest walk, which no one state does.", ""]
+         "window to the fallback's longest walk, which no one state does.", "",
+         "Raw output of the sweep build's worst-case lines (fixture, M4F):", "", "```"]
+text += [l for l in fw["log"].splitlines() if re.search(r": (worst case|sweep of|cost bound)", l)]
+text += ["```", ""]
 open(out, "w").write("\n".join(text))
 print("\n".join(text))
 PY

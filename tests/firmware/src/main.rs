@@ -10,10 +10,11 @@
 //! `lawer run` on the same snapshot within 1e-3 relative, and the exhaustive evaluation's
 //! return within 1e-2. It logs the snapshot's content digest (its identity).
 //!
-//! After the closed-loop checks every build runs the worst-case sweep ([`sweep`]): the
-//! loader's worst case (cells visited, support points read) against over 10,000 states in
-//! and far from the data, each evaluation timed on its own, and the largest against the
-//! documented instruction bound ([`sweep::COSTS`]); a failed check fails the firmware.
+//! With the `sweep` feature it then runs the worst-case sweep (`sweep.rs`): the loader's worst
+//! case (cells visited, support points read) against over 10,000 states in and far from the
+//! data, each evaluation timed on its own, and the largest against the documented instruction
+//! bound (`sweep::COSTS`); a failed check fails the firmware. It is test scaffolding, left out
+//! of the firmware whose footprint is reported (footprint.sh builds both).
 //!
 //! With the `quantized` feature it flies the fixed-point copy of the snapshot instead
 //! (`fixtures/quantized/`, `QuantizedPolicy`: integer arithmetic per support point, for
@@ -36,6 +37,7 @@ use lawer_runtime::{EvalError, Policy, PolicyOutput};
 use lawer_shared::pendulum::Pendulum;
 use lawer_shared::{episode, Task};
 
+#[cfg(feature = "sweep")]
 mod sweep;
 
 /// The snapshot, in flash (build.rs copies the chosen fixture into OUT_DIR).
@@ -256,23 +258,7 @@ fn main() -> ! {
         Fixed(instructions, 0),
         Fixed(instr_per_tick, 2)
     );
-    let grid = policy.grid();
-    let spans = core::array::from_fn(|k| sweep::Span {
-        origin: grid.origin[k],
-        width: grid.width[k],
-        count: grid.count[k],
-    });
-    let worst_ok = sweep::check(
-        |budget| policy.worst_case(budget),
-        &spans,
-        &sweep::F32,
-        instr_per_tick,
-        |s| {
-            policy
-                .evaluate_traced(s)
-                .map(|(out, trace)| core::hint::black_box((out, trace)).1)
-        },
-    );
+    let worst_ok = worst_case_sweep(&policy, instr_per_tick);
     let index_ok = rel_index <= INDEX_TOLERANCE;
     if upright && rel <= 1e-3 && index_ok && worst_ok {
         hprintln!("lawer-firmware: PASS");
@@ -289,12 +275,43 @@ fn main() -> ! {
     }
 }
 
+/// The worst-case sweep of the f32 policy over its index's grid (feature `sweep`): `true` if
+/// it passed.
+#[cfg(feature = "sweep")]
+fn worst_case_sweep(policy: &Policy<'_, 2, 1>, instr_per_tick: f64) -> bool {
+    let grid = policy.grid();
+    let spans = core::array::from_fn(|k| sweep::Span {
+        origin: grid.origin[k],
+        width: grid.width[k],
+        count: grid.count[k],
+    });
+    sweep::check(
+        |budget| policy.worst_case(budget),
+        &spans,
+        &sweep::F32,
+        instr_per_tick,
+        |s| {
+            policy
+                .evaluate_traced(s)
+                .map(|(out, trace)| core::hint::black_box((out, trace)).1)
+        },
+    )
+}
+
+/// Without the `sweep` feature there is no sweep to fail.
+#[cfg(not(feature = "sweep"))]
+fn worst_case_sweep(_: &Policy<'_, 2, 1>, _: f64) -> bool {
+    true
+}
+
 /// The fixed-point copy of the snapshot, flown instead of the f32 one (feature `quantized`).
 #[cfg(feature = "quantized")]
 mod quantized {
+    #[cfg(feature = "sweep")]
+    use super::sweep;
     use super::{
-        debug, exit, fly, hprintln, libm_abs, parse_return, ppb, stack_high_water, sweep, Fixed,
-        Hex, Pendulum, Task, HOST_RETURN,
+        debug, exit, fly, hprintln, libm_abs, parse_return, ppb, stack_high_water, Fixed, Hex,
+        Pendulum, Task, HOST_RETURN,
     };
     use lawer_runtime::QuantizedPolicy;
 
@@ -360,29 +377,7 @@ mod quantized {
             "lawer-firmware: instructions per policy evaluation {} (fixed point; SysTick under -icount shift=0)",
             Fixed(instructions, 0)
         );
-        // The grid of the codes: code c stands for [origin + (c - 1/2) step, + step), cell i
-        // for codes i * per_cell .. (i + 1) * per_cell.
-        let q = policy.payload();
-        let spans = core::array::from_fn(|k| {
-            let at = |a: &lawer_shared::snapshot::F32s<'_>| a.get(k).unwrap_or(0.0);
-            let (step, per_cell) = (at(&q.state_step), q.codes_per_cell.get(k).unwrap_or(1));
-            sweep::Span {
-                origin: at(&q.state_origin) - 0.5 * step,
-                width: step * per_cell as f32,
-                count: q.cell_count.get(k).unwrap_or(1),
-            }
-        });
-        let worst_ok = sweep::check(
-            |budget| policy.worst_case(budget),
-            &spans,
-            &sweep::FIXED,
-            instr_per_tick,
-            |s| {
-                policy
-                    .evaluate_traced(s)
-                    .map(|(out, trace)| core::hint::black_box((out, trace)).1)
-            },
-        );
+        let worst_ok = worst_case_sweep(&policy, instr_per_tick);
         if upright && rel_host <= 1e-3 && rel_f32 <= F32_TOLERANCE && worst_ok {
             hprintln!("lawer-firmware: PASS");
             exit(debug::EXIT_SUCCESS)
@@ -395,6 +390,41 @@ mod quantized {
             worst_ok
         );
         exit(debug::EXIT_FAILURE);
+    }
+
+    /// The worst-case sweep of the fixed-point policy over the grid of its codes (feature
+    /// `sweep`): `true` if it passed.
+    #[cfg(feature = "sweep")]
+    fn worst_case_sweep(policy: &QuantizedPolicy<'_, 2, 1>, instr_per_tick: f64) -> bool {
+        // The grid of the codes: code c stands for [origin + (c - 1/2) step, + step), cell i
+        // for codes i * per_cell .. (i + 1) * per_cell.
+        let q = policy.payload();
+        let spans = core::array::from_fn(|k| {
+            let at = |a: &lawer_shared::snapshot::F32s<'_>| a.get(k).unwrap_or(0.0);
+            let (step, per_cell) = (at(&q.state_step), q.codes_per_cell.get(k).unwrap_or(1));
+            sweep::Span {
+                origin: at(&q.state_origin) - 0.5 * step,
+                width: step * per_cell as f32,
+                count: q.cell_count.get(k).unwrap_or(1),
+            }
+        });
+        sweep::check(
+            |budget| policy.worst_case(budget),
+            &spans,
+            &sweep::FIXED,
+            instr_per_tick,
+            |s| {
+                policy
+                    .evaluate_traced(s)
+                    .map(|(out, trace)| core::hint::black_box((out, trace)).1)
+            },
+        )
+    }
+
+    /// Without the `sweep` feature there is no sweep to fail.
+    #[cfg(not(feature = "sweep"))]
+    fn worst_case_sweep(_: &QuantizedPolicy<'_, 2, 1>, _: f64) -> bool {
+        true
     }
 }
 
