@@ -48,17 +48,137 @@ impl From<ParamsError> for CliError {
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename, so an existing file is
-/// never lost or left half-written.
+/// never lost or left half-written: the temporary file is created exclusively under a
+/// random name beside `path` ([`write_exclusive`]: nothing planted there is followed or
+/// written through), written, synced and renamed over `path`. On any error it is removed and
+/// `path` is as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let cannot =
+        |e: std::io::Error| CliError::other(format!("cannot write {}: {e}", path.display()));
+    let tmp = write_temp(path, bytes, 0o666).map_err(cannot)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        cannot(e)
+    })?;
+    sync_parent(path);
+    Ok(())
+}
+
+/// Writes `bytes` as a new file `path` that is never replaced: if anything is at `path`
+/// (a file, a folder, a symlink, dangling or not) it is bad input and left as it is. The
+/// bytes go to a temporary file first ([`write_atomic`]), which is then hard-linked to
+/// `path` (the link fails if `path` exists, so no check can be raced), so `path` appears
+/// complete. `secret`: the file has mode 0600 on Unix from its creation, whatever the umask.
+pub fn write_new(path: &Path, bytes: &[u8], secret: bool) -> Result<(), CliError> {
+    let cannot =
+        |e: std::io::Error| CliError::other(format!("cannot write {}: {e}", path.display()));
+    let exists = || {
+        CliError::input(format!(
+            "{} exists: it is never overwritten (remove it first)",
+            path.display()
+        ))
+    };
+    let mode = if secret { 0o600 } else { 0o666 };
+    let tmp = write_temp(path, bytes, mode).map_err(cannot)?;
+    let linked = std::fs::hard_link(&tmp, path);
+    let _ = std::fs::remove_file(&tmp);
+    match linked {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => return Err(exists()),
+        // No hard links on this file system: create `path` itself exclusively (still never
+        // replacing anything, still with `mode` from the first byte).
+        Err(_) => write_exclusive(path, bytes, mode).map_err(|e| match e.kind() {
+            std::io::ErrorKind::AlreadyExists => exists(),
+            _ => cannot(e),
+        })?,
+    }
+    sync_parent(path);
+    Ok(())
+}
+
+/// Writes `bytes` to a new temporary file beside `path`, `.NAME.RANDOM.tmp` ([`write_exclusive`]),
+/// and returns its path. A name that is taken (by chance or planted) is never opened: another
+/// random name is tried.
+fn write_temp(path: &Path, bytes: &[u8], mode: u32) -> std::io::Result<std::path::PathBuf> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, bytes)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            CliError::other(format!("cannot write {}: {e}", path.display()))
-        })
+    let name: String = path
+        .file_name()
+        .map(|n| n.to_string_lossy().chars().take(64).collect())
+        .unwrap_or_else(|| "out".into());
+    for _ in 0..16 {
+        let tmp = dir.join(format!(".{name}.{:016x}.tmp", rand::random::<u64>()));
+        match write_exclusive(&tmp, bytes, mode) {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            r => return r.map(|()| tmp),
+        }
+    }
+    Err(std::io::Error::new(
+        std::io::ErrorKind::AlreadyExists,
+        "no free name for a temporary file",
+    ))
+}
+
+/// Creates `path`, which must not exist, with `mode` (Unix, less the umask) and writes and
+/// syncs `bytes`; on a failure after creating it, removes it. The open is `O_CREAT | O_EXCL`
+/// (`create_new`), which fails on anything already at `path`, a symlink included, dangling
+/// or not: it never follows a symlink at the last component (POSIX `open`), so no `O_NOFOLLOW`
+/// is needed on top of it.
+fn write_exclusive(path: &Path, bytes: &[u8], mode: u32) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut file = open_exclusive(path, mode)?;
+    let written = file.write_all(bytes).and_then(|()| file.sync_all());
+    if written.is_err() {
+        drop(file);
+        let _ = std::fs::remove_file(path);
+    }
+    written
+}
+
+/// Opens a new file `path` for writing, exclusively, with `mode` from its creation on Unix.
+fn open_exclusive(path: &Path, mode: u32) -> std::io::Result<std::fs::File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.write(true).create_new(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.mode(mode);
+    }
+    #[cfg(not(unix))]
+    let _ = mode;
+    options.open(path)
+}
+
+/// Syncs the folder holding `path`, so a rename or link survives a crash (best effort: not
+/// every platform or file system can sync a folder).
+fn sync_parent(path: &Path) {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// Reads at most `limit` bytes of the file `path`: a longer file, a stream or a device
+/// (`/dev/zero`) is bad input after `limit + 1` bytes, never read whole. `what` names what
+/// the file should be in that message.
+pub fn read_at_most(path: &Path, limit: usize, what: &str) -> Result<Vec<u8>, CliError> {
+    use std::io::Read;
+    let cannot =
+        |e: std::io::Error| CliError::input(format!("cannot read {}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(limit as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() > limit {
+        return Err(CliError::input(format!(
+            "{}: more than {limit} bytes: not {what}",
+            path.display()
+        )));
+    }
+    Ok(bytes)
 }
 
 /// Writes `value` as pretty JSON to `path` ([`write_atomic`]).
@@ -203,5 +323,98 @@ mod tests {
         assert!(action_bound("2:-2").is_err());
         assert_eq!(angle_dims(&[0, 2], 3).unwrap(), vec![0, 2]);
         assert!(angle_dims(&[0, 0], 3).is_err() && angle_dims(&[3], 3).is_err());
+    }
+
+    fn fresh(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("lawer-plumbing-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn atomic_writes_replace_the_target_or_leave_it_as_it_was() {
+        let d = fresh("atomic");
+        let out = d.join("out");
+        write_atomic(&out, b"one").unwrap();
+        write_atomic(&out, b"two").unwrap();
+        assert_eq!(std::fs::read(&out).unwrap(), b"two");
+        // A folder in the way: an error, the folder and its file as they were, nothing left.
+        let dir = d.join("dir");
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::write(dir.join("f"), "kept").unwrap();
+        assert_eq!(write_atomic(&dir, b"x").unwrap_err().code, 1);
+        assert_eq!(std::fs::read_to_string(dir.join("f")).unwrap(), "kept");
+        // A folder that does not exist: an error, nothing made.
+        assert!(write_atomic(&d.join("no/such"), b"x").is_err());
+        assert_eq!(entries(&d), ["dir", "out"]);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn exclusive_files_never_follow_a_symlink_and_secrets_are_0600_from_creation() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = fresh("exclusive");
+        let victim = d.join("victim");
+        std::fs::write(&victim, "theirs").unwrap();
+        let link = d.join("link");
+        std::os::unix::fs::symlink(&victim, &link).unwrap();
+        let e = write_exclusive(&link, b"secret", 0o600).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "theirs");
+        let dangling = d.join("dangling");
+        std::os::unix::fs::symlink(d.join("nowhere"), &dangling).unwrap();
+        assert!(write_exclusive(&dangling, b"secret", 0o600).is_err());
+        assert!(!d.join("nowhere").exists());
+        // The mode is the file's from its creation, before a byte is written.
+        let key = d.join("key");
+        let file = open_exclusive(&key, 0o600).unwrap();
+        assert_eq!(file.metadata().unwrap().permissions().mode() & 0o777, 0o600);
+        drop(file);
+        std::fs::remove_file(&key).unwrap();
+        // A new file never replaces anything: a file, a symlink (dangling or not).
+        write_new(&key, b"first", true).unwrap();
+        assert_eq!(
+            std::fs::metadata(&key).unwrap().permissions().mode() & 0o777,
+            0o600
+        );
+        for taken in [&key, &link, &dangling] {
+            let before = std::fs::symlink_metadata(taken).unwrap();
+            let e = write_new(taken, b"second", true).unwrap_err();
+            assert_eq!(e.code, 2, "{e}");
+            assert!(e.message.contains("never overwritten"), "{e}");
+            let after = std::fs::symlink_metadata(taken).unwrap();
+            assert_eq!(before.file_type(), after.file_type());
+        }
+        assert_eq!(std::fs::read(&key).unwrap(), b"first");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "theirs");
+        assert_eq!(entries(&d), ["dangling", "key", "link", "victim"]);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn bounded_reads_stop_past_their_limit() {
+        let d = fresh("bounded");
+        let f = d.join("f");
+        std::fs::write(&f, [b'a'; 10]).unwrap();
+        assert_eq!(read_at_most(&f, 10, "x").unwrap().len(), 10);
+        let e = read_at_most(&f, 9, "a key file").unwrap_err();
+        assert!(
+            e.code == 2 && e.message.contains("more than 9 bytes: not a key file"),
+            "{e}"
+        );
+        #[cfg(unix)]
+        assert!(read_at_most(Path::new("/dev/zero"), 256, "a key file").is_err());
+        let _ = std::fs::remove_dir_all(&d);
     }
 }

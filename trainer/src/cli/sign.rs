@@ -41,9 +41,17 @@ pub struct VerifyArgs {
 }
 
 fn read_key(path: &Path) -> Result<[u8; 32], CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))?;
-    signing::parse_key_file(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+    // A key file is one line of 64 hex digits: 256 bytes leave room for spaces and line
+    // ends, and a device (`/dev/zero`), a stream or a wrong file is refused after them.
+    const MAX_KEY_FILE: usize = 256;
+    let bytes = super::plumbing::read_at_most(path, MAX_KEY_FILE, "a lawer key file")?;
+    let text = std::str::from_utf8(&bytes).map_err(|_| {
+        CliError::input(format!(
+            "{}: not a lawer key file (not text)",
+            path.display()
+        ))
+    })?;
+    signing::parse_key_file(text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))
 }
 
 /// Runs `lawer sign`.
