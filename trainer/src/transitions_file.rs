@@ -9,12 +9,38 @@
 //! refused with the columns expected and found. Lines are read one at a time, so a file is
 //! never held in memory whole; every problem is reported with its line and column.
 //!
+//! Every read is bounded: a line is at most [`MAX_LINE_BYTES`] (a longer one, or a stream
+//! without line ends such as `/dev/zero`, is an error naming the line as soon as the limit
+//! is passed), lines must be UTF-8, and an error quotes at most [`CLIP_CHARS`] characters
+//! of the input ([`clip`]). A UTF-8 byte order mark before the header is skipped.
+//!
 //! numpy archives (`.npz`, [`crate::npz::transitions`]) hold the same transitions as five
 //! named arrays.
 
 use crate::history::Transition;
 use std::fmt;
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
+
+/// The longest line read: 1 MiB, thousands of times a line of the widest transition
+/// (6 state, 3 action dims: 17 numbers of at most 25 characters).
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// The most characters of the input an error message quotes ([`clip`]).
+pub const CLIP_CHARS: usize = 100;
+
+/// `text` as an error message quotes it: the whole of it when at most [`CLIP_CHARS`]
+/// characters, else its first [`CLIP_CHARS`] and an ellipsis with the length left out.
+pub fn clip(text: &str) -> String {
+    clip_to(text, CLIP_CHARS)
+}
+
+/// [`clip`] to `chars` characters.
+fn clip_to(text: &str, chars: usize) -> String {
+    match text.char_indices().nth(chars) {
+        None => text.to_string(),
+        Some((end, _)) => format!("{}… ({} bytes)", &text[..end], text.len()),
+    }
+}
 
 /// What is wrong with a transition file, and where.
 #[derive(Clone, Debug, PartialEq)]
@@ -104,7 +130,7 @@ impl Columns {
             match hits.as_slice() {
                 [i] => order.push(*i),
                 [] => missing.push(names.join("|")),
-                _ => return Err(format!("column {} appears more than once", names[0])),
+                _ => return Err(format!("column {} appears more than once", clip(&names[0]))),
             }
         }
         let unexpected: Vec<&str> = (0..found.len())
@@ -115,23 +141,24 @@ impl Columns {
             return Ok(order);
         }
         let names: Vec<String> = expected.iter().map(|n| n.join("|")).collect();
+        let found = header.iter().map(|h| h.trim()).collect::<Vec<_>>();
         Err(format!(
             "the header does not name the expected columns: expected {} (any order), found {}{}{}",
-            names.join(","),
-            header
-                .iter()
-                .map(|h| h.trim())
-                .collect::<Vec<_>>()
-                .join(","),
+            clip(&names.join(",")),
+            // What is quoted of the header, found and unexpected, is at most CLIP_CHARS.
+            clip_to(&found.join(","), CLIP_CHARS * 3 / 5),
             if missing.is_empty() {
                 String::new()
             } else {
-                format!("; missing {}", missing.join(","))
+                format!("; missing {}", clip(&missing.join(",")))
             },
             if unexpected.is_empty() {
                 String::new()
             } else {
-                format!("; unexpected {}", unexpected.join(","))
+                format!(
+                    "; unexpected {}",
+                    clip_to(&unexpected.join(","), CLIP_CHARS * 2 / 5)
+                )
             },
         ))
     }
@@ -198,20 +225,17 @@ pub fn read_columns_into<const S: usize, const A: usize>(
     let width = 2 * S + A + 2;
     let mut count = 0usize;
     let mut order: Option<Vec<usize>> = None;
-    let mut line = String::new();
+    let mut raw = Vec::new();
     for n in 1.. {
-        line.clear();
-        match input.read_line(&mut line) {
-            Ok(0) => break,
-            Ok(_) => {}
-            Err(e) => {
-                return Err(FileError {
-                    line: n,
-                    column: 0,
-                    message: format!("cannot read: {e}"),
-                })
-            }
-        }
+        let Some(line) = next_line(&mut input, &mut raw, n)? else {
+            break;
+        };
+        // A byte order mark (as some spreadsheets write) is not part of the first column's name.
+        let line = if n == 1 {
+            line.strip_prefix('\u{feff}').unwrap_or(line)
+        } else {
+            line
+        };
         if line.trim().is_empty() {
             continue;
         }
@@ -261,6 +285,41 @@ pub fn read_columns_into<const S: usize, const A: usize>(
     Ok(count)
 }
 
+/// Reads line `n` (with its line end) into `raw`, at most [`MAX_LINE_BYTES`] and the line
+/// end: `None` at the end of the input; an error for a longer line (after reading only one
+/// byte past the limit), a read error, or bytes that are not UTF-8.
+fn next_line<'r>(
+    input: &mut impl BufRead,
+    raw: &'r mut Vec<u8>,
+    n: usize,
+) -> Result<Option<&'r str>, FileError> {
+    let error = |message: String| FileError {
+        line: n,
+        column: 0,
+        message,
+    };
+    raw.clear();
+    let limit = MAX_LINE_BYTES as u64 + 1;
+    let got = input
+        .by_ref()
+        .take(limit)
+        .read_until(b'\n', raw)
+        .map_err(|e| error(format!("cannot read: {e}")))?;
+    if got == 0 {
+        return Ok(None);
+    }
+    let content = raw.len() - usize::from(raw.ends_with(b"\n"));
+    if content > MAX_LINE_BYTES {
+        return Err(error(format!(
+            "longer than {} MiB, the longest line read: not a transition file?",
+            MAX_LINE_BYTES >> 20
+        )));
+    }
+    std::str::from_utf8(raw)
+        .map(Some)
+        .map_err(|e| error(format!("not UTF-8 text (byte {})", e.valid_up_to() + 1)))
+}
+
 /// One data line `n` of `width = 2 S + A + 2` columns as a transition, every value checked;
 /// `order[c]` is the file column of transition value `c` (errors name file columns).
 fn row<const S: usize, const A: usize>(
@@ -278,13 +337,13 @@ fn row<const S: usize, const A: usize>(
         let x: f64 = text.parse().map_err(|_| FileError {
             line: n,
             column: c_file,
-            message: format!("'{text}' is not a number"),
+            message: format!("'{}' is not a number", clip(text)),
         })?;
         if !x.is_finite() {
             return Err(FileError {
                 line: n,
                 column: c_file,
-                message: format!("'{text}' is not finite"),
+                message: format!("'{}' is not finite", clip(text)),
             });
         }
         v[c] = x;
@@ -398,6 +457,46 @@ mod tests {
             let e = read2(&text).unwrap_err().to_string();
             assert!(e.starts_with(want), "{e:?} should start with {want:?}");
         }
+    }
+
+    #[test]
+    fn lines_are_bounded_a_bom_is_skipped_and_errors_quote_little() {
+        let h = "s0,s1,a0,r,next_s0,next_s1,terminal\n";
+        let row = "1,2,3,4,5,6,0\n";
+        // A byte order mark before the header.
+        let bom = format!("\u{feff}{h}{row}");
+        assert_eq!(read2(&bom).unwrap(), read2(&format!("{h}{row}")).unwrap());
+        // ... but only there: elsewhere it is part of a value.
+        let e = read2(&format!("{h}\u{feff}{row}")).unwrap_err().to_string();
+        assert!(e.starts_with("line 2, column 1:"), "{e}");
+        // A line of exactly the limit is read; one byte more is refused, naming the line.
+        let data = row.trim_end();
+        let pad = |len: usize| format!("{data}{}\n", " ".repeat(len - data.len()));
+        let at_limit = format!("{h}{}", pad(MAX_LINE_BYTES));
+        assert_eq!(read2(&at_limit).unwrap().len(), 1);
+        let over = format!("{h}{row}{}", pad(MAX_LINE_BYTES + 1));
+        let e = read2(&over).unwrap_err().to_string();
+        assert!(e.starts_with("line 3: longer than 1 MiB"), "{e}");
+        // A stream without line ends: refused after the limit, not read to its end.
+        let endless = std::io::BufReader::new(std::io::repeat(b'0'));
+        let e = read::<2, 1>(endless, &[-5.0], &[5.0]).unwrap_err();
+        assert_eq!((e.line, e.column), (1, 0));
+        // Not text.
+        let e = read::<2, 1>(&b"s0,s1\xff\n"[..], &[-5.0], &[5.0]).unwrap_err();
+        assert_eq!(e.to_string(), "line 1: not UTF-8 text (byte 6)");
+        // A long value is quoted to CLIP_CHARS characters.
+        let long = "x".repeat(10_000);
+        let e = read2(&format!("{h}{long},2,3,4,5,6,0\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 200 && e.contains("… (10000 bytes)"), "{e}");
+        let wide: Vec<String> = (0..10_000).map(|k| format!("column{k}")).collect();
+        let e = read2(&wide.join(",")).unwrap_err().to_string();
+        assert!(e.len() < 600, "{e}");
+        assert_eq!(clip("short"), "short");
+        assert_eq!(clip(&"é".repeat(CLIP_CHARS)), "é".repeat(CLIP_CHARS));
+        let cut = clip(&"é".repeat(CLIP_CHARS + 1));
+        assert!(cut.starts_with(&"é".repeat(CLIP_CHARS)) && cut.ends_with("… (202 bytes)"));
     }
 
     /// The header decides: the same data with the columns in another order (and the reward

@@ -6,12 +6,75 @@
 //! Supported `.npy` element types: little- or big-endian floats (`f2` excluded: `f4`, `f8`),
 //! signed and unsigned integers of 1-8 bytes, and `b1` (bool). Object arrays (`O`, pickles)
 //! are refused: they cannot be read without running Python.
+//!
+//! What is read is bounded, so that a small archive cannot make `lawer fit` inflate or hold
+//! more than it can use (a "zip bomb"): an archive file is at most [`MAX_ARCHIVE_BYTES`], its
+//! members declare at most [`MAX_DATA_BYTES`] uncompressed together (checked in the central
+//! directory, before anything is inflated), its arrays hold at most [`MAX_VALUES`] values
+//! together (checked in each `.npy` header, before its data are inflated), and a member is
+//! inflated only up to the size its directory entry declares, which must be exactly what its
+//! `.npy` header's shape and element type need: one byte more and it is refused. The
+//! arrays then take at most 8 bytes a value (256 MiB), the archive its own size.
 
 pub mod transitions;
 
+use crate::transitions_file::clip;
 use crc::{Crc, CRC_32_ISO_HDLC};
 use std::fmt;
 use std::io::Read;
+
+/// The most the members of one archive may declare uncompressed, all together: 256 MiB, as
+/// many bytes as [`MAX_VALUES`] values of `f8`.
+pub const MAX_DATA_BYTES: u64 = 256 << 20;
+
+/// The most values the arrays of one archive may hold, all together: 2^25 (33.5 million,
+/// 256 MiB as `f64`), about 2 million transitions of the widest task (6 state, 3 action
+/// dims: 17 values a transition) and 4.8 million of the pendulum's (7), more than a fit
+/// uses.
+pub const MAX_VALUES: usize = 1 << 25;
+
+/// The largest archive file read: [`MAX_DATA_BYTES`] and 1 MiB for the zip headers, the
+/// directory and what deflate adds to incompressible data.
+pub const MAX_ARCHIVE_BYTES: u64 = MAX_DATA_BYTES + (1 << 20);
+
+/// The longest `.npy` header read (numpy writes about 128 bytes, and itself refuses more
+/// than 10 000 unless told otherwise).
+pub const MAX_NPY_HEADER: usize = 1 << 16;
+
+static CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
+
+/// `reader` stopped with an error once it has given more than [`MAX_ARCHIVE_BYTES`]: what
+/// an archive is read through before [`parse`] (a stream or a device is never read whole).
+pub fn bounded<R: Read>(reader: R) -> impl Read {
+    Bounded {
+        inner: reader.take(MAX_ARCHIVE_BYTES + 1),
+        given: 0,
+    }
+}
+
+struct Bounded<R> {
+    inner: std::io::Take<R>,
+    given: u64,
+}
+
+impl<R: Read> Read for Bounded<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.given += n as u64;
+        if self.given > MAX_ARCHIVE_BYTES {
+            return Err(std::io::Error::other(too_large()));
+        }
+        Ok(n)
+    }
+}
+
+/// Why an archive over [`MAX_ARCHIVE_BYTES`] is refused.
+pub fn too_large() -> String {
+    format!(
+        "an .npz archive of more than {} MiB, the most lawer reads of one",
+        MAX_ARCHIVE_BYTES >> 20
+    )
+}
 
 /// Why an archive cannot be read.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -40,16 +103,35 @@ pub struct Array {
     pub data: Vec<f64>,
 }
 
-/// The arrays of an `.npz` archive, in the order of its central directory.
+/// The arrays of an `.npz` archive, in the order of its central directory (bounded as the
+/// [module](self) says).
 pub fn parse(bytes: &[u8]) -> Result<Vec<Array>, NpzError> {
+    if bytes.len() as u64 > MAX_ARCHIVE_BYTES {
+        return err(too_large());
+    }
     let directory = Directory::find(bytes)?;
-    let mut arrays = Vec::new();
+    let mut entries = Vec::new();
     let mut at = directory.offset;
+    let mut declared = 0u64;
     for _ in 0..directory.entries {
         let entry = Entry::read(bytes, &mut at)?;
-        let name = entry.name.strip_suffix(".npy").unwrap_or(&entry.name);
-        let content = entry.content(bytes)?;
-        let (shape, data) = npy(&content).map_err(|e| NpzError(format!("{name}: {e}")))?;
+        declared = declared.saturating_add(entry.size as u64);
+        if declared > MAX_DATA_BYTES {
+            return err(format!(
+                "{}: the archive's members declare more than {} MiB uncompressed, the most lawer reads of one",
+                clip(entry.array_name()),
+                MAX_DATA_BYTES >> 20
+            ));
+        }
+        entries.push(entry);
+    }
+    let mut budget = MAX_VALUES;
+    let mut arrays = Vec::with_capacity(entries.len());
+    for entry in &entries {
+        let name = entry.array_name();
+        let (shape, data) = entry
+            .array(bytes, &mut budget)
+            .map_err(|e| NpzError(format!("{}: {e}", clip(name))))?;
         arrays.push(Array {
             name: name.to_string(),
             shape,
@@ -165,7 +247,7 @@ impl Entry {
         }
         *at = extra_end + comment_len;
         if flags & 1 != 0 {
-            return err(format!("{name} is encrypted"));
+            return err(format!("{} is encrypted", clip(&name)));
         }
         Ok(Entry {
             name,
@@ -177,60 +259,128 @@ impl Entry {
         })
     }
 
-    /// The entry's uncompressed bytes, CRC checked.
-    fn content(&self, bytes: &[u8]) -> Result<Vec<u8>, NpzError> {
-        let name = &self.name;
-        if field(bytes, self.local, 4, "local header")? != 0x0403_4b50 {
-            return err(format!("{name}: the local header is damaged"));
+    /// The entry's name without `.npy` (`observations`).
+    fn array_name(&self) -> &str {
+        self.name.strip_suffix(".npy").unwrap_or(&self.name)
+    }
+
+    /// The entry's array, its shape and values: inflated while it is read, only up to the
+    /// size the entry declares, which must be what its `.npy` header needs; at most `budget`
+    /// values (taken from it). CRC checked.
+    fn array(&self, bytes: &[u8], budget: &mut usize) -> Result<(Vec<usize>, Vec<f64>), String> {
+        let e = |e: NpzError| e.0;
+        if field(bytes, self.local, 4, "local header").map_err(e)? != 0x0403_4b50 {
+            return Err("the local header is damaged".into());
         }
-        let skip = field(bytes, self.local + 26, 2, "local header")?
-            + field(bytes, self.local + 28, 2, "local header")?;
+        let skip = field(bytes, self.local + 26, 2, "local header").map_err(e)?
+            + field(bytes, self.local + 28, 2, "local header").map_err(e)?;
         let start = self.local + 30 + skip as usize;
         let raw = start
             .checked_add(self.compressed)
             .and_then(|end| bytes.get(start..end))
-            .ok_or_else(|| NpzError(format!("{name}: the data run past the end (truncated?)")))?;
-        let content = match self.method {
-            0 => raw.to_vec(),
-            8 => {
-                // Deflate expands at most about 1032-fold: no claimed size allocates more.
-                let mut out = Vec::with_capacity(self.size.min(raw.len().saturating_mul(1032)));
-                let limit = self.size as u64 + 1;
-                flate2::read::DeflateDecoder::new(raw)
-                    .take(limit)
-                    .read_to_end(&mut out)
-                    .map_err(|e| NpzError(format!("{name}: cannot inflate: {e}")))?;
-                out
+            .ok_or("the data run past the end (truncated?)")?;
+        let stream: Box<dyn Read + '_> = match self.method {
+            0 if self.compressed == self.size => Box::new(raw),
+            0 => {
+                return Err(format!(
+                    "stored in {} bytes, the directory says {}",
+                    self.compressed, self.size
+                ))
             }
-            m => return err(format!("{name}: compression method {m} is not supported")),
+            8 => Box::new(flate2::read::DeflateDecoder::new(raw)),
+            m => return Err(format!("compression method {m} is not supported")),
         };
-        if content.len() != self.size {
-            return err(format!(
-                "{name}: {} bytes, the directory says {}",
-                content.len(),
+        let mut member = Member {
+            inner: stream.take(self.size as u64 + 1),
+            digest: CRC32.digest(),
+            size: self.size,
+        };
+        let array = npy(&mut member, self.size, budget)?;
+        let mut extra = [0u8; 1];
+        if member.fill(&mut extra).is_ok() {
+            return Err(format!(
+                "inflates to more than the {} bytes its directory entry declares",
                 self.size
             ));
         }
-        if Crc::<u32>::new(&CRC_32_ISO_HDLC).checksum(&content) != self.crc {
-            return err(format!("{name}: bad CRC (the archive is damaged)"));
+        if member.digest.finalize() != self.crc {
+            return Err("bad CRC (the archive is damaged)".into());
         }
-        Ok(content)
+        Ok(array)
     }
 }
 
-/// An `.npy` file's shape and values (C order).
-fn npy(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), String> {
-    if bytes.get(..6) != Some(b"\x93NUMPY".as_slice()) {
+/// A member's bytes as they are inflated, at most its declared size and one byte, with
+/// their CRC.
+struct Member<'r> {
+    inner: std::io::Take<Box<dyn Read + 'r>>,
+    digest: crc::Digest<'static, u32>,
+    size: usize,
+}
+
+impl Member<'_> {
+    /// Fills `buf`, or says why not: the data end early, or do not inflate.
+    fn fill(&mut self, buf: &mut [u8]) -> Result<(), String> {
+        let mut at = 0;
+        while at < buf.len() {
+            match self.inner.read(&mut buf[at..]) {
+                Ok(0) => {
+                    return Err(format!(
+                        "the data end before the {} bytes the directory says (truncated?)",
+                        self.size
+                    ))
+                }
+                Ok(n) => {
+                    self.digest.update(&buf[at..at + n]);
+                    at += n;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(format!("cannot inflate: {e}")),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// An `.npy` file of `size` bytes read from `r`: its shape and values (C order). The header
+/// is read first and must account for exactly `size` bytes and at most `budget` values.
+fn npy(
+    r: &mut Member<'_>,
+    size: usize,
+    budget: &mut usize,
+) -> Result<(Vec<usize>, Vec<f64>), String> {
+    let mut start = vec![0u8; size.min(12)];
+    r.fill(&mut start)?;
+    if start.get(..6) != Some(b"\x93NUMPY".as_slice()) {
         return Err("not an .npy array (bad magic)".into());
     }
-    let major = *bytes.get(6).ok_or("truncated header")?;
+    let major = *start.get(6).ok_or("truncated header")?;
     let (len, at) = match major {
-        1 => (field(bytes, 8, 2, "header").map_err(|e| e.0)? as usize, 10),
-        2 | 3 => (field(bytes, 8, 4, "header").map_err(|e| e.0)? as usize, 12),
+        1 => (
+            field(&start, 8, 2, "header").map_err(|_| "truncated header")? as usize,
+            10,
+        ),
+        2 | 3 => (
+            field(&start, 8, 4, "header").map_err(|_| "truncated header")? as usize,
+            12,
+        ),
         v => return Err(format!(".npy version {v} is not supported")),
     };
-    let header = bytes.get(at..at + len).ok_or("truncated header")?;
-    let header = std::str::from_utf8(header).map_err(|_| "the header is not text")?;
+    if len > MAX_NPY_HEADER {
+        return Err(format!(
+            "a header of {len} bytes, more than the {MAX_NPY_HEADER} read"
+        ));
+    }
+    let data_at = at + len;
+    if data_at > size {
+        return Err("truncated header".into());
+    }
+    if start.len() < data_at {
+        let have = start.len();
+        start.resize(data_at, 0);
+        r.fill(&mut start[have..])?;
+    }
+    let header = std::str::from_utf8(&start[at..data_at]).map_err(|_| "the header is not text")?;
     let descr = quoted_value(header, "descr").ok_or("the header has no descr")?;
     let fortran = value_after(header, "fortran_order")
         .map(|v| v.starts_with("True"))
@@ -241,19 +391,40 @@ fn npy(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), String> {
         .iter()
         .try_fold(1usize, |n, &d| n.checked_mul(d))
         .ok_or("the shape overflows")?;
-    let body = &bytes[at + len..];
-    if Some(body.len()) != count.checked_mul(kind.width) {
+    let body = size - data_at;
+    if Some(body) != count.checked_mul(kind.width) {
         return Err(format!(
-            "{} data bytes for shape {:?} of {descr} (expected {})",
-            body.len(),
-            shape,
+            "{body} data bytes for shape {} of {} (expected {})",
+            clip(&format!("{shape:?}")),
+            clip(descr),
             count.saturating_mul(kind.width)
         ));
     }
-    let mut data: Vec<f64> = body
-        .chunks_exact(kind.width)
-        .map(|c| kind.value(c))
-        .collect();
+    if count > *budget {
+        return Err(format!(
+            "{count} values, more than the {} left of the {MAX_VALUES} lawer reads of one archive",
+            *budget
+        ));
+    }
+    *budget -= count;
+    // The body's first bytes may already be in `start` (a header shorter than 2 bytes).
+    let mut pending = start.split_off(data_at);
+    let mut data: Vec<f64> = Vec::with_capacity(count);
+    let mut chunk = vec![0u8; body.min(1 << 16)];
+    let mut left = body - pending.len();
+    while data.len() < count {
+        let n = left.min(chunk.len());
+        r.fill(&mut chunk[..n])?;
+        left -= n;
+        pending.extend_from_slice(&chunk[..n]);
+        let whole = pending.len() - pending.len() % kind.width;
+        data.extend(
+            pending[..whole]
+                .chunks_exact(kind.width)
+                .map(|c| kind.value(c)),
+        );
+        pending.drain(..whole);
+    }
     if fortran && shape.len() > 1 {
         data = c_order(&data, &shape);
     }
@@ -319,8 +490,12 @@ struct Kind {
 impl Kind {
     fn parse(descr: &str) -> Result<Self, String> {
         let bytes = descr.as_bytes();
-        let unsupported =
-            || format!("element type '{descr}' is not supported (use floats, integers or bool)");
+        let unsupported = || {
+            format!(
+                "element type '{}' is not supported (use floats, integers or bool)",
+                clip(descr)
+            )
+        };
         let (order, code, width) = match bytes {
             [o @ (b'<' | b'>' | b'|' | b'='), c, w @ ..] => (*o, *c, w),
             _ => return Err(unsupported()),

@@ -3,7 +3,7 @@
 
 use super::Array;
 use crate::history::Transition;
-use crate::transitions_file::FileError;
+use crate::transitions_file::{clip, FileError};
 
 /// The arrays of an `.npz` file of transitions, by their d3rlpy/Minari names: `observations`
 /// (`N x S`), `actions` (`N x A`), `rewards` (`N` or `N x 1`), `next_observations` (`N x S`)
@@ -103,15 +103,16 @@ fn npz_array<'a>(
             "the archive has no {} array: expected {} (d3rlpy/Minari names), found {}",
             names[0],
             NPZ_ARRAYS.join(","),
-            found.join(",")
+            clip(&found.join(","))
         )));
     };
     match a.shape.as_slice() {
         [_, w] if *w == width => Ok(a),
         [_] if width == 1 => Ok(a),
         s => Err(FileError::whole(format!(
-            "{} has shape {s:?}, expected (N, {width})",
-            a.name
+            "{} has shape {}, expected (N, {width})",
+            a.name,
+            clip(&format!("{s:?}"))
         ))),
     }
 }

@@ -8,11 +8,13 @@ use crate::batch::{self, Batch, Format};
 use crate::cli::plumbing::CliError;
 use crate::cli::progress;
 use crate::history::Transition;
+use crate::npz;
 use crate::problem::Problem;
 use crate::thinning::Thinning;
-use crate::transitions_file::Columns;
+use crate::transitions_file::{Columns, FileError};
 use lawer_shared::kernel::Kernel;
 use serde_json::{json, Value};
+use std::io::{BufRead, BufReader};
 
 impl FitJob {
     /// Sets the kernels of `problem` as `--bandwidth` says (choosing them on `data` for
@@ -51,9 +53,10 @@ impl FitJob {
     ) -> Result<Batch<S, A>, CliError> {
         let columns = self.columns::<S, A>()?;
         let reading = progress::spinner(format!("reading {}", self.path.display()));
-        let reader = std::io::BufReader::with_capacity(1 << 16, &self.file);
+        let reader = self.reader();
         let bounds = (&problem.action_low, &problem.action_high);
-        let batch = batch::load::<S, A>(reader, &columns, bounds, thin)
+        let batch = reader
+            .and_then(|r| batch::load::<S, A>(r, &columns, bounds, thin))
             .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())));
         reading.finish_and_clear();
         let batch = batch?;
@@ -66,6 +69,34 @@ impl FitJob {
             )));
         }
         Ok(batch)
+    }
+
+    /// The file, buffered. An `.npz` archive (read whole by [`batch::load`]) is bounded:
+    /// more than [`npz::MAX_ARCHIVE_BYTES`] is refused, by its size where it has one, or as
+    /// soon as a stream gives more; a CSV is read a line at a time, each line bounded
+    /// ([`crate::transitions_file::MAX_LINE_BYTES`]).
+    fn reader(&self) -> Result<Box<dyn BufRead + '_>, FileError> {
+        let mut reader = BufReader::with_capacity(1 << 16, &self.file);
+        let start = reader
+            .fill_buf()
+            .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
+        if Format::sniff(start) == Format::Csv {
+            return Ok(Box::new(reader));
+        }
+        let size = self
+            .file
+            .metadata()
+            .ok()
+            .filter(|m| m.is_file())
+            .map(|m| m.len());
+        if size.is_some_and(|n| n > npz::MAX_ARCHIVE_BYTES) {
+            return Err(FileError::whole(format!(
+                "{} bytes: {}",
+                size.unwrap_or(0),
+                npz::too_large()
+            )));
+        }
+        Ok(Box::new(BufReader::new(npz::bounded(reader))))
     }
 
     /// `--bandwidth auto` on `data`: with thinning, the data are first thinned on a fine
