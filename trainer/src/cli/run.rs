@@ -4,7 +4,9 @@ use super::plumbing::{self, builtin, read_snapshot, CliError};
 use crate::flight::{fly_traced, FlightError};
 use crate::tasks::TaskJob;
 use lawer_runtime::controller::DEFAULT_SUPPORT_THRESHOLD;
+use lawer_shared::quant;
 use lawer_shared::settings::TaskSettings;
+use lawer_shared::snapshot::{self, SnapshotError};
 use lawer_shared::{Task, TaskId};
 use serde_json::json;
 use std::path::PathBuf;
@@ -17,6 +19,10 @@ pub struct RunArgs {
     /// The plant to control.
     #[arg(long, value_parser = plumbing::task)]
     pub task: TaskId,
+    /// Fly a snapshot made for another task (or for a custom one) on this plant, with a
+    /// warning; without it, that is refused.
+    #[arg(long)]
+    pub any_task: bool,
     /// Steps (default: the task's episode length).
     #[arg(long, value_parser = plumbing::at_least_one)]
     pub steps: Option<usize>,
@@ -28,6 +34,7 @@ pub struct RunArgs {
 /// Runs `lawer run`.
 pub fn run(args: RunArgs) -> Result<(), CliError> {
     let bytes = read_snapshot(&args.snapshot)?;
+    check_task(&bytes, &args)?;
     let job = RunJob {
         bytes,
         path: args.snapshot,
@@ -35,6 +42,55 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         json: args.json,
     };
     builtin(args.task, job)
+}
+
+/// Refuses a snapshot made for another task than `--task` (a custom one included) unless
+/// `--any-task` is given, then warns; a snapshot whose dims are not the task's is refused
+/// either way.
+fn check_task(bytes: &[u8], args: &RunArgs) -> Result<(), CliError> {
+    let path = args.snapshot.display();
+    let (code, s, a) = snapshot_task(bytes).map_err(|e| CliError::input(format!("{path}: {e}")))?;
+    let wanted = args.task;
+    let found = TaskId::from_code(code);
+    if found == Some(wanted) {
+        return Ok(());
+    }
+    let made_for = match found {
+        Some(TaskId::Custom) => "a custom task".to_string(),
+        Some(t) => t.name().to_string(),
+        None => format!("an unknown task (code {code})"),
+    };
+    let (ts, ta) = wanted.dims().unwrap_or((0, 0));
+    if (s, a) != (ts, ta) {
+        return Err(CliError::input(format!(
+            "{path}: a snapshot for {made_for} with {s} state and {a} action dims cannot fly {} ({ts} state and {ta} action dims)",
+            wanted.name()
+        )));
+    }
+    if !args.any_task {
+        return Err(CliError::input(format!(
+            "{path}: a snapshot for {made_for}, not {}: give --any-task to fly it on this plant anyway",
+            wanted.name()
+        )));
+    }
+    eprintln!(
+        "lawer: warning: {path}: a snapshot for {made_for} flown on {} (--any-task)",
+        wanted.name()
+    );
+    Ok(())
+}
+
+/// The task code and the state and action dims a snapshot (`f32` or fixed-point) names.
+fn snapshot_task(bytes: &[u8]) -> Result<(u8, usize, usize), SnapshotError> {
+    let frame = snapshot::frame(bytes)?;
+    let (task, s, a) = if frame.quantized {
+        let p = quant::decode(frame.payload)?;
+        (p.task, p.state_dim, p.action_dim)
+    } else {
+        let p = snapshot::decode_frame(&frame)?;
+        (p.task, p.state_dim, p.action_dim)
+    };
+    Ok((task, s.into(), a.into()))
 }
 
 struct RunJob {
