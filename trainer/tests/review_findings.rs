@@ -265,9 +265,9 @@ fn v1(ridge: f32, poison: f32) -> Vec<u8> {
     );
     let (st, ac, lw, re) = (
         f32s(&states),
-        f32s(&vec![0.5; 20]),
-        f32s(&vec![0.0; 20]),
-        f32s(&vec![0.01; 20]),
+        f32s(&[0.5; 20]),
+        f32s(&[0.0; 20]),
+        f32s(&[0.01; 20]),
     );
     let p = PayloadV1 {
         task: 1,
