@@ -146,3 +146,35 @@ fn data_in_the_middle_halves_the_far_search() {
     let (cells, _) = check_sweep(&p, &w);
     assert!(cells <= w.cells as usize);
 }
+
+/// Found by the re-review: the loader took an angle grid up to 1e-3 off `-pi`, and the near
+/// search, which wraps positions by the count of cells, then missed points within the
+/// cut-off. An angle grid must be exactly the writer's.
+#[test]
+fn an_angle_grid_off_the_circle_is_refused() {
+    let bytes = snapshot(100, 50, 2);
+    let good = lawer_shared::snapshot::parse(&bytes).unwrap();
+    let pi = std::f32::consts::PI;
+    for (origin, width) in [
+        (-pi - 9e-4, 2.0 * pi),
+        (-pi + 9e-4, 2.0 * pi),
+        (-pi, 2.0 * pi + 1e-5),
+    ] {
+        let (o, w) = (f32s(&[origin, 0.0]), f32s(&[width, 0.01]));
+        let mut p = good;
+        p.index.origin = F32s(&o);
+        p.index.width = F32s(&w);
+        let mut out = vec![0; encoded_len(&p)];
+        let n = encode(&p, &mut out).unwrap();
+        let err = Policy::<2, 1>::load(&out[..n]).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                lawer_runtime::SnapshotError::BadGrid {
+                    field: "angle cells"
+                }
+            ),
+            "{origin} {width}: {err:?}"
+        );
+    }
+}

@@ -7,9 +7,6 @@ use crate::grid::{Grid, MAX_CELLS};
 /// The longest identity string (each of trainer and settings), in bytes.
 pub const MAX_IDENTITY_LEN: usize = 1024;
 
-/// How far an angle grid's edges may sit from `-pi` and `pi` (rounding of `f32` widths).
-const ANGLE_EDGE_TOLERANCE: f32 = 1e-3;
-
 fn check_len(field: &'static str, a: &F32s<'_>, expected: usize) -> Result<(), SnapshotError> {
     if !a.is_whole() || a.len() != expected {
         return Err(SnapshotError::BadArrayLength {
@@ -164,10 +161,12 @@ fn padded_grid(p: &Payload<'_>) -> Result<Grid<MAX_DIM>, SnapshotError> {
             return Err(SnapshotError::BadGrid { field: "count" });
         }
         let angle = (p.angle_mask >> k) & 1 == 1;
+        // An angle grid is exactly the writer's: origin -pi and whole cells 2 pi / count wide.
+        // The index wraps positions by `count` cells, so any other lap (a tolerance of 1e-3
+        // was once allowed) lets the near search miss points within the cut-off.
         if angle {
             let pi = core::f32::consts::PI;
-            let top = o + c as f32 * w;
-            if (o + pi).abs() > ANGLE_EDGE_TOLERANCE || (top - pi).abs() > ANGLE_EDGE_TOLERANCE {
+            if o != -pi || w != 2.0 * pi / c as f32 {
                 return Err(SnapshotError::BadGrid {
                     field: "angle cells",
                 });
