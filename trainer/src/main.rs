@@ -14,13 +14,16 @@ fn main() {
             _ => {
                 let text = e.render().to_string();
                 let line = text.lines().next().unwrap_or("bad arguments");
-                eprintln!("lawer: {}", line.trim_start_matches("error: "));
+                let line = line.trim_start_matches("error: ");
+                eprintln!("lawer: {}", lawer_trainer::cli::printable(line));
                 std::process::exit(2);
             }
         },
     };
     if let Err(e) = lawer_trainer::cli::run(cli) {
-        eprintln!("lawer: {}", e.message);
+        // One line whatever the message quotes (a file name, a header): control characters
+        // are shown escaped, never sent to the terminal.
+        eprintln!("lawer: {}", lawer_trainer::cli::printable(&e.message));
         std::process::exit(e.code);
     }
 }

@@ -365,18 +365,7 @@ fn extreme_kernels_give_valid_snapshots() {
     let data = fixture("batch/pendulum-600.csv");
     for bw in ["1e20,1e20,1", "1e19,1e19,1", "1.42e16,1.42e16,1"] {
         let out = d.join(bw).display().to_string();
-        let args = [
-            "fit",
-            "--data",
-            &data,
-            "--task",
-            "pendulum",
-            "--bandwidth",
-            bw,
-            "--out",
-            &out,
-        ];
-        ok(&lawer(&args));
+        ok(&fit_pendulum(&data, bw, &out, &[]));
         ok(&lawer(&["inspect", &format!("{out}/policy.lawer")]));
     }
     let mut csv = String::from("s0,a0,reward,next_s0,terminal\n");
@@ -402,4 +391,49 @@ fn extreme_kernels_give_valid_snapshots() {
     let (p, s) = (policy.to_str().unwrap(), small.to_str().unwrap());
     ok(&lawer(&["compact", p, "--budget", "2", "--out", s]));
     ok(&lawer(&["inspect", s]));
+}
+
+/// Found by the re-review: `fit` reported the f64 policy's return as if it were the
+/// snapshot's, and error messages quoted control bytes of their input raw.
+#[test]
+fn fit_reports_what_the_runtime_flies_and_errors_stay_one_harmless_line() {
+    let d = tmpdir("fit-runtime");
+    let out = d.join("f").display().to_string();
+    let data = fixture("batch/pendulum-600.csv");
+    let v = json(&fit_pendulum(
+        &data,
+        "3000,0.3,1",
+        &out,
+        &["--iterations", "2", "--json"],
+    ));
+    let policy = format!("{out}/policy.lawer");
+    let flown = json(&lawer(&["run", &policy, "--task", "pendulum", "--json"]));
+    assert_eq!(v["runtime_return"], flown["return"]);
+    let evil = d.join("esc.csv");
+    std::fs::write(&evil, "s0,\x1b]0;owned\x07\x1b[2J,a0\r1,2,3\n").unwrap();
+    let e = evil.display().to_string();
+    let out = lawer(&["fit", "--data", &e, "--task", "pendulum", "--check"]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !err.contains('\x1b') && !err.contains('\x07') && !err.contains('\r'),
+        "{err:?}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+/// `lawer fit` of `data` as the pendulum with kernels `bw`, into `out`, with `extra` options.
+fn fit_pendulum(data: &str, bw: &str, out: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "fit",
+        "--data",
+        data,
+        "--task",
+        "pendulum",
+        "--bandwidth",
+        bw,
+    ];
+    args.extend_from_slice(&["--out", out]);
+    args.extend_from_slice(extra);
+    lawer(&args)
 }

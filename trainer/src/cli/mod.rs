@@ -30,6 +30,7 @@ mod train;
 mod upgrade;
 
 pub use plumbing::CliError;
+pub use stdout::printable;
 
 use clap::{Parser, Subcommand};
 

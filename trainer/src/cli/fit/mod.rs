@@ -5,7 +5,9 @@
 mod input;
 
 use super::kernels::{self, Bandwidth};
-use super::plumbing::{self, builtin, create_dir, write_atomic, write_json, CliError};
+use super::plumbing::{
+    self, builtin, create_dir, snapshot_bytes, write_atomic, write_json, CliError,
+};
 use super::progress;
 use crate::lawer;
 use crate::params::LawerParams;
@@ -199,6 +201,11 @@ struct CustomFit {
 /// `gamma = 0.99`; the paper's tasks use 100-150).
 const CUSTOM_ITERATIONS: usize = 100;
 
+/// What a built-in task's plant reports of a fitted policy and its written snapshot: the f64
+/// policy's returns from the starts, and the runtime's flight of the bytes.
+type Plant<'a, const S: usize, const A: usize> =
+    dyn Fn(&LawerPolicy<S, A>, &[u8]) -> (StartReturns, Option<f64>) + 'a;
+
 impl TaskJob for FitJob {
     type Output = Result<(), CliError>;
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
@@ -208,7 +215,13 @@ impl TaskJob for FitJob {
     ) -> Self::Output {
         let iterations = self.iterations.unwrap_or(settings.fqi_iterations);
         let problem = Problem::of(task, settings);
-        self.fit::<S, A, SA>(problem, iterations, Some(&|p| returns_from_starts(task, p)))
+        let plant = |p: &LawerPolicy<S, A>, bytes: &[u8]| {
+            // The trainer's f64 policy from the fixed and the other starts, and the written
+            // snapshot flown by the f32 runtime from the fixed start: what ships.
+            let flown = crate::flight::fly(bytes, task, None, None).map(|e| e.total_return);
+            (returns_from_starts(task, p), flown.ok())
+        };
+        self.fit::<S, A, SA>(problem, iterations, Some(&plant))
     }
 }
 
@@ -244,7 +257,7 @@ impl FitJob {
         self,
         mut problem: Problem<S, A>,
         iterations: usize,
-        plant: Option<&dyn Fn(&LawerPolicy<S, A>) -> StartReturns>,
+        plant: Option<&Plant<'_, S, A>>,
     ) -> Result<(), CliError> {
         let start = Instant::now();
         // The task's or the given kernels are known before reading: set them now, so the
@@ -277,12 +290,10 @@ impl FitJob {
         bar.finish_and_clear();
         policy.settings = self.settings(n, iterations, &problem);
         let seconds = start.elapsed().as_secs_f64();
-        let bytes = policy.try_snapshot().map_err(|e| {
-            CliError::input(format!("the fitted policy has no valid snapshot: {e}"))
-        })?;
+        let bytes = snapshot_bytes(&policy, "the fitted policy")?;
         let snapshot_path = self.out.join("policy.lawer");
         write_atomic(&snapshot_path, &bytes)?;
-        let returns = plant.map(|f| f(&policy));
+        let (returns, runtime_return) = plant.map(|f| f(&policy, &bytes)).unzip();
         let report = json!({
             "task": problem.id.name(),
             "algorithm": "lawer-fit",
@@ -297,6 +308,7 @@ impl FitJob {
             "gamma": problem.gamma,
             "bandwidth": bandwidth_report,
             "return": returns.as_ref().map(|r| r.fixed),
+            "runtime_return": runtime_return.flatten(),
             "returns_from_starts": returns,
             "fit_seconds": seconds,
             "snapshot_bytes": bytes.len(),
@@ -370,10 +382,11 @@ fn print_summary(report: &Value, snapshot: &std::path::Path) {
     );
     match report["return"].as_f64() {
         Some(r) => say!(
-            "  exploration-free return {r:.2} on the task's plant (over it and {} other starts: mean {:.2}, worst {:.2})",
+            "  exploration-free return {r:.2} of the trainer's f64 policy on the task's plant (over it and {} other starts: mean {:.2}, worst {:.2}); the snapshot flown by the f32 runtime: {:.2}",
             report["returns_from_starts"]["others"].as_array().map_or(0, Vec::len),
             report["returns_from_starts"]["mean"].as_f64().unwrap_or(f64::NAN),
             report["returns_from_starts"]["worst"].as_f64().unwrap_or(f64::NAN),
+            report["runtime_return"].as_f64().unwrap_or(f64::NAN),
         ),
         None => say!("  custom task: no built-in plant to evaluate on"),
     }
