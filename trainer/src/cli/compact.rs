@@ -1,6 +1,6 @@
 //! `lawer compact`: a snapshot shrunk to a support budget ([`crate::compact`]).
 
-use super::plumbing::{self, read_snapshot, write_atomic, CliError};
+use super::plumbing::{self, read_snapshot, snapshot_bytes, write_atomic, CliError};
 use crate::compact::compact;
 use crate::flight::fly;
 use crate::policy::LawerPolicy;
@@ -103,9 +103,7 @@ impl CompactJob {
         let full = LawerPolicy::<S, A>::from_snapshot(&self.bytes)
             .map_err(|e| CliError::input(e.to_string()))?;
         let small = compact(&full, self.budget);
-        let f32_bytes = small.try_snapshot().map_err(|e| {
-            CliError::input(format!("the compacted policy has no valid snapshot: {e}"))
-        })?;
+        let f32_bytes = snapshot_bytes(&small, "the compacted policy")?;
         let bytes = if self.quantize {
             small
                 .to_quantized_snapshot()

@@ -62,37 +62,45 @@ pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
     if as_json {
         say!("{summary}");
     } else {
-        say!(
-            "{} fixed-point snapshot v{}: {} bytes, state dims {s}, action dims {a}, {m} support points, policy RAM {ram} bytes (read from the snapshot in place)",
-            summary["task"].as_str().unwrap_or("custom"),
-            snapshot::VERSION,
-            bytes.len()
-        );
-        say!(
-            "index: {cells} cells ({} occupied), {} codes per cell, at most {} points per cell",
-            occupied,
-            summary["index"]["codes_per_cell"],
-            summary["index"]["points_per_cell_max"]
-        );
-        say!("scales: {}", summary["scales"]);
-        say!("{}", super::inspect::worst_case_text(&summary));
-        say!(
-            "identity: {} ({})",
-            printable(p.identity.trainer),
-            printable(p.identity.settings)
-        );
-        match summary["claimed_signer"].as_str() {
-            Some(k) => say!(
-                "signature trailer present, NOT verified: it names public key {k} (check it with `lawer verify --public-key`)"
-            ),
-            None => say!("unsigned"),
-        }
-        say!(
-            "content digest: {}",
-            summary["content_digest"].as_str().unwrap_or("")
-        );
+        print_text(&summary, &p, bytes.len(), ram);
     }
     Ok(())
+}
+
+/// The summary of a fixed-point snapshot as text.
+fn print_text(summary: &serde_json::Value, p: &quant::QuantPayload<'_>, len: usize, ram: usize) {
+    let (s, a, m) = (p.state_dim, p.action_dim, p.support_len());
+    let cells = p.cells();
+    let occupied = summary["index"]["occupied_cells"].clone();
+    say!(
+        "{} fixed-point snapshot v{}: {} bytes, state dims {s}, action dims {a}, {m} support points, policy RAM {ram} bytes (read from the snapshot in place)",
+        summary["task"].as_str().unwrap_or("custom"),
+        snapshot::VERSION,
+        len
+    );
+    say!(
+        "index: {cells} cells ({} occupied), {} codes per cell, at most {} points per cell",
+        occupied,
+        summary["index"]["codes_per_cell"],
+        summary["index"]["points_per_cell_max"]
+    );
+    say!("scales: {}", summary["scales"]);
+    say!("{}", super::inspect::worst_case_text(summary));
+    say!(
+        "identity: {} ({})",
+        printable(p.identity.trainer),
+        printable(p.identity.settings)
+    );
+    match summary["claimed_signer"].as_str() {
+        Some(k) => say!(
+            "signature trailer present, NOT verified: it names public key {k} (check it with `lawer verify --public-key`)"
+        ),
+        None => say!("unsigned"),
+    }
+    say!(
+        "content digest: {}",
+        summary["content_digest"].as_str().unwrap_or("")
+    );
 }
 
 /// The RAM of a `QuantizedPolicy` of the snapshot's dims and the loaded policy's worst case.

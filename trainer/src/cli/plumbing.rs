@@ -181,6 +181,17 @@ pub fn read_at_most(path: &Path, limit: usize, what: &str) -> Result<Vec<u8>, Cl
     Ok(bytes)
 }
 
+/// The snapshot bytes of `policy`, or bad input naming `what` it is (a user's kernel or
+/// snapshot can make a policy no valid snapshot holds).
+pub fn snapshot_bytes<const S: usize, const A: usize>(
+    policy: &crate::policy::LawerPolicy<S, A>,
+    what: &str,
+) -> Result<Vec<u8>, CliError> {
+    policy
+        .try_snapshot()
+        .map_err(|e| CliError::input(format!("{what} has no valid snapshot: {e}")))
+}
+
 /// Writes `value` as pretty JSON to `path` ([`write_atomic`]).
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(value).map_err(|e| CliError::other(e.to_string()))?;

@@ -2,7 +2,9 @@
 //! with the runtime, write the report.
 
 use super::kernels::{self, Bandwidth};
-use super::plumbing::{self, builtin, create_dir, write_atomic, write_json, CliError};
+use super::plumbing::{
+    self, builtin, create_dir, snapshot_bytes, write_atomic, write_json, CliError,
+};
 use crate::bandwidth::select_for_task;
 use crate::compact::compact;
 use crate::flight::fly;
@@ -241,9 +243,7 @@ impl TaskJob for TrainJob {
             None => trained,
         };
         let from_starts = crate::starts::returns_from_starts(task, &exported);
-        let bytes = exported.try_snapshot().map_err(|e| {
-            CliError::input(format!("the trained policy has no valid snapshot: {e}"))
-        })?;
+        let bytes = snapshot_bytes(&exported, "the trained policy")?;
         if let Some(path) = &self.save_data {
             let data: Vec<_> = outcome.exported_data.transitions().copied().collect();
             let mut buf = Vec::new();

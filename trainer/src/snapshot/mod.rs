@@ -58,15 +58,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     fn encode_snapshot(&self) -> Result<Vec<u8>, SnapshotError> {
         let kernel = &self.params.kernel;
         let scale: [f32; S] = std::array::from_fn(|k| kernel.scale[k] as f32);
-        // Angles are stored within [-pi, pi], what the loader requires (the kernel sees only
-        // wrapped differences, so this changes no evaluation).
-        let pi = std::f32::consts::PI;
-        let stored = |p: &SupportPoint<f64, S, A>| -> [f32; S] {
-            std::array::from_fn(|k| match kernel.angle[k] {
-                true => (wrap_difference(p.state[k]) as f32).clamp(-pi, pi),
-                false => p.state[k] as f32,
-            })
-        };
+        let stored = |p: &SupportPoint<f64, S, A>| stored_state(&p.state, &kernel.angle);
         let states: Vec<[f32; S]> = self.support.iter().map(stored).collect();
         let grid = index::grid_for(&states, &scale, kernel.angle, DEFAULT_CUTOFF);
         let (order, cell_start) = index::sort_into_cells(&grid, &states)?;
@@ -159,6 +151,17 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
             catch: p.catch_law()?,
         })
     }
+}
+
+/// A support state as the snapshot stores it, in `f32` with angles within `[-pi, pi]`, what
+/// the loader requires (the kernel sees only wrapped differences, so this changes no
+/// evaluation).
+fn stored_state<const S: usize>(state: &[f64; S], angle: &[bool; S]) -> [f32; S] {
+    let pi = std::f32::consts::PI;
+    std::array::from_fn(|k| match angle[k] {
+        true => (wrap_difference(state[k]) as f32).clamp(-pi, pi),
+        false => state[k] as f32,
+    })
 }
 
 /// The task code and the `(state, action)` dims of a snapshot of either format, checked as far
