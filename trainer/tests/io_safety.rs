@@ -610,3 +610,18 @@ fn run_refuses_a_snapshot_of_another_task_unless_told_any_task() {
     assert!(out.status.success() && out.stderr.is_empty(), "{out:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Found by the re-review: numpy reads the last of two members of one name, lawer read the
+/// first; an archive with a repeated name is refused.
+#[test]
+fn an_npz_with_two_members_of_one_name_is_refused() {
+    let dir = tmpdir("npz-duplicates");
+    let one = member("rewards", "<f8", "(4,)", 0, 32);
+    let path = write_npz(&dir, "dup.npz", &[one.clone(), one]);
+    let p = path.display().to_string();
+    let err = refused(
+        &["fit", "--data", &p, "--task", "pendulum", "--check"],
+        "two members named",
+    );
+    assert!(err.contains("rewards"), "{err}");
+}

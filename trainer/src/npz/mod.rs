@@ -123,6 +123,17 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<Array>, NpzError> {
                 MAX_DATA_BYTES >> 20
             ));
         }
+        // numpy keeps the last of two members of one name, a reader that stops at the first
+        // the first: two readers of one file would see different data.
+        if entries
+            .iter()
+            .any(|e: &Entry| e.array_name() == entry.array_name())
+        {
+            return err(format!(
+                "the archive holds two members named {}",
+                clip(entry.array_name())
+            ));
+        }
         entries.push(entry);
     }
     let mut budget = MAX_VALUES;
