@@ -437,3 +437,24 @@ fn fit_pendulum(data: &str, bw: &str, out: &str, extra: &[&str]) -> Output {
     args.extend_from_slice(extra);
     lawer(&args)
 }
+
+/// `compact` never writes over its input, and says that its copy of a signed snapshot is not
+/// signed.
+#[test]
+fn compact_keeps_its_input_and_names_a_dropped_signature() {
+    let d = tmpdir("compact-input");
+    let input = d.join("p-m64.lawer");
+    std::fs::copy(fixture("pendulum.lawer"), &input).unwrap();
+    let before = std::fs::read(&input).unwrap();
+    let i = input.to_str().unwrap();
+    bad(
+        &lawer(&["compact", i, "--budget", "64", "--out", i]),
+        "is the input",
+    );
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+    let out = d.join("small.lawer").display().to_string();
+    let signed = fixture("signed/pendulum.lawer");
+    let run = lawer(&["compact", &signed, "--budget", "64", "--out", &out]);
+    ok(&run);
+    assert!(String::from_utf8_lossy(&run.stderr).contains("not (sign it"));
+}

@@ -1,12 +1,14 @@
 //! `lawer compact`: a snapshot shrunk to a support budget ([`crate::compact`]).
 
 use super::plumbing::{self, read_snapshot, snapshot_bytes, write_atomic, CliError};
+use super::stdout::printable;
 use crate::compact::compact;
 use crate::flight::fly;
 use crate::policy::LawerPolicy;
 use crate::tasks::{dispatch, DimsJob, TaskJob};
 use crate::train::evaluate;
 use lawer_shared::settings::TaskSettings;
+use lawer_shared::snapshot;
 use lawer_shared::{Task, TaskId};
 use serde_json::json;
 use std::path::PathBuf;
@@ -49,6 +51,18 @@ pub fn run(args: CompactArgs) -> Result<(), CliError> {
         args.snapshot
             .with_file_name(format!("{stem}-m{budget}{q}.lawer"))
     });
+    if super::sign::same_file(&out, &args.snapshot) {
+        return Err(CliError::input(format!(
+            "{} is the input: compact writes its copy to another --out",
+            out.display()
+        )));
+    }
+    if snapshot::frame(&bytes).is_ok_and(|f| f.signature.is_some()) {
+        eprintln!(
+            "lawer: note: {} is signed; the compacted copy is not (sign it with `lawer sign`)",
+            printable(&args.snapshot.display().to_string())
+        );
+    }
     let job = CompactJob {
         bytes,
         budget,
