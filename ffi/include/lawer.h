@@ -133,9 +133,10 @@ size_t lawer_storage_size(void);
 size_t lawer_storage_align(void);
 
 /* Validates the snapshot_len bytes at snapshot into storage (storage_len bytes). Checks, in
- * this order: storage (LAWER_E_NULL, LAWER_E_STORAGE_SIZE, LAWER_E_MISALIGNED; then the
- * storage is marked unloaded), snapshot NULL (LAWER_E_NULL), snapshot_len
- * (LAWER_E_TOO_LARGE), storage overlapping the snapshot (LAWER_E_OVERLAP), then the bytes:
+ * this order: storage (LAWER_E_NULL, LAWER_E_STORAGE_SIZE, LAWER_E_MISALIGNED), storage
+ * overlapping the snapshot (LAWER_E_OVERLAP, with nothing written); then the storage is
+ * marked unloaded, and snapshot NULL (LAWER_E_NULL), snapshot_len (LAWER_E_TOO_LARGE), then
+ * the bytes:
  * LAWER_E_UNSUPPORTED_SHAPE or a snapshot error (-10 and below). Returns LAWER_OK or the
  * first failing check's code; on any error after the storage checks the storage holds no
  * policy. The snapshot must stay valid and unchanged while the storage holds the policy.

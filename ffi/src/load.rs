@@ -22,6 +22,19 @@ pub(crate) unsafe fn load(
         Err(code) => return code,
     };
     let slot = storage as *mut Slot;
+    // A snapshot or key that shares a byte with the storage is refused before the storage
+    // is written at all: those bytes are the caller's (lawer.h, "DETECTED"). A NULL or
+    // oversized snapshot is left to the checks below, after the storage is marked unloaded.
+    if !snapshot.is_null() && len <= snapshot::MAX_SNAPSHOT_LEN {
+        let key = public_key.filter(|k| !k.is_null());
+        let key_span = key.map_or((0, 0), |k| span(k, PUBLIC_KEY_LEN));
+        if let Err(code) = disjoint(
+            &[span(slot as *const Slot, 1)],
+            &[span(snapshot, len), key_span],
+        ) {
+            return code;
+        }
+    }
     // SAFETY: the storage is non-null, aligned and at least a Slot long (checked); the magic
     // is cleared first, so a failed load, whatever its error, leaves the storage unloaded.
     // No reference to the snapshot or key exists yet.

@@ -202,8 +202,12 @@ fn storage_overlapping_the_snapshot_or_key_is_refused() {
     st.0[..].copy_from_slice(&snap[..room]);
     let rc = unsafe { lawer_load(st.ptr(), size, st.0.as_ptr().add(size - 1), room - size + 1) };
     assert_eq!(rc, E_OVERLAP);
+    let before = st.0;
     let rc = unsafe { lawer_load(st.ptr().add(16), size, st.0.as_ptr(), room) };
     assert_eq!(rc, E_OVERLAP);
+    // Found by the second re-review: the storage was marked unloaded (its first word
+    // zeroed) before the overlap was seen, changing the caller's snapshot bytes.
+    assert_eq!(st.0, before, "an overlapping load wrote the caller's bytes");
     // Just past the slot: no overlap (the bytes are then a truncated snapshot).
     let rc = unsafe { lawer_load(st.ptr(), size, st.0.as_ptr().add(size), room - size) };
     assert_ne!(rc, E_OVERLAP);
