@@ -253,9 +253,12 @@ struct PayloadV1<'a> {
     residuals: F32s<'a>,
 }
 
-/// A format-1 pendulum snapshot of 20 points with `ridge`, one state value set to `poison`.
-fn v1(ridge: f32, poison: f32) -> Vec<u8> {
-    let mut states: Vec<f32> = (0..40).map(|i| (i as f32 * 0.37).sin() * 3.0).collect();
+/// A format-1 pendulum snapshot of 20 points with `ridge`, one state value set to `poison`
+/// and `extra` state values past the 40 that 20 points need.
+fn v1_with(ridge: f32, poison: f32, extra: usize) -> Vec<u8> {
+    let mut states: Vec<f32> = (0..40 + extra)
+        .map(|i| (i as f32 * 0.37).sin() * 3.0)
+        .collect();
     states[7] = poison;
     let (bw, lo, hi, sig) = (
         f32s(&[30.0, 3.0]),
@@ -295,6 +298,10 @@ fn v1(ridge: f32, poison: f32) -> Vec<u8> {
     out
 }
 
+fn v1(ridge: f32, poison: f32) -> Vec<u8> {
+    v1_with(ridge, poison, 0)
+}
+
 /// Finding 9: format-1 input is validated as strictly as format 2: a NaN or a negative ridge
 /// is bad input for `upgrade` and `compact` (they exited 101, or wrote a file `inspect`
 /// rejected), a good one upgrades.
@@ -306,7 +313,9 @@ fn format_1_input_is_validated() {
     std::fs::write(path("nan"), v1(0.01, f32::NAN)).unwrap();
     std::fs::write(path("ridge"), v1(-0.5, 1.0)).unwrap();
     std::fs::write(path("turns"), v1(0.01, 6.0 * std::f32::consts::PI + 0.1)).unwrap();
-    for (f, why) in [("nan", "NaN"), ("ridge", "ridge")] {
+    // Found by the second re-review: values past what M records need were dropped silently.
+    std::fs::write(path("long"), v1_with(0.01, 1.0, 2)).unwrap();
+    for (f, why) in [("nan", "NaN"), ("ridge", "ridge"), ("long", "states")] {
         bad(
             &lawer(&["upgrade", &path(f), "--out", &path("up.lawer")]),
             why,

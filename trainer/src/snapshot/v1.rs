@@ -118,8 +118,12 @@ pub fn read<const S: usize, const A: usize>(
         });
     }
     let angle = std::array::from_fn(|k| k < 16 && (p.angle_mask >> k) & 1 == 1);
+    let bandwidth = array::<S>(&p.bandwidth, "bandwidth")?;
+    if bandwidth.iter().any(|&d| d <= 0.0) {
+        return Err(SnapshotError::NonPositive { field: "bandwidth" });
+    }
     let params = PolicyParams {
-        kernel: Kernel::from_bandwidth(&array::<S>(&p.bandwidth, "bandwidth")?, angle),
+        kernel: Kernel::from_bandwidth(&bandwidth, angle),
         ridge: f64::from(p.ridge),
         action_low: array(&p.action_low, "action_low")?,
         action_high: array(&p.action_high, "action_high")?,
@@ -127,6 +131,21 @@ pub fn read<const S: usize, const A: usize>(
         alpha0: f64::from(p.alpha0),
     };
     let m = p.log_weights.len();
+    // Every array exactly as long as M records need: extra values are not dropped silently.
+    for (a, field, per) in [
+        (&p.log_weights, "log_weights", 1),
+        (&p.states, "states", S),
+        (&p.actions, "actions", A),
+        (&p.residuals, "residuals", A),
+    ] {
+        if !a.is_whole() || a.len() != m * per {
+            return Err(SnapshotError::BadArrayLength {
+                field,
+                expected: m * per,
+                found: a.len(),
+            });
+        }
+    }
     let value = |a: &F32s<'_>, i: usize, field| match a.get(i) {
         Some(v) if v.is_finite() => Ok(f64::from(v)),
         Some(_) => Err(SnapshotError::NonFinite { field }),
