@@ -35,3 +35,34 @@ fn only_the_trusted_signature_makes_a_policy() {
         SnapshotError::SignedByOtherKey
     );
 }
+
+/// Issue 36, finding 10: a fixed-point snapshot signed like an `f32` one loads only through
+/// `QuantizedPolicy::load_signed` with the trusted key, and evaluates like its unsigned copy.
+#[test]
+fn fixed_point_snapshots_load_signed() {
+    use ed25519_dalek::{Signer, SigningKey};
+    use lawer_runtime::QuantizedPolicy;
+    use lawer_shared::snapshot::{self, FLAG_QUANTIZED, FLAG_SIGNED, HEADER_LEN, TRAILER_LEN};
+    static FIXED: &[u8] = include_bytes!("../../fixtures/quantized/pendulum.lawer");
+    let signer = SigningKey::from_bytes(&[9; 32]);
+    let trusted = signer.verifying_key().to_bytes();
+    let payload = snapshot::frame(FIXED).unwrap().payload;
+    let mut signed = vec![0u8; HEADER_LEN + payload.len() + TRAILER_LEN];
+    signed[HEADER_LEN..HEADER_LEN + payload.len()].copy_from_slice(payload);
+    let n = snapshot::seal(&mut signed, payload.len(), FLAG_QUANTIZED | FLAG_SIGNED).unwrap();
+    signed.truncate(n);
+    signed.extend_from_slice(&trusted);
+    let signature = signer.sign(&signed).to_bytes();
+    signed.extend_from_slice(&signature);
+    let q = QuantizedPolicy::<2, 1>::load_signed(&signed, &trusted).unwrap();
+    let plain = QuantizedPolicy::<2, 1>::load(FIXED).unwrap();
+    assert_eq!(q.content_digest(), plain.content_digest());
+    assert_eq!(
+        q.evaluate(&[0.3, -1.0]).unwrap(),
+        plain.evaluate(&[0.3, -1.0]).unwrap()
+    );
+    let err = QuantizedPolicy::<2, 1>::load_signed(FIXED, &trusted).unwrap_err();
+    assert_eq!(err, SnapshotError::Unsigned);
+    let err = QuantizedPolicy::<2, 1>::load_signed(&signed, &key()).unwrap_err();
+    assert_eq!(err, SnapshotError::SignedByOtherKey);
+}
