@@ -142,7 +142,8 @@ impl<'a, const S: usize, const A: usize> Policy<'a, S, A> {
     ///
     /// Where no support point is within the cut-off, the mean and std come from the points of
     /// the nearest non-empty cells, and the kernel weight (below `e^-cutoff`) says so; so far
-    /// out that every weight underflows (state components beyond about `1e6` kernel widths),
+    /// out that every weight underflows (for the pendulum fixture, state components beyond
+    /// about `1e6`),
     /// from the prior: the centre of the bounds and `sigma_init`. Inside
     /// the box of the snapshot's catch, if it has one, the mean is the catch's feedback
     /// ([`lawer_shared::catch`]). NaN or infinite state components give an error.
