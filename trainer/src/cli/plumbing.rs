@@ -207,22 +207,8 @@ pub fn create_dir(dir: &Path) -> Result<(), CliError> {
 /// Reads a snapshot file: at most the format's maximum size and one byte more, so a stream, a
 /// device (`/dev/urandom`) or a huge file is refused after 16 MiB instead of read whole.
 pub fn read_snapshot(path: &Path) -> Result<Vec<u8>, CliError> {
-    use std::io::Read;
     let limit = lawer_shared::snapshot::MAX_SNAPSHOT_LEN;
-    let cannot =
-        |e: std::io::Error| CliError::input(format!("cannot read {}: {e}", path.display()));
-    let file = std::fs::File::open(path).map_err(cannot)?;
-    let mut bytes = Vec::new();
-    file.take(limit as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(cannot)?;
-    if bytes.len() > limit {
-        return Err(CliError::input(format!(
-            "{}: more than {limit} bytes, the snapshot format's maximum: not a lawer snapshot",
-            path.display()
-        )));
-    }
-    Ok(bytes)
+    read_at_most(path, limit, "a lawer snapshot (the format's maximum)")
 }
 
 /// Runs `job` on a built-in task ([`task`] never yields [`TaskId::Custom`]).
