@@ -4,17 +4,12 @@
 //! visits (the ring walk was quadratic: 1.4 s for one evaluation of the 1 x 65,536 grid).
 
 use lawer_runtime::{Policy, WorstCase};
-use lawer_shared::snapshot::{encode, encoded_len, F32s, Identity, Index, Payload, U32s};
+use lawer_shared::snapshot::F32s;
 use lawer_shared::worst_case::DEFAULT_BUDGET;
 use std::time::Instant;
 
-fn f32s(v: &[f32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
-
-fn u32s(v: &[u32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
+mod common;
+use common::{arrays, bytes, f32s, payload, u32s, Arrays};
 
 /// A pendulum-shaped (2 x 1) snapshot: one angle cell by `cells` velocity cells of width
 /// 0.01, with `m` points in velocity cell `occupied`.
@@ -25,48 +20,14 @@ fn snapshot(cells: u32, occupied: u32, m: usize) -> Vec<u8> {
     for s in starts.iter_mut().skip(occupied as usize + 1) {
         *s = m as u32;
     }
-    let (bandwidth, low, high, sigma) = (
-        f32s(&[30.0, 3.0]),
-        f32s(&[-2.0]),
-        f32s(&[2.0]),
-        f32s(&[2.0]),
-    );
-    let (origin, width, count, starts, points) = (
-        f32s(&[-std::f32::consts::PI, 0.0]),
-        f32s(&[2.0 * std::f32::consts::PI, 0.01]),
-        u32s(&[1, cells]),
-        u32s(&starts),
-        f32s(&points),
-    );
-    let p = Payload {
-        task: 1,
-        state_dim: 2,
-        action_dim: 1,
-        angle_mask: 1,
-        ridge: 0.01,
-        alpha0: 3.0,
-        cutoff: 25.0,
-        bandwidth: F32s(&bandwidth),
-        action_low: F32s(&low),
-        action_high: F32s(&high),
-        sigma_init: F32s(&sigma),
-        index: Index {
-            origin: F32s(&origin),
-            width: F32s(&width),
-            count: U32s(&count),
-            cell_start: U32s(&starts),
-        },
-        points: F32s(&points),
-        identity: Identity {
-            trainer: "test",
-            settings: "",
-        },
-        catch: None,
+    let a = Arrays {
+        points: f32s(&points),
+        width: f32s(&[2.0 * std::f32::consts::PI, 0.01]),
+        count: u32s(&[1, cells]),
+        starts: u32s(&starts),
+        ..arrays(0)
     };
-    let mut out = vec![0; encoded_len(&p)];
-    let n = encode(&p, &mut out).unwrap();
-    out.truncate(n);
-    out
+    bytes(&payload(&a))
 }
 
 /// States along the grid, two cells and far beyond it, and the extremes of `f32`.
@@ -152,8 +113,8 @@ fn data_in_the_middle_halves_the_far_search() {
 /// cut-off. An angle grid must be exactly the writer's.
 #[test]
 fn an_angle_grid_off_the_circle_is_refused() {
-    let bytes = snapshot(100, 50, 2);
-    let good = lawer_shared::snapshot::parse(&bytes).unwrap();
+    let good_bytes = snapshot(100, 50, 2);
+    let good = lawer_shared::snapshot::parse(&good_bytes).unwrap();
     let pi = std::f32::consts::PI;
     for (origin, width) in [
         (-pi - 9e-4, 2.0 * pi),
@@ -164,9 +125,7 @@ fn an_angle_grid_off_the_circle_is_refused() {
         let mut p = good;
         p.index.origin = F32s(&o);
         p.index.width = F32s(&w);
-        let mut out = vec![0; encoded_len(&p)];
-        let n = encode(&p, &mut out).unwrap();
-        let err = Policy::<2, 1>::load(&out[..n]).unwrap_err();
+        let err = Policy::<2, 1>::load(&bytes(&p)).unwrap_err();
         assert!(
             matches!(
                 err,
