@@ -14,6 +14,7 @@
 //!   policy never gets worse from the task's start (safe policy improvement); [`lq`]: the
 //!   local LQR controllers of `lawer-guard-lq`, fitted to the data where the plant is
 //!   locally linear and the reward locally quadratic;
+//! - [`offline`]: value estimates of a policy from logged transitions alone;
 //! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR in the same FQI loop;
 //! - [`problem`]: dims, bounds, kernels and discount of a task or of logged data;
 //! - [`bandwidth`]: choosing the kernel `D` from data by leave-one-out error;
@@ -52,6 +53,7 @@ pub mod lawer;
 pub mod lq;
 pub mod neighbours;
 pub mod npz;
+pub mod offline;
 pub mod params;
 pub mod policy;
 pub mod problem;

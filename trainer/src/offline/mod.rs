@@ -1,0 +1,198 @@
+//! Offline value estimates: what a policy would return, judged from logged transitions
+//! alone, with no plant step. The one module behind `lawer-safe`'s choice of policy
+//! ([`crate::safe`]) and behind any report of a fitted policy's quality from data.
+//!
+//! - [`model`]: the data as a model of the plant, eq. 13's smoother applied to the logged
+//!   state changes and rewards, refusing where the data's kernel mass is low;
+//! - [`rollout`]: a policy's return over an episode in that model from a start, the
+//!   remaining steps of an episode that leaves the data's support scored at the data's worst
+//!   reward (low support is penalised, never trusted);
+//! - [`replicates`]: the same under the Poisson bootstrap over transitions, replicate by
+//!   replicate, so two policies can be compared on the same resampled data (paired) and a
+//!   value given an interval.
+//!
+//! The rollouts need the policy and the episode's start and length only; they take the
+//! data's transitions as the truth about the plant, so they are as good as the data's
+//! coverage of where the policy goes.
+
+pub mod model;
+
+use crate::neighbours::Neighbour;
+use model::DataModel;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// A deterministic controller: the action at a state (a policy's mean).
+pub type Controller<'a, const S: usize, const A: usize> = dyn Fn(&[f64; S]) -> [f64; A] + Sync + 'a;
+
+/// The offline return of a policy from one start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rollout {
+    /// The return: the model's rewards while it answers, then the data's worst reward for
+    /// every remaining step.
+    pub value: f64,
+    /// Steps the model answered before it refused (the episode's length if it never did).
+    pub supported: usize,
+}
+
+/// `policy`'s return over `steps` steps from `start` in `model` (`SA = S + A`), with the
+/// bootstrap `multiplicity` of the transitions if given ([`DataModel::predict`]).
+pub fn rollout<const S: usize, const A: usize, const SA: usize>(
+    model: &DataModel<'_, S, A>,
+    policy: &(impl Fn(&[f64; S]) -> [f64; A] + ?Sized),
+    start: [f64; S],
+    steps: usize,
+    multiplicity: Option<&[f64]>,
+) -> Rollout {
+    let mut buf: Vec<Neighbour<S>> = Vec::new();
+    let (mut s, mut value) = (start, 0.0);
+    for t in 0..steps {
+        let a = policy(&s);
+        match model.predict::<SA>(&s, &a, multiplicity, &mut buf) {
+            Some(p) => {
+                value += p.reward;
+                s = p.next;
+            }
+            None => {
+                return Rollout {
+                    value: value + (steps - t) as f64 * model.worst_reward(),
+                    supported: t,
+                }
+            }
+        }
+    }
+    Rollout {
+        value,
+        supported: steps,
+    }
+}
+
+/// Poisson(1) multiplicities of `n` transitions for bootstrap replicate `replicate` of
+/// stream `seed`: resampling with replacement, each transition independently.
+pub fn poisson_multiplicity(n: usize, seed: u64, replicate: usize) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (replicate as u64).wrapping_mul(0x9E37_79B9));
+    let e1 = (-1.0f64).exp();
+    (0..n)
+        .map(|_| {
+            // Inversion: the smallest k with P(X <= k) >= u.
+            let u: f64 = rng.gen();
+            let (mut k, mut p, mut cdf) = (0.0, e1, e1);
+            while u > cdf && k < 20.0 {
+                k += 1.0;
+                p /= k;
+                cdf += p;
+            }
+            k
+        })
+        .collect()
+}
+
+/// The offline returns of every policy of `policies` from `start`, in each of `replicates`
+/// Poisson-bootstrap replicates of the model's data (stream `seed`): `values[b][i]` is
+/// policy `i` in replicate `b`. Deterministic for a seed, whatever the thread count.
+pub fn replicates<const S: usize, const A: usize, const SA: usize>(
+    model: &DataModel<'_, S, A>,
+    policies: &[&Controller<'_, S, A>],
+    start: [f64; S],
+    steps: usize,
+    replicates: usize,
+    seed: u64,
+) -> Vec<Vec<f64>> {
+    let n = model.data().len();
+    let jobs: Vec<(usize, usize)> = (0..replicates)
+        .flat_map(|b| (0..policies.len()).map(move |i| (b, i)))
+        .collect();
+    let weights: Vec<Vec<f64>> = (0..replicates)
+        .map(|b| poisson_multiplicity(n, seed, b))
+        .collect();
+    let values: Vec<f64> = jobs
+        .par_iter()
+        .map(|&(b, i)| {
+            rollout::<S, A, SA>(model, policies[i], start, steps, Some(&weights[b])).value
+        })
+        .collect();
+    values
+        .chunks(policies.len().max(1))
+        .map(<[f64]>::to_vec)
+        .collect()
+}
+
+/// The `level` quantile (`0..=1`) of `xs` by the nearest-rank rule (`NaN` when empty).
+pub fn quantile(xs: &[f64], level: f64) -> f64 {
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = ((level * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::history::Transition;
+    use lawer_shared::kernel::Kernel;
+
+    /// A 1-D plant `s' = s + 0.1 a`, reward `-s` (linear, so the local linear smoother has no
+    /// bias to hide behind), logged on a dense grid of `s` in
+    /// `[-1, 1]` and `a` in `[-1, 1]`.
+    fn logged() -> Vec<Transition<1, 1>> {
+        let mut out = Vec::new();
+        for i in 0..=40 {
+            for j in 0..=10 {
+                let (s, a) = (-1.0 + 0.05 * i as f64, -1.0 + 0.2 * j as f64);
+                out.push(Transition {
+                    s: [s],
+                    a: [a],
+                    r: -s,
+                    next: [s + 0.1 * a],
+                    terminal: false,
+                });
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn rollouts_follow_the_logged_plant_and_refuse_outside_it() {
+        let data = logged();
+        let points: Vec<[f64; 1]> = data.iter().map(|t| t.s).collect();
+        let sk = Kernel::from_bandwidth(&[100.0], [false]);
+        let ak = Kernel::from_bandwidth(&[4.0], [false]);
+        let model = DataModel::new(&data, &points, (&sk, &ak), 1e-2, 1e-3);
+        // Towards the origin: the model's return is the plant's, within a few percent.
+        let towards = |s: &[f64; 1]| [(-5.0 * s[0]).clamp(-1.0, 1.0)];
+        let offline = rollout::<1, 1, 2>(&model, &towards, [0.8], 30, None);
+        let (mut s, mut truth) = (0.8f64, 0.0);
+        for _ in 0..30 {
+            truth -= s;
+            s += 0.1 * (-5.0 * s).clamp(-1.0, 1.0);
+        }
+        assert_eq!(offline.supported, 30);
+        assert!(
+            (offline.value - truth).abs() < 0.03 * truth.abs(),
+            "{offline:?} {truth}"
+        );
+        // Away from it: the state leaves the data after a few steps, and every remaining
+        // step is scored at the worst logged reward (-1), below the true return.
+        let away = |_: &[f64; 1]| [1.0];
+        let out = rollout::<1, 1, 2>(&model, &away, [0.8], 30, None);
+        assert!(out.supported < 30, "{out:?}");
+        assert!(out.value <= -((30 - out.supported) as f64));
+        // A replicate with every weight 1 is the model itself; replicates are seeded.
+        let ones = vec![1.0; data.len()];
+        let same = rollout::<1, 1, 2>(&model, &towards, [0.8], 30, Some(&ones));
+        assert_eq!(same.value.to_bits(), offline.value.to_bits());
+        let policies: [&Controller<'_, 1, 1>; 2] = [&towards, &away];
+        let a = replicates::<1, 1, 2>(&model, &policies, [0.8], 30, 4, 9);
+        assert_eq!(a, replicates::<1, 1, 2>(&model, &policies, [0.8], 30, 4, 9));
+        assert!(a.iter().all(|v| v[0] > v[1]), "paired: towards beats away");
+        let m = poisson_multiplicity(20_000, 3, 0);
+        let mean = m.iter().sum::<f64>() / m.len() as f64;
+        assert!((mean - 1.0).abs() < 0.03, "{mean}");
+        assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0], 0.25), 1.0);
+        assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0], 0.5), 2.0);
+    }
+}

@@ -1,0 +1,131 @@
+//! The data as a model of the plant: at a query `(s, a)`, eq. 13's locally weighted linear
+//! smoother over `[1, s, a]` (weights `w_j(s) w_j^a(a)`, the Q-function's kernels) applied to
+//! the logged transitions' state changes and rewards instead of to Q targets. Where the
+//! kernel mass of the data near the query is below [`MIN_SUPPORT`], the model refuses: the
+//! regression would extrapolate, and an evaluation must not trust it there.
+
+use crate::history::Transition;
+use crate::lawer::{joint_input, q_smoother_row};
+use crate::neighbours::{GridIndex, Neighbour};
+use lawer_shared::angle::{wrap, wrap_difference};
+use lawer_shared::kernel::Kernel;
+
+/// The least joint kernel mass `sum_j w_j(s) w_j^a(a)` at which the model answers: one
+/// datum's worth at the query itself. Below it the local regression rests on the tails of a
+/// few kernels and extrapolates.
+pub const MIN_SUPPORT: f64 = 1.0;
+
+/// The model's answer at one query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prediction<const S: usize> {
+    /// The predicted next state (angles wrapped).
+    pub next: [f64; S],
+    /// The predicted reward.
+    pub reward: f64,
+    /// The joint kernel mass behind it.
+    pub support: f64,
+}
+
+/// Logged transitions indexed as a model of the plant.
+pub struct DataModel<'a, const S: usize, const A: usize> {
+    data: &'a [Transition<S, A>],
+    index: GridIndex<'a, S>,
+    state_kernel: &'a Kernel<f64, S>,
+    action_kernel: &'a Kernel<f64, A>,
+    ridge: f64,
+    cutoff: f64,
+    worst_reward: f64,
+}
+
+impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
+    /// The model of `data` (whose states are `points`, in order) with the Q-function's
+    /// kernels, eq. 13's relative `ridge`, and weights below `cutoff` dropped.
+    pub fn new(
+        data: &'a [Transition<S, A>],
+        points: &'a [[f64; S]],
+        (state_kernel, action_kernel): (&'a Kernel<f64, S>, &'a Kernel<f64, A>),
+        ridge: f64,
+        cutoff: f64,
+    ) -> Self {
+        DataModel {
+            data,
+            index: GridIndex::new(state_kernel, points, (1.0 / cutoff).ln()),
+            state_kernel,
+            action_kernel,
+            ridge,
+            cutoff,
+            worst_reward: data.iter().map(|t| t.r).fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// The transitions behind the model.
+    pub fn data(&self) -> &'a [Transition<S, A>] {
+        self.data
+    }
+
+    /// The lowest reward in the data (what an evaluation assumes where the model refuses).
+    pub fn worst_reward(&self) -> f64 {
+        self.worst_reward
+    }
+
+    /// The model at `(s, a)` (`SA = S + A`), with every transition's weight in the regression
+    /// multiplied by `multiplicity[j]` (a bootstrap replicate; `None`: all 1). `None` where
+    /// the data's support (without the multiplicities) is below [`MIN_SUPPORT`]. `buf` is
+    /// scratch space for the neighbour search.
+    pub fn predict<const SA: usize>(
+        &self,
+        s: &[f64; S],
+        a: &[f64; A],
+        multiplicity: Option<&[f64]>,
+        buf: &mut Vec<Neighbour<S>>,
+    ) -> Option<Prediction<S>> {
+        let query = self.state_kernel.wrap_query(s);
+        self.index.query(&query, buf);
+        let mut support = 0.0;
+        let mut rows: Vec<(u32, f64, [f64; SA])> = Vec::with_capacity(buf.len());
+        for n in buf.iter() {
+            let t = &self.data[n.index as usize];
+            let (w, d) = joint_input::<S, A, SA>(self.action_kernel, n.weight, &n.z, &t.a, a);
+            if w < self.cutoff {
+                continue;
+            }
+            // The support is the data's, not a replicate's: whether the model may answer
+            // is a property of the coverage; the replicate reweights the regression only.
+            support += w;
+            let m = multiplicity.map_or(1.0, |m| m.get(n.index as usize).copied().unwrap_or(0.0));
+            if m > 0.0 {
+                rows.push((n.index, w * m, d));
+            }
+        }
+        if support < MIN_SUPPORT {
+            return None;
+        }
+        let row = q_smoother_row::<SA>(self.ridge, self.cutoff, rows.into_iter());
+        if row.is_empty() {
+            return None;
+        }
+        let mask = self.state_kernel.angle;
+        let (mut change, mut reward) = ([0.0; S], 0.0);
+        for (j, h) in row {
+            let t = &self.data[j as usize];
+            reward += h * t.r;
+            for k in 0..S {
+                let d = t.next[k] - t.s[k];
+                change[k] += h * if mask[k] { wrap_difference(d) } else { d };
+            }
+        }
+        let next = std::array::from_fn(|k| {
+            let x = query[k] + change[k];
+            if mask[k] {
+                wrap(x)
+            } else {
+                x
+            }
+        });
+        Some(Prediction {
+            next,
+            reward,
+            support,
+        })
+    }
+}
