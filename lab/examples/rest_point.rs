@@ -107,6 +107,7 @@ fn diagnose<T: Task<S, A>, const K: usize, const S: usize, const A: usize, const
         iterations: Some(50),
         export: Export::Best,
         variant: Variant::Paper,
+        ..TrainParams::new(seed, 5, forgetting.max_total)
     };
     let sel = select_for_task::<T, S, A, SA>(task, settings, &config.lawer, seed, &forgetting);
     let mut problem = Problem::of(task, settings);

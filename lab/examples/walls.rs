@@ -268,6 +268,7 @@ where
         iterations: Some(50),
         export: Export::Best,
         variant: lawer_trainer::params::Variant::Paper,
+        ..TrainParams::new(seed, cycles, settings.max_transitions)
     };
     let sel =
         select_for_task::<P, S, A, SA>(plant, settings, &config.lawer, seed, &config.forgetting);

@@ -8,6 +8,7 @@ use crate::lawer::dense::DenseLawer;
 use crate::lawer::sparse::SparseLawer;
 use crate::lawer::Queries;
 use crate::params::LawerParams;
+use crate::plant::{Plant, Use};
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
 use lawer_shared::pendulum::Pendulum;
@@ -21,8 +22,15 @@ pub fn pendulum_data(n: usize, seed: u64) -> Dataset<2, 1> {
     let policy = LawerPolicy::initial(&Problem::of(&task, &settings), &LawerParams::default());
     let mut all = Vec::new();
     let mut cycle = 1;
+    let plant = Plant::new(&task, None);
     while all.len() < n {
-        all.extend(collect(&task, &settings, &policy, seed, cycle));
+        all.extend(collect(
+            &plant.view(Use::Data),
+            &settings,
+            &policy,
+            seed,
+            cycle,
+        ));
         cycle += 1;
     }
     all.truncate(n);

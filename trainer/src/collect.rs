@@ -3,6 +3,7 @@
 
 use crate::history::Transition;
 use crate::params::LawerParams;
+use crate::plant::View;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
 use lawer_shared::episode;
@@ -66,10 +67,11 @@ pub fn rollout<T: Task<S, A>, const S: usize, const A: usize>(
 }
 
 /// One data collection (paper section 5): the task's episodes from the fixed start and from
-/// random starts, with the stochastic policy. Each episode has its own random stream derived
-/// from `(seed, cycle, episode)`, so the result does not depend on the thread count.
+/// random starts, with the stochastic policy, on `plant` (whose start jitter, if any, moves
+/// every start). Each episode has its own random stream derived from `(seed, cycle,
+/// episode)`, so the result does not depend on the thread count.
 pub fn collect<T: Task<S, A>, const S: usize, const A: usize>(
-    task: &T,
+    plant: &View<'_, '_, T>,
     settings: &TaskSettings<S, A>,
     policy: &LawerPolicy<S, A>,
     seed: u64,
@@ -79,16 +81,17 @@ pub fn collect<T: Task<S, A>, const S: usize, const A: usize>(
     let episodes: Vec<Vec<Transition<S, A>>> = (0..fixed + random)
         .into_par_iter()
         .map(|e| {
-            let mut rng = ChaCha8Rng::seed_from_u64(
-                seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ((cycle as u64) << 32) ^ (e as u64),
-            );
+            let salt =
+                seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ((cycle as u64) << 32) ^ (e as u64);
+            let mut rng = ChaCha8Rng::seed_from_u64(salt);
             let start = if e < fixed {
-                task.fixed_start()
+                plant.fixed_start()
             } else {
                 let u: [f64; S] = std::array::from_fn(|_| rng.gen::<f64>());
-                task.random_start(&u)
+                plant.random_start(&u)
             };
-            episode(task, policy, start, task.episode_steps(), Some(&mut rng))
+            let start = plant.start::<S, A>(start, salt);
+            episode(plant, policy, start, plant.episode_steps(), Some(&mut rng))
         })
         .collect();
     episodes.into_iter().flatten().collect()

@@ -76,7 +76,7 @@ pub const ROBUST_SLACK: f64 = 0.05;
 /// `fitted` with every log weight `ln u_i` multiplied by `kappa`, its residuals left as they
 /// were: the mean of eq. 15 does not use them, so exploration-free returns are exact, at `1/M`
 /// of the cost of recomputing them ([`with_residuals`], once a candidate is accepted).
-fn sharpened_mean<const S: usize, const A: usize>(
+pub(crate) fn sharpened_mean<const S: usize, const A: usize>(
     fitted: &LawerPolicy<S, A>,
     kappa: f64,
 ) -> LawerPolicy<S, A> {
@@ -88,7 +88,9 @@ fn sharpened_mean<const S: usize, const A: usize>(
 }
 
 /// `policy` with the residuals `(a_j - mu(s_j))^2` of eq. 15 computed for its own mean.
-fn with_residuals<const S: usize, const A: usize>(policy: LawerPolicy<S, A>) -> LawerPolicy<S, A> {
+pub(crate) fn with_residuals<const S: usize, const A: usize>(
+    policy: LawerPolicy<S, A>,
+) -> LawerPolicy<S, A> {
     let points = policy
         .support
         .iter()
@@ -100,7 +102,7 @@ fn with_residuals<const S: usize, const A: usize>(policy: LawerPolicy<S, A>) -> 
 }
 
 /// `policy` with its kernel's `D` multiplied by `beta` (its scale `sqrt(D)` by `sqrt(beta)`).
-fn narrowed<const S: usize, const A: usize>(
+pub(crate) fn narrowed<const S: usize, const A: usize>(
     mut policy: LawerPolicy<S, A>,
     beta: f64,
 ) -> LawerPolicy<S, A> {
@@ -112,7 +114,7 @@ fn narrowed<const S: usize, const A: usize>(
 
 /// `policy` with the support actions that `local` names replaced ([`crate::lq`]); its
 /// residuals are stale until [`with_residuals`].
-fn relabelled<const S: usize, const A: usize>(
+pub(crate) fn relabelled<const S: usize, const A: usize>(
     policy: &LawerPolicy<S, A>,
     local: &[Option<[f64; A]>],
 ) -> LawerPolicy<S, A> {
@@ -126,14 +128,16 @@ fn relabelled<const S: usize, const A: usize>(
 }
 
 /// Step 2's `R_0` of every candidate of `grid` (in its order), built from `bases` and
-/// `laws`. Each candidate's episode without a catch runs once; with a catch, only the steps
-/// from the first where its law acts run again ([`return_after`], the same sums).
+/// `laws`, and how many episodes were restarted mid-way. Each candidate's episode without a
+/// catch runs once; with a catch, only the steps from the first where its law acts run
+/// again ([`return_after`], the same sums; on a plant, a reset to that state).
+#[allow(clippy::type_complexity)]
 fn scored<T: Task<S, A>, const S: usize, const A: usize>(
     task: &T,
     bases: &[(LawerPolicy<S, A>, bool)],
     grid: &[(usize, Candidate)],
     laws: &[CatchLaw<f64, S, A>],
-) -> Vec<(LawerPolicy<S, A>, f64, Candidate)> {
+) -> (Vec<(LawerPolicy<S, A>, f64, Candidate)>, usize) {
     let plain: Vec<_> = grid
         .par_iter()
         .filter(|(_, c)| c.catch.is_none())
@@ -144,20 +148,27 @@ fn scored<T: Task<S, A>, const S: usize, const A: usize>(
         })
         .collect();
     let plain: HashMap<_, _> = plain.into_iter().collect();
-    grid.par_iter()
+    let scored: Vec<_> = grid
+        .par_iter()
         .map(|&(b, c)| {
             let (base, e) = &plain[&(b, c.kappa.to_bits(), c.beta.to_bits())];
             let mut p = base.clone();
-            let r = match c.catch.and_then(|i| laws.get(i)) {
-                None => e.iter().map(|x| x.r).sum(),
+            let (r, restarted) = match c.catch.and_then(|i| laws.get(i)) {
+                None => (e.iter().map(|x| x.r).sum(), false),
                 Some(law) => {
                     p.catch = Some(*law);
-                    return_after(task, e, &p, |s| law.acts(&p.params, s))
+                    let acts = |s: &[f64; S]| law.acts(&p.params, s);
+                    (
+                        return_after(task, e, &p, acts),
+                        e.iter().any(|x| acts(&x.s)),
+                    )
                 }
             };
-            (p, r, c)
+            ((p, r, c), restarted)
         })
-        .collect()
+        .collect();
+    let restarts = scored.iter().filter(|x| x.1).count();
+    (scored.into_iter().map(|x| x.0).collect(), restarts)
 }
 
 /// A candidate's settings: greediness `kappa`, kernel multiplier `beta`, whether its
@@ -185,6 +196,7 @@ pub struct Guard<const S: usize, const A: usize> {
     catch: bool,
     caught: Option<bool>,
     probes: Vec<Transition<S, A>>,
+    restarts: usize,
 }
 
 impl<const S: usize, const A: usize> Guard<S, A> {
@@ -211,7 +223,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         match variant {
             Variant::GuardLq => Self::with_local_models(),
             Variant::GuardCatch => Self::with_catch(),
-            Variant::Paper | Variant::Guard => Self::default(),
+            Variant::Paper | Variant::Guard | Variant::Safe | Variant::SafeLq => Self::default(),
         }
     }
 
@@ -297,7 +309,8 @@ impl<const S: usize, const A: usize> Guard<S, A> {
                 })
             })
             .collect();
-        let mut candidates = scored(task, &bases, &grid, &laws);
+        let (mut candidates, restarts) = scored(task, &bases, &grid, &laws);
+        self.restarts += restarts;
         // By decreasing R_0; on a tie the one first in the grid (a stable sort).
         candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
         for (p, fixed, c) in candidates {
@@ -319,6 +332,12 @@ impl<const S: usize, const A: usize> Guard<S, A> {
             }
         }
         false
+    }
+
+    /// How many candidate episodes the offers so far restarted mid-way from a stored state
+    /// (the catch's candidates, [`return_after`]): on a plant, each is a reset.
+    pub fn restarts(&self) -> usize {
+        self.restarts
     }
 
     /// The held policy `pi*_k` (`None` before the first offer).

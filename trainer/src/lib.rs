@@ -9,12 +9,14 @@
 //! - [`policy`]: the eq. 15 policy in `f64` (the shared implementation) and its export;
 //! - [`history`] and [`collect`]: the history with local forgetting (section 4.1), and data
 //!   collection with the stochastic policy;
+//! - [`plant`]: the plant as a learner touches it: every step counted by use, and noise;
 //! - [`train`]: the online loop of collections and FQI runs; [`starts`]: the start states a
 //!   policy is judged from; [`guard`]: `lawer-guard`, the variant beyond the paper whose held
 //!   policy never gets worse from the task's start (safe policy improvement); [`lq`]: the
 //!   local LQR controllers of `lawer-guard-lq`, fitted to the data where the plant is
 //!   locally linear and the reward locally quadratic;
-//! - [`offline`]: value estimates of a policy from logged transitions alone;
+//! - [`offline`] and [`safe`]: value estimates from the history alone, and `lawer-safe`, the
+//!   variant that chooses its policy with them, at the paper's plant steps;
 //! - [`baselines`]: the paper's CE-Tree, CE-Net and CE-LWR in the same FQI loop;
 //! - [`problem`]: dims, bounds, kernels and discount of a task or of logged data;
 //! - [`bandwidth`]: choosing the kernel `D` from data by leave-one-out error;
@@ -55,9 +57,11 @@ pub mod neighbours;
 pub mod npz;
 pub mod offline;
 pub mod params;
+pub mod plant;
 pub mod policy;
 pub mod problem;
 pub mod report;
+pub mod safe;
 pub mod signing;
 pub mod snapshot;
 pub mod starts;

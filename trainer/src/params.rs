@@ -160,24 +160,36 @@ pub enum Variant {
     /// laws, the saturated LQR feedbacks of a plant model fitted to probes there (two
     /// costs, four boxes, gated or not to where the feedback is within the bounds).
     GuardCatch,
+    /// LAWER with a policy-improvement step judged on the history alone ([`crate::safe`]):
+    /// the guard's candidates scored offline, a new one held only when a bootstrap lower
+    /// bound says it beats the held one. Its plant steps are the paper's.
+    Safe,
+    /// `lawer-safe` whose candidates include the local LQR relabelling of
+    /// [`crate::lq`] (fitted to the history, as `lawer-guard-lq`'s), also scored offline.
+    SafeLq,
 }
 
 impl Variant {
     /// Every variant.
-    pub const ALL: [Variant; 4] = [
+    pub const ALL: [Variant; 6] = [
         Variant::Paper,
         Variant::Guard,
         Variant::GuardLq,
         Variant::GuardCatch,
+        Variant::Safe,
+        Variant::SafeLq,
     ];
 
-    /// The algorithm name (`lawer`, `lawer-guard`, `lawer-guard-lq`, `lawer-guard-catch`).
+    /// The algorithm name (`lawer`, `lawer-guard`, `lawer-guard-lq`, `lawer-guard-catch`,
+    /// `lawer-safe`, `lawer-safe-lq`).
     pub fn name(self) -> &'static str {
         match self {
             Variant::Paper => "lawer",
             Variant::Guard => "lawer-guard",
             Variant::GuardLq => "lawer-guard-lq",
             Variant::GuardCatch => "lawer-guard-catch",
+            Variant::Safe => "lawer-safe",
+            Variant::SafeLq => "lawer-safe-lq",
         }
     }
 
@@ -192,8 +204,14 @@ impl Variant {
     pub fn default_export(self) -> Export {
         match self {
             Variant::Paper => Export::Best,
-            Variant::Guard | Variant::GuardLq | Variant::GuardCatch => Export::Last,
+            _ => Export::Last,
         }
+    }
+
+    /// Whether the variant chooses its policies on the history alone (`lawer-safe`,
+    /// `lawer-safe-lq`): its plant steps are the paper's.
+    pub fn is_offline(self) -> bool {
+        matches!(self, Variant::Safe | Variant::SafeLq)
     }
 }
 
@@ -214,6 +232,13 @@ pub struct TrainParams {
     pub export: Export,
     /// The learner.
     pub variant: Variant,
+    /// Noise of the plant (`--plant-noise`), none by default ([`crate::plant`]).
+    pub noise: Option<crate::plant::PlantNoise>,
+    /// Held-out starts per collection for reporting (`--held-out`; 0: none).
+    pub held_out: usize,
+    /// For `lawer-safe`: also run every candidate on the plant, for reporting only, to
+    /// judge the offline scores (`--diagnose`; counted as report steps).
+    pub diagnose: bool,
 }
 
 impl TrainParams {
@@ -227,6 +252,9 @@ impl TrainParams {
             iterations: None,
             export: Export::Best,
             variant: Variant::Paper,
+            noise: None,
+            held_out: 0,
+            diagnose: false,
         }
     }
 

@@ -34,6 +34,24 @@ pub fn other_starts<T: Task<S, A>, const S: usize, const A: usize>(task: &T) -> 
         .collect()
 }
 
+/// The `n` held-out starts of a run with `seed`: the task's random-start map at uniform draws
+/// from a stream of their own, which no learner and no selection reads, so a policy's mean
+/// return from them is measured on starts it was not chosen on. Every collection is judged
+/// on the same ones, so a change of the mean between collections is the policy's, not the
+/// sample's.
+pub fn held_out_starts<T: Task<S, A>, const S: usize, const A: usize>(
+    task: &T,
+    seed: u64,
+    n: usize,
+) -> Vec<[f64; S]> {
+    use rand::{Rng, SeedableRng};
+    let stream = seed.wrapping_mul(0xD6E8_FEB8_6659_FD93) ^ 0x4E1D_0075;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(stream);
+    (0..n)
+        .map(|_| task.random_start(&std::array::from_fn(|_| rng.gen::<f64>())))
+        .collect()
+}
+
 /// The exploration-free returns of a policy from the fixed start and from the others.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StartReturns {

@@ -9,16 +9,21 @@ use crate::guard::Guard;
 use crate::history::{Dataset, Transition};
 use crate::lawer;
 use crate::params::{Export, TrainParams, Variant};
+use crate::plant::{Plant, PlantSteps, Use, View};
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
-use crate::starts::{returns_from_starts, StartReturns};
+use crate::safe::{diagnose, Choice, Diagnosis, Episodes, Safe};
+use crate::starts::{
+    held_out_starts, other_starts, return_from, returns_from_starts, StartReturns,
+};
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::Task;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
 /// One line of the learning curve.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct CycleReport {
     /// 1-based collection number.
     pub cycle: usize,
@@ -54,7 +59,20 @@ pub struct CycleReport {
     /// ([`crate::catch`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub caught: Option<bool>,
-    /// Wall time of this collection, FQI run and evaluation.
+    /// The mean exploration-free return of the held policy from the run's held-out starts
+    /// ([`held_out_starts`], `--held-out`): starts no selection sees, whose episodes are
+    /// counted as `report` steps and never influence learning.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_out: Option<f64>,
+    /// For `lawer-safe`: the offline scores and what they decided ([`crate::safe`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub offline: Option<Choice>,
+    /// For `lawer-safe --diagnose`: the candidates' true returns against their scores.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnosis: Option<Diagnosis>,
+    /// The plant steps of this collection, by use ([`crate::plant`]).
+    pub plant: PlantSteps,
+    /// Wall time of this collection, FQI run and evaluation (not the held-out reporting).
     pub seconds: f64,
 }
 
@@ -73,6 +91,8 @@ pub struct TrainOutcome<const S: usize, const A: usize> {
     pub cycles: Vec<CycleReport>,
     /// The history at the end.
     pub data: Dataset<S, A>,
+    /// Every plant step of the run, by use.
+    pub plant: PlantSteps,
     /// Total wall time.
     pub seconds: f64,
 }
@@ -83,7 +103,40 @@ pub fn evaluate<T: Task<S, A>, const S: usize, const A: usize>(
     task: &T,
     policy: &LawerPolicy<S, A>,
 ) -> f64 {
-    crate::starts::return_from(task, policy, task.fixed_start())
+    return_from(task, policy, task.fixed_start())
+}
+
+/// [`evaluate`] on `plant`, as the paper's one evaluation episode of collection `cycle`
+/// (counted as evaluation; with start jitter, from a jittered fixed start).
+fn evaluate_on<T: Task<S, A>, const S: usize, const A: usize>(
+    plant: &Plant<'_, T>,
+    policy: &LawerPolicy<S, A>,
+    seed: u64,
+    cycle: usize,
+) -> f64 {
+    let view = plant.view(Use::Evaluation);
+    let salt = seed.wrapping_mul(0xA24B_AED4_963E_E407) ^ ((cycle as u64) << 40) ^ 0xE7A1;
+    return_from(&view, policy, view.start::<S, A>(view.fixed_start(), salt))
+}
+
+/// The mean exploration-free return of `policy` on `plant` from the `n` held-out starts
+/// ([`held_out_starts`], jittered with the plant's start jitter), counted as reporting.
+pub fn held_out_mean<T: Task<S, A>, const S: usize, const A: usize>(
+    plant: &Plant<'_, T>,
+    policy: &LawerPolicy<S, A>,
+    seed: u64,
+    n: usize,
+) -> f64 {
+    let view = plant.view(Use::Report);
+    let starts = held_out_starts(plant.task(), seed, n);
+    let sum: f64 = starts
+        .par_iter()
+        .enumerate()
+        .map(|(i, s)| return_from(&view, policy, view.start::<S, A>(*s, i as u64)))
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum();
+    sum / n.max(1) as f64
 }
 
 /// Trains LAWER on `task` with the kernels of its `settings` (the paper's `D`, `D_A`); `progress`
@@ -100,24 +153,119 @@ pub fn train<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
 
 /// Whether the policy held after collection `cycle` is new, and its returns from the starts
 /// where they were needed: the paper's LAWER takes every FQI run's policy, a guard variant
-/// offers it to `guard` (which probes the set point first, for the catch).
+/// offers it to `guard` (which probes the set point first, for the catch; each probe and each
+/// episode restarted mid-way is a reset of the plant).
 fn hold<T: Task<S, A>, const S: usize, const A: usize>(
-    task: &T,
+    plant: &Plant<'_, T>,
     config: &TrainParams,
     guard: &mut Guard<S, A>,
     fitted: &LawerPolicy<S, A>,
     transitions: &[Transition<S, A>],
     cycle: usize,
 ) -> (bool, Option<StartReturns>) {
+    let evaluation: View<'_, '_, T> = plant.view(Use::Evaluation);
     match config.variant {
         Variant::Paper => {
             let robust = config.export == Export::Robust;
-            (true, robust.then(|| returns_from_starts(task, fitted)))
+            (
+                true,
+                robust.then(|| returns_from_starts(&evaluation, fitted)),
+            )
         }
-        Variant::Guard | Variant::GuardLq | Variant::GuardCatch => {
-            guard.probe(task, &fitted.params.kernel, config.seed, cycle);
-            let accepted = guard.offer(task, fitted, transitions);
+        // The guard variants (`lawer-safe` is offered its policy without the plant).
+        _ => {
+            let probe = plant.view(Use::Probe);
+            let probes = guard.probe(&probe, &fitted.params.kernel, config.seed, cycle);
+            let restarts = guard.restarts();
+            let accepted = guard.offer(&evaluation, fitted, transitions);
+            plant.note_resets((probes + guard.restarts() - restarts) as u64);
             (accepted, guard.returns().cloned())
+        }
+    }
+}
+
+/// The variant's choice of the held policy: the guard's, `lawer-safe`'s, or none (the
+/// paper's LAWER holds the newest FQI run's).
+struct Selection<const S: usize, const A: usize> {
+    guard: Guard<S, A>,
+    safe: Safe<S, A>,
+    others: Vec<[f64; S]>,
+}
+
+impl<const S: usize, const A: usize> Selection<S, A> {
+    fn new<T: Task<S, A>>(task: &T, variant: Variant) -> Self {
+        Selection {
+            guard: Guard::for_variant(variant),
+            safe: match variant {
+                Variant::SafeLq => Safe::with_local_models(task),
+                _ => Safe::default(),
+            },
+            others: other_starts(task),
+        }
+    }
+
+    /// Offers collection `cycle`'s policy `fitted`: `lawer-safe` judges it on the history
+    /// alone, the others on `plant` ([`hold`]).
+    #[allow(clippy::too_many_arguments)]
+    fn offer<T: Task<S, A>, const SA: usize>(
+        &mut self,
+        plant: &Plant<'_, T>,
+        config: &TrainParams,
+        problem: &Problem<S, A>,
+        fitted: &LawerPolicy<S, A>,
+        transitions: &[Transition<S, A>],
+        cycle: usize,
+    ) -> (bool, Option<StartReturns>) {
+        if !config.variant.is_offline() {
+            return hold(plant, config, &mut self.guard, fitted, transitions, cycle);
+        }
+        let task = plant.task();
+        let episodes = Episodes {
+            start: task.fixed_start(),
+            others: &self.others,
+            steps: task.episode_steps(),
+        };
+        let seed = config.seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ cycle as u64;
+        let accepted =
+            self.safe
+                .offer::<SA>(problem, &config.lawer, fitted, transitions, episodes, seed);
+        (accepted, None)
+    }
+
+    /// The policy held after this collection: `fitted` for the paper's LAWER.
+    fn held<'a>(&'a self, fitted: &'a LawerPolicy<S, A>) -> &'a LawerPolicy<S, A> {
+        self.guard.policy().or(self.safe.policy()).unwrap_or(fitted)
+    }
+
+    /// What the plant says of `held` for reporting only (never an input to learning): its
+    /// held-out mean (`--held-out`) and, for `lawer-safe --diagnose`, the candidates' truth.
+    fn reporting<T: Task<S, A>>(
+        &self,
+        plant: &Plant<'_, T>,
+        config: &TrainParams,
+        held: &LawerPolicy<S, A>,
+    ) -> (Option<f64>, Option<Diagnosis>) {
+        let held_out =
+            (config.held_out > 0).then(|| held_out_mean(plant, held, config.seed, config.held_out));
+        let report = plant.view(Use::Report);
+        let start = plant.task().fixed_start();
+        let diagnosis = config
+            .diagnose
+            .then(|| diagnose(&report, &self.safe, start));
+        (held_out, diagnosis.flatten())
+    }
+
+    /// `report` with the variant's own fields.
+    fn describe(&self, report: CycleReport) -> CycleReport {
+        let (guard, safe) = (&self.guard, &self.safe);
+        CycleReport {
+            kappa: guard.kappa().or(safe.multipliers().map(|m| m.0)),
+            beta: guard.beta().or(safe.multipliers().map(|m| m.1)),
+            local: guard.local().or(safe.local()),
+            relabelled: guard.relabelled().or(safe.relabelled()),
+            caught: guard.caught(),
+            offline: safe.last_choice().cloned(),
+            ..report
         }
     }
 }
@@ -132,41 +280,45 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     mut progress: impl FnMut(&CycleReport),
 ) -> TrainOutcome<S, A> {
     let start = Instant::now();
+    let plant = Plant::new(task, config.noise);
     let sk = problem.state_kernel();
     let iterations = config.iterations.unwrap_or(settings.fqi_iterations);
     // The policy the collections run: the newest FQI run's, as in the paper.
     let mut explorer = LawerPolicy::initial(problem, &config.lawer);
     let mut data = Dataset::new();
     let mut cycles: Vec<CycleReport> = Vec::with_capacity(config.cycles);
-    let mut guard = Guard::for_variant(config.variant);
+    let mut selection = Selection::new(task, config.variant);
     let mut kept: Option<(LawerPolicy<S, A>, usize, f64, Dataset<S, A>)> = None;
     let mut kept_score = f64::NEG_INFINITY;
     for cycle in 1..=config.cycles {
         let t0 = Instant::now();
-        data.extend(collect(task, settings, &explorer, config.seed, cycle));
+        let before = plant.steps();
+        let collector = plant.view(Use::Data);
+        data.extend(collect(&collector, settings, &explorer, config.seed, cycle));
         data.forget(&sk, &config.forgetting);
         let transitions: Vec<_> = data.transitions().copied().collect();
         let fitted = lawer::fit::<S, A, SA>(&config.lawer, problem, &transitions, iterations);
-        let (accepted, from_starts) = hold(task, config, &mut guard, &fitted, &transitions, cycle);
-        // The policy held after this collection: the newest for the paper's LAWER (the guard
-        // holds none), the guard's otherwise.
-        let held = guard.policy().unwrap_or(&fitted);
-        let return_ = from_starts
-            .as_ref()
-            .map_or_else(|| evaluate(task, held), |r| r.fixed);
-        let report = CycleReport {
+        let (accepted, from_starts) =
+            selection.offer::<T, SA>(&plant, config, problem, &fitted, &transitions, cycle);
+        let held = selection.held(&fitted);
+        let return_ = from_starts.as_ref().map_or_else(
+            || evaluate_on(&plant, held, config.seed, cycle),
+            |r| r.fixed,
+        );
+        let seconds = t0.elapsed().as_secs_f64();
+        let (held_out, diagnosis) = selection.reporting(&plant, config, held);
+        let report = selection.describe(CycleReport {
             cycle,
             transitions: data.len(),
             return_,
             mean_from_starts: from_starts.as_ref().map(|r| r.mean),
             accepted: (config.variant != Variant::Paper).then_some(accepted),
-            kappa: guard.kappa(),
-            beta: guard.beta(),
-            local: guard.local(),
-            relabelled: guard.relabelled(),
-            caught: guard.caught(),
-            seconds: t0.elapsed().as_secs_f64(),
-        };
+            held_out,
+            diagnosis,
+            plant: plant.steps().since(&before),
+            seconds,
+            ..CycleReport::default()
+        });
         progress(&report);
         let score = match config.export {
             Export::Best => report.return_,
@@ -190,6 +342,7 @@ pub fn train_on<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         exported_data,
         cycles,
         data,
+        plant: plant.steps(),
         seconds: start.elapsed().as_secs_f64(),
     }
 }

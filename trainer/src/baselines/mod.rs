@@ -17,6 +17,7 @@ use crate::history::{Dataset, Transition};
 use crate::lawer::{join, pessimistic_value};
 use crate::neighbours::GridIndex;
 use crate::params::{Forgetting, LawerParams};
+use crate::plant::{Plant, PlantSteps, Use};
 use crate::problem::Problem;
 use crate::train::CycleReport;
 use ce::CrossEntropy;
@@ -102,6 +103,8 @@ pub struct BaselineOutcome<const S: usize, const A: usize> {
     pub trajectory: Vec<([f64; S], [f64; A])>,
     /// Total wall time.
     pub seconds: f64,
+    /// Every plant step of the run, by use ([`crate::plant`]).
+    pub plant: PlantSteps,
 }
 
 /// One episode with the greedy CE policy of `model` (uniform random actions without one),
@@ -142,7 +145,7 @@ type Collection<const S: usize, const A: usize> =
 /// from the fixed start, and (unless it is the last) the next collection's episodes with
 /// exploration noise.
 fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
-    task: &T,
+    plant: &Plant<'_, T>,
     settings: &TaskSettings<S, A>,
     model: Option<&M>,
     seed: u64,
@@ -150,7 +153,9 @@ fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
     collect_next: bool,
 ) -> Collection<S, A> {
     let mut rng = stream(seed, cycle as u64, u32::MAX as u64);
-    let eval = model.map(|m| rollout(task, Some(m), task.fixed_start(), &mut rng, false));
+    let (evaluation, task) = (plant.view(Use::Evaluation), plant.view(Use::Data));
+    let start = evaluation.fixed_start();
+    let eval = model.map(|m| rollout(&evaluation, Some(m), start, &mut rng, false));
     let (ret, traj) = match eval {
         Some(ep) => (
             ep.iter().map(|t| t.r).sum(),
@@ -170,7 +175,7 @@ fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
                     let u: [f64; S] = std::array::from_fn(|_| rng.gen::<f64>());
                     task.random_start(&u)
                 };
-                rollout(task, model, s0, &mut rng, true)
+                rollout(&task, model, s0, &mut rng, true)
             })
             .collect();
         episodes.into_iter().flatten().collect()
@@ -182,7 +187,7 @@ fn use_model<T: Task<S, A>, M: QModel<S, A>, const S: usize, const A: usize>(
 
 /// Fits the CE baseline's Q on `data` and runs [`use_model`] with it.
 fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
-    task: &T,
+    plant: &Plant<'_, T>,
     settings: &TaskSettings<S, A>,
     config: &BaselineConfig,
     data: &[Transition<S, A>],
@@ -190,6 +195,7 @@ fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
     cycle: usize,
 ) -> Collection<S, A> {
     let ce = CrossEntropy::paper(A);
+    let task = plant.task();
     let (low, high, gamma) = (task.action_low(), task.action_high(), task.gamma());
     let seed = config.seed ^ ((cycle as u64) << 48);
     let next = cycle < config.cycles;
@@ -199,13 +205,13 @@ fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
             let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, k| {
                 Joined(ExtraTrees::fit(&config.trees, &x, y, seed ^ k as u64))
             });
-            use_model(task, settings, Some(&m), config.seed, cycle, next)
+            use_model(plant, settings, Some(&m), config.seed, cycle, next)
         }
         Regressor::Net => {
             let m = ce_fqi(data, gamma, &low, &high, &ce, iterations, seed, |y, k| {
                 Joined(Net::fit(&config.net, &x, y, seed ^ k as u64))
             });
-            use_model(task, settings, Some(&m), config.seed, cycle, next)
+            use_model(plant, settings, Some(&m), config.seed, cycle, next)
         }
         Regressor::Lwr => {
             let problem = Problem::of(task, settings);
@@ -224,7 +230,7 @@ fn fit_and_use<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
                     y: y.to_vec(),
                 }
             });
-            use_model(task, settings, Some(&m), config.seed, cycle, next)
+            use_model(plant, settings, Some(&m), config.seed, cycle, next)
         }
     }
 }
@@ -239,11 +245,12 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
     mut progress: impl FnMut(&CycleReport),
 ) -> BaselineOutcome<S, A> {
     let start = Instant::now();
+    let plant = Plant::new(task, None);
     let sk = Problem::of(task, settings).state_kernel();
     let iterations = config.iterations.unwrap_or(settings.fqi_iterations).max(1);
     let mut data = Dataset::new();
     let (_, _, first) =
-        use_model::<T, Joined<ExtraTrees<SA>>, S, A>(task, settings, None, config.seed, 0, true);
+        use_model::<T, Joined<ExtraTrees<SA>>, S, A>(&plant, settings, None, config.seed, 0, true);
     data.extend(first);
     let mut outcome = BaselineOutcome {
         cycles: Vec::with_capacity(config.cycles),
@@ -251,13 +258,15 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
         best_return: f64::NEG_INFINITY,
         trajectory: Vec::new(),
         seconds: 0.0,
+        plant: PlantSteps::default(),
     };
     for cycle in 1..=config.cycles {
         let t0 = Instant::now();
+        let before = plant.steps();
         data.forget(&sk, &config.forgetting);
         let transitions: Vec<Transition<S, A>> = data.transitions().copied().collect();
         let (ret, traj, next) =
-            fit_and_use::<T, S, A, SA>(task, settings, config, &transitions, iterations, cycle);
+            fit_and_use::<T, S, A, SA>(&plant, settings, config, &transitions, iterations, cycle);
         let report = CycleReport {
             cycle,
             transitions: transitions.len(),
@@ -269,6 +278,11 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
             local: None,
             relabelled: None,
             caught: None,
+            held_out: None,
+            offline: None,
+            diagnosis: None,
+            // The next collection's data episodes ran with this collection's model.
+            plant: plant.steps().since(&before),
             seconds: t0.elapsed().as_secs_f64(),
         };
         progress(&report);
@@ -281,6 +295,7 @@ pub fn train_baseline<T: Task<S, A>, const S: usize, const A: usize, const SA: u
         data.extend(next);
     }
     outcome.seconds = start.elapsed().as_secs_f64();
+    outcome.plant = plant.steps();
     outcome
 }
 

@@ -1,5 +1,6 @@
 //! `lawer experiment`: the planned trials not yet on disk, run in parallel.
 
+use super::plant::PlantArgs;
 use super::plumbing::{self, write_atomic, CliError};
 use crate::experiment::{plan, result_path, Algorithm, TrialJob, TrialResult, TrialSettings};
 use crate::tasks::dispatch;
@@ -86,6 +87,13 @@ pub struct ExperimentArgs {
     /// $SLURM_ARRAY_TASK_ID/8 in a job array of 8.
     #[arg(long, default_value = "0/1", value_parser = plumbing::shard)]
     pub shard: (usize, usize),
+    /// A noisy plant, and held-out reporting starts (recorded in the trial files).
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// For `lawer-safe`: also run every candidate on the plant (reporting only) and record
+    /// how well the offline scores ranked them.
+    #[arg(long)]
+    pub diagnose: bool,
     /// Results folder.
     #[arg(long, default_value = "out/experiments")]
     pub out: PathBuf,
@@ -131,6 +139,20 @@ fn pending(
     Ok(pending)
 }
 
+/// The settings every trial of `args` shares (what its result files record).
+fn trial_settings(args: &ExperimentArgs) -> TrialSettings {
+    TrialSettings {
+        cycles: args.cycles,
+        iterations: args.iterations,
+        net_epochs: args.net_epochs,
+        max_transitions: args.max_transitions,
+        plant_noise: args.plant.plant_noise.filter(|n| *n > 0.0),
+        start_jitter: args.plant.jitter().filter(|j| *j > 0.0),
+        held_out: args.plant.held_out.filter(|n| *n > 0),
+        diagnose: args.diagnose.then_some(true),
+    }
+}
+
 /// Runs, `jobs` at a time, the trials of `algorithms` x `1..=trials` in `shard` that have no
 /// result file yet.
 pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
@@ -144,12 +166,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
         )));
     }
     let (task, shard, json) = (args.task, args.shard, args.json);
-    let settings = TrialSettings {
-        cycles: args.cycles,
-        iterations: args.iterations,
-        net_epochs: args.net_epochs,
-        max_transitions: args.max_transitions,
-    };
+    let settings = trial_settings(&args);
     let planned = plan(&args.algo, args.trials, shard);
     let pending = pending(&args, &planned, &settings)?;
     let skipped = planned.len() - pending.len();

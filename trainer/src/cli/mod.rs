@@ -19,6 +19,7 @@ mod inspect;
 mod inspect_quantized;
 mod kernels;
 mod keygen;
+mod plant;
 mod plumbing;
 mod progress;
 mod report;

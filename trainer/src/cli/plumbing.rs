@@ -243,6 +243,14 @@ pub fn positive(text: &str) -> Result<f64, String> {
     }
 }
 
+/// Value parser: a finite number of at least 0, below 1 (a fraction or a small angle).
+pub fn non_negative(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && (0.0..1.0).contains(&x) => Ok(x),
+        _ => Err(format!("'{text}' is not a number in [0, 1)")),
+    }
+}
+
 /// Value parser: a count of at least 1.
 pub fn at_least_one(text: &str) -> Result<usize, String> {
     match text.trim().parse::<usize>() {

@@ -2,6 +2,7 @@
 //! with the runtime, write the report.
 
 use super::kernels::{self, Bandwidth};
+use super::plant::PlantArgs;
 use super::plumbing::{
     self, builtin, create_dir, snapshot_bytes, write_atomic, write_json, CliError,
 };
@@ -9,6 +10,7 @@ use crate::bandwidth::select_for_task;
 use crate::compact::compact;
 use crate::flight::fly;
 use crate::params::{Export, Forgetting, LawerParams, TrainParams, Variant, MAX_HISTORY_CAP};
+use crate::plant::{Plant, Use};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
 use crate::train::CycleReport;
@@ -77,6 +79,13 @@ pub struct TrainArgs {
     /// Also write the transitions the exported policy was fitted on (CSV, for `lawer fit`).
     #[arg(long)]
     pub save_data: Option<PathBuf>,
+    /// A noisy plant, and held-out reporting starts.
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// For `lawer-safe`: also run every candidate on the plant (reporting only, counted as
+    /// report steps) and report how well the offline scores ranked them.
+    #[arg(long)]
+    pub diagnose: bool,
     /// Output folder (default: out/TASK-seedN).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -129,6 +138,9 @@ pub fn run(args: TrainArgs) -> Result<(), CliError> {
     config.forgetting.per_cell = args.per_cell;
     config.iterations = args.iterations;
     config.variant = args.algo;
+    config.noise = args.plant.noise(args.seed);
+    config.held_out = args.plant.held_out.unwrap_or(0);
+    config.diagnose = args.diagnose;
     config.export = match args.export {
         None => args.algo.default_export(),
         Some(ExportArg::Best) => Export::Best,
@@ -201,6 +213,46 @@ impl TrainJob {
             c.export
         )
     }
+
+    /// Sets `problem`'s kernels as `--bandwidth` says; `auto` chooses them on exploring
+    /// episodes of `plant` (counted as probes). What was chosen, for the report.
+    fn choose_kernels<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
+        &self,
+        plant: &Plant<'_, T>,
+        settings: &TaskSettings<S, A>,
+        problem: &mut Problem<S, A>,
+    ) -> Result<Value, CliError> {
+        self.bandwidth.apply(problem, || {
+            let spinner = super::progress::spinner(format!(
+                "{}: choosing the kernels on exploring data",
+                plant.task().id().name()
+            ));
+            let sel = select_for_task::<_, S, A, SA>(
+                &plant.view(Use::Probe),
+                settings,
+                &self.config.lawer,
+                self.config.seed,
+                &self.config.forgetting,
+            );
+            spinner.finish_and_clear();
+            sel
+        })
+    }
+
+    /// `--save-data`: the transitions the exported policy was fitted on.
+    fn save_data<const S: usize, const A: usize>(
+        &self,
+        outcome: &TrainOutcome<S, A>,
+    ) -> Result<(), CliError> {
+        if let Some(path) = &self.save_data {
+            let data: Vec<_> = outcome.exported_data.transitions().copied().collect();
+            let mut buf = Vec::new();
+            crate::transitions_file::write(&mut buf, &data)
+                .map_err(|e| CliError::other(e.to_string()))?;
+            write_atomic(path, &buf)?;
+        }
+        Ok(())
+    }
 }
 
 impl TaskJob for TrainJob {
@@ -212,21 +264,10 @@ impl TaskJob for TrainJob {
     ) -> Self::Output {
         self.config.forgetting.max_total = self.max_transitions.unwrap_or(settings.max_transitions);
         let mut problem = Problem::of(task, settings);
-        let bandwidth_report = self.bandwidth.apply(&mut problem, || {
-            let spinner = super::progress::spinner(format!(
-                "{}: choosing the kernels on exploring data",
-                task.id().name()
-            ));
-            let sel = select_for_task::<T, S, A, SA>(
-                task,
-                settings,
-                &self.config.lawer,
-                self.config.seed,
-                &self.config.forgetting,
-            );
-            spinner.finish_and_clear();
-            sel
-        })?;
+        // The kernel choice's exploring episodes are plant steps that enter no history.
+        let choice = Plant::new(task, self.config.noise);
+        let bandwidth_report =
+            self.choose_kernels::<T, S, A, SA>(&choice, settings, &mut problem)?;
         let bar = super::progress::bar(self.config.cycles, task.id().name(), "collections");
         let outcome = train_on::<T, S, A, SA>(task, settings, &problem, &self.config, |c| {
             bar.set_message(format!(
@@ -244,13 +285,7 @@ impl TaskJob for TrainJob {
         };
         let from_starts = crate::starts::returns_from_starts(task, &exported);
         let bytes = snapshot_bytes(&exported, "the trained policy")?;
-        if let Some(path) = &self.save_data {
-            let data: Vec<_> = outcome.exported_data.transitions().copied().collect();
-            let mut buf = Vec::new();
-            crate::transitions_file::write(&mut buf, &data)
-                .map_err(|e| CliError::other(e.to_string()))?;
-            write_atomic(path, &buf)?;
-        }
+        self.save_data(&outcome)?;
         let policy_path = self.out.join("policy.lawer");
         write_atomic(&policy_path, &bytes)?;
         // The main job: the exported snapshot, loaded and flown by the f32 runtime.
@@ -271,6 +306,8 @@ impl TaskJob for TrainJob {
             "budget": self.budget,
             "runtime_return": ep.total_return,
             "train_seconds": outcome.seconds,
+            "plant_steps": outcome.plant.plus(&choice.steps()),
+            "plant_noise": self.config.noise,
             "snapshot_bytes": bytes.len(),
             "support_points": exported.support.len(),
         });
@@ -302,6 +339,9 @@ fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
         if c.caught == Some(true) {
             local.push_str(", held policy has the catch");
         }
+        if let Some(h) = c.held_out {
+            local.push_str(&format!("  held-out {h:.2}"));
+        }
         say!(
             "collection {:>3}: return {:>9.2}  transitions {:>6}  {:>6.1} s{held}{local}",
             c.cycle,
@@ -321,5 +361,14 @@ fn print_summary(report: &Value, cycles: &[CycleReport], policy_path: &Path) {
         report["support_points"],
         report["snapshot_bytes"],
         policy_path.display()
+    );
+    let steps = &report["plant_steps"];
+    say!(
+        "plant steps: {} data, {} evaluation, {} probes, {} reporting; {} resets",
+        steps["data"],
+        steps["evaluation"],
+        steps["probes"],
+        steps["report"],
+        steps["resets"]
     );
 }

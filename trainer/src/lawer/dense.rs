@@ -210,7 +210,14 @@ mod tests {
         let (task, settings) = (Puddle::<2>, Puddle::<2>::SETTINGS);
         let problem = Problem::of(&task, &settings);
         let policy = LawerPolicy::initial(&problem, &LawerParams::default());
-        let mut data = collect(&task, &settings, &policy, 3, 1);
+        let plant = crate::plant::Plant::new(&task, None);
+        let mut data = collect(
+            &plant.view(crate::plant::Use::Data),
+            &settings,
+            &policy,
+            3,
+            1,
+        );
         data.truncate(800);
         let a = fqi::<_, 4, 2, 6>(&task, &settings, &data, negligible_cutoff(), false);
         let b = fqi::<_, 4, 2, 6>(&task, &settings, &data, negligible_cutoff(), true);

@@ -23,15 +23,17 @@ pub(super) fn markdown_page(
         md,
         "## Summary (mean and 95% confidence half-width over trials)\n"
     );
-    let _ = writeln!(md, "| task | algorithm | trials | collections | final return | last collection | smoothness mean abs(du) | success | seconds per trial |");
+    let _ = writeln!(md, "| task | algorithm | trials | collections | final return | last collection | held-out (last) | smoothness mean abs(du) | success | seconds per trial | plant steps per trial | resets per trial |");
     let _ = writeln!(
         md,
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
     );
+    let show =
+        |x: Option<f64>, digits: usize| x.map_or("-".to_string(), |v| format!("{v:.digits$}"));
     for r in rows {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.2} +- {:.2} | {:.2} | {:.4} +- {:.4} | {:.0}% | {:.1} |",
+            "| {} | {} | {} | {} | {:.2} +- {:.2} | {:.2} | {} | {:.4} +- {:.4} | {:.0}% | {:.1} | {} | {} |",
             r.task,
             r.algorithm,
             r.trials,
@@ -39,12 +41,30 @@ pub(super) fn markdown_page(
             r.final_return,
             r.final_ci,
             r.last_return,
+            show(r.held_out, 2),
             r.smoothness,
             r.smoothness_ci,
             100.0 * r.success_rate,
-            r.seconds
+            r.seconds,
+            show(r.plant_steps, 0),
+            show(r.resets, 0)
         );
     }
+    time_table(&mut md, rows);
+    kernel_table(&mut md, results);
+    let _ = writeln!(md, "\n## Figures\n");
+    for f in figures
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "svg"))
+    {
+        let name = rel(f, base);
+        let _ = writeln!(md, "![{name}]({name})\n");
+    }
+    md
+}
+
+/// Seconds per trial of LAWER and CE-Tree here beside the paper's.
+fn time_table(md: &mut String, rows: &[Summary]) {
     let _ = writeln!(
         md,
         "\n## Time per trial beside the paper's (3.2 GHz Pentium 4)\n"
@@ -77,16 +97,6 @@ pub(super) fn markdown_page(
             pt / pl
         );
     }
-    kernel_table(&mut md, results);
-    let _ = writeln!(md, "\n## Figures\n");
-    for f in figures
-        .iter()
-        .filter(|f| f.extension().is_some_and(|e| e == "svg"))
-    {
-        let name = rel(f, base);
-        let _ = writeln!(md, "![{name}]({name})\n");
-    }
-    md
 }
 
 /// The LAWER kernels the trials recorded: per task and algorithm, the median and range over

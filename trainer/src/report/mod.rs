@@ -357,6 +357,16 @@ mod tests {
             local: None,
             relabelled: None,
             caught: None,
+            plant: Some(crate::plant::PlantSteps {
+                data: 3000,
+                evaluation: 300,
+                ..Default::default()
+            }),
+            cycle_plant: None,
+            held_out: Some(vec![-40.0, -30.0 - trial as f64]),
+            learning_seconds: Some(2.0),
+            diagnosis: None,
+            accepted: None,
         }
     }
 
@@ -395,6 +405,9 @@ mod tests {
             "{md}"
         );
         assert!(!md.contains("| puddle-2d | ce-tree | 1 | 20"), "{md}");
+        // The held-out mean of the last collections (-31, -32, -33) and the plant steps.
+        assert!(md.contains(" | -20.00 | -32.00 | "), "{md}");
+        assert!(md.contains(" | 3300 | 0 |"), "{md}");
         let _ = std::fs::remove_dir_all(&out);
     }
 }

@@ -61,6 +61,19 @@ pub struct Summary {
     pub success_rate: f64,
     /// Mean wall seconds per trial.
     pub seconds: f64,
+    /// Mean plant steps a trial's learning cost (data, evaluation, probes; `None` for files
+    /// written before they were counted).
+    pub plant_steps: Option<f64>,
+    /// Mean resets per trial (the plant set to a state other than a task start).
+    pub resets: Option<f64>,
+    /// Mean held-out return of the policy held after the last collection (`--held-out`).
+    pub held_out: Option<f64>,
+}
+
+/// The mean of `f` over the trials that have it, if all of them do.
+fn mean_of(trials: &[&TrialResult], f: impl Fn(&TrialResult) -> Option<f64>) -> Option<f64> {
+    let xs: Option<Vec<f64>> = trials.iter().map(|r| f(r)).collect();
+    xs.filter(|x| !x.is_empty()).map(|x| mean_ci(&x).0)
 }
 
 /// Groups results by task, then algorithm (sorted).
@@ -102,6 +115,9 @@ pub fn summarise(results: &[TrialResult]) -> Vec<Summary> {
                 success_rate: trials.iter().filter(|r| r.success).count() as f64
                     / trials.len() as f64,
                 seconds: mean_ci(&trials.iter().map(|r| r.seconds).collect::<Vec<_>>()).0,
+                plant_steps: mean_of(&trials, |r| r.plant.map(|p| p.learning() as f64)),
+                resets: mean_of(&trials, |r| r.plant.map(|p| p.resets as f64)),
+                held_out: mean_of(&trials, |r| r.held_out.as_ref()?.last().copied()),
             });
         }
     }

@@ -7,16 +7,18 @@
 //! array of `N` tasks (Slurm `--array=0-(N-1)`, Kubernetes indexed jobs) covers the grid
 //! once.
 
+mod result;
+
 use crate::bandwidth::select_for_task;
 use crate::baselines::{train_baseline, BaselineConfig, Regressor};
 use crate::collect::evaluation_episode;
-use crate::params::{Forgetting, LawerParams, TrainParams, Variant};
+use crate::params::{LawerParams, TrainParams, Variant};
+use crate::plant::{Plant, PlantSteps, Use};
 use crate::problem::Problem;
 use crate::tasks::TaskJob;
 use crate::train::train_on;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
-use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -86,121 +88,7 @@ impl fmt::Display for Algorithm {
     }
 }
 
-/// Settings shared by every trial of an experiment (`None`: the task's or paper's default).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct TrialSettings {
-    /// Data collections.
-    pub cycles: usize,
-    /// FQI iterations per collection.
-    pub iterations: Option<usize>,
-    /// Rprop epochs of CE-Net.
-    pub net_epochs: Option<usize>,
-    /// Local forgetting's cap on the history, for every algorithm alike (default: the
-    /// task's, [`TaskSettings::max_transitions`]). Absent from files written before it
-    /// existed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_transitions: Option<usize>,
-}
-
-impl TrialSettings {
-    /// The local forgetting of these settings on a task whose own cap is `task_cap`.
-    pub fn forgetting(&self, task_cap: usize) -> Forgetting {
-        Forgetting::with_cap(self.max_transitions.unwrap_or(task_cap))
-    }
-}
-
-/// The exploration-free episode of a trial's final policy.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Trajectory {
-    /// `s_t`.
-    pub states: Vec<Vec<f64>>,
-    /// `a_t` (clipped).
-    pub actions: Vec<Vec<f64>>,
-}
-
-/// One trial's result file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrialResult {
-    /// Task name.
-    pub task: String,
-    /// Algorithm name.
-    pub algorithm: String,
-    /// Trial number (its seed).
-    pub trial: usize,
-    /// The settings it ran with.
-    pub settings: TrialSettings,
-    /// FQI iterations per collection actually used.
-    pub iterations: usize,
-    /// Exploration-free return after every collection.
-    pub curve: Vec<f64>,
-    /// Wall seconds of every collection.
-    pub cycle_seconds: Vec<f64>,
-    /// The return of the kept (best evaluated) policy.
-    pub final_return: f64,
-    /// Which collection that was.
-    pub best_cycle: usize,
-    /// Total wall seconds.
-    pub seconds: f64,
-    /// Mean `|a_t - a_{t-1}|` along the trajectory (averaged over action dims).
-    pub smoothness: f64,
-    /// Whether the trajectory ends in the goal region, held for the last tenth of the
-    /// episode, without entering a forbidden state.
-    pub success: bool,
-    /// The kept policy's exploration-free episode.
-    pub trajectory: Trajectory,
-    /// LAWER's kernel diagonals, `D` then `D_A` (absent for the CE baselines and in files
-    /// written before it was recorded).
-    #[serde(default)]
-    pub bandwidth: Option<Vec<f64>>,
-    /// For the guard ([`crate::guard`]): the greediness multiplier `kappa` of the policy held
-    /// after every collection.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kappa: Option<Vec<f64>>,
-    /// For the guard: the multiplier `beta` of the held policy's kernel after every collection.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub beta: Option<Vec<f64>>,
-    /// For `lawer-guard-lq` ([`crate::lq`]): whether the held policy's support actions were
-    /// the local LQR ones after every collection.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub local: Option<Vec<bool>>,
-    /// For `lawer-guard-lq`: support points the local models relabelled in every collection.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub relabelled: Option<Vec<usize>>,
-    /// For `lawer-guard-catch` ([`crate::catch`]): whether the held policy carried the set
-    /// point's catch after every collection.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub caught: Option<Vec<bool>>,
-}
-
-/// Mean `|a_t - a_{t-1}|` over steps and action dims.
-pub fn smoothness(actions: &[Vec<f64>]) -> f64 {
-    let mut total = 0.0;
-    let mut count = 0usize;
-    for w in actions.windows(2) {
-        for (a, b) in w[1].iter().zip(&w[0]) {
-            total += (a - b).abs();
-            count += 1;
-        }
-    }
-    if count == 0 {
-        0.0
-    } else {
-        total / count as f64
-    }
-}
-
-/// Success per [`TrialResult::success`].
-pub fn succeeded<T: Task<S, A>, const S: usize, const A: usize>(
-    task: &T,
-    states: &[[f64; S]],
-) -> bool {
-    let hold = (states.len() / 10).max(1);
-    states.len() >= hold
-        && states[states.len() - hold..]
-            .iter()
-            .all(|s| task.at_goal(s))
-        && !states.iter().any(|s| task.forbidden(s))
-}
+pub use result::{smoothness, succeeded, Trajectory, TrialResult, TrialSettings};
 
 /// Runs one trial of `algorithm` on a task (see [`TaskJob`]).
 pub struct TrialJob {
@@ -227,6 +115,12 @@ struct Run<const S: usize> {
     local: Option<Vec<bool>>,
     relabelled: Option<Vec<usize>>,
     caught: Option<Vec<bool>>,
+    plant: PlantSteps,
+    cycle_plant: Vec<PlantSteps>,
+    held_out: Option<Vec<f64>>,
+    learning_seconds: f64,
+    diagnosis: Option<Vec<(f64, f64)>>,
+    accepted: Option<Vec<bool>>,
 }
 
 impl TrialJob {
@@ -245,11 +139,16 @@ impl TrialJob {
         params.export = variant.default_export();
         params.forgetting = self.settings.forgetting(settings.max_transitions);
         params.iterations = Some(iterations);
+        params.noise = self.settings.noise(seed);
+        params.held_out = self.settings.held_out.unwrap_or(0);
+        params.diagnose = self.settings.diagnose.unwrap_or(false);
         let t0 = Instant::now();
         let mut problem = Problem::of(task, settings);
+        // The kernel choice's exploring episodes are plant steps that enter no history.
+        let choice = Plant::new(task, params.noise);
         if auto {
-            let sel = select_for_task::<T, S, A, SA>(
-                task,
+            let sel = select_for_task::<_, S, A, SA>(
+                &choice.view(Use::Probe),
                 settings,
                 &params.lawer,
                 seed,
@@ -258,6 +157,7 @@ impl TrialJob {
             problem.state_bandwidth = sel.state;
             problem.action_bandwidth = sel.action;
         }
+        let selection_seconds = t0.elapsed().as_secs_f64();
         let bandwidth = problem
             .state_bandwidth
             .iter()
@@ -265,7 +165,9 @@ impl TrialJob {
             .copied()
             .collect();
         let out = train_on::<T, S, A, SA>(task, settings, &problem, &params, |_| {});
-        let ep = evaluation_episode(task, &out.policy);
+        // The trajectory that judges success is reporting, on the noise-free task.
+        let ep = evaluation_episode(&choice.view(Use::Report), &out.policy);
+        let with_held_out = params.held_out > 0;
         Run {
             curve: out.cycles.iter().map(|c| c.return_).collect(),
             cycle_seconds: out.cycles.iter().map(|c| c.seconds).collect(),
@@ -281,6 +183,15 @@ impl TrialJob {
             local: out.cycles.iter().map(|c| c.local).collect(),
             relabelled: out.cycles.iter().map(|c| c.relabelled).collect(),
             caught: out.cycles.iter().map(|c| c.caught).collect(),
+            plant: out.plant.plus(&choice.steps()),
+            cycle_plant: out.cycles.iter().map(|c| c.plant).collect(),
+            held_out: with_held_out.then(|| out.cycles.iter().filter_map(|c| c.held_out).collect()),
+            learning_seconds: selection_seconds + out.cycles.iter().map(|c| c.seconds).sum::<f64>(),
+            diagnosis: params.diagnose.then(|| {
+                let d = out.cycles.iter().filter_map(|c| c.diagnosis.as_ref());
+                d.map(|d| (d.rank_correlation, d.regret)).collect()
+            }),
+            accepted: out.cycles.iter().map(|c| c.accepted).collect(),
         }
     }
 
@@ -313,6 +224,12 @@ impl TrialJob {
             local: None,
             relabelled: None,
             caught: None,
+            plant: out.plant,
+            cycle_plant: out.cycles.iter().map(|c| c.plant).collect(),
+            held_out: None,
+            learning_seconds: out.seconds,
+            diagnosis: None,
+            accepted: None,
         }
     }
 }
@@ -362,6 +279,12 @@ impl TaskJob for TrialJob {
             local: run.local,
             relabelled: run.relabelled,
             caught: run.caught,
+            plant: Some(run.plant),
+            cycle_plant: Some(run.cycle_plant),
+            held_out: run.held_out,
+            learning_seconds: Some(run.learning_seconds),
+            diagnosis: run.diagnosis,
+            accepted: run.accepted,
         }
     }
 }
@@ -392,6 +315,7 @@ pub fn plan(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::Forgetting;
 
     #[test]
     fn algorithm_names_round_trip() {

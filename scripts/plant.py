@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Prints docs/plant.md from the trial files of scripts/plant.sh (argument: their folder)."""
+import glob
+import json
+import math
+import os
+import statistics as st
+import sys
+
+out = sys.argv[1]
+CLEAN = [("pendulum", ["lawer", "lawer-safe"]),
+         ("puddle-2d", ["lawer-auto", "lawer-safe-auto", "lawer-safe-lq-auto"]),
+         ("puddle-3d", ["lawer-auto", "lawer-safe-lq-auto"])]
+NOISY = [("pendulum", ["lawer", "lawer-guard", "lawer-safe"])]
+
+
+def trials(cond, task, algo):
+    files = glob.glob(os.path.join(out, cond, task, algo, "trial-*.json"))
+    rs = [json.load(open(f)) for f in files]
+    return sorted(rs, key=lambda r: r["trial"])
+
+
+def max_fall(curve, after=10):
+    """Largest fall below the best so far, relative, over collections after `after`."""
+    best, fall = float("-inf"), 0.0
+    for i, x in enumerate(curve, start=1):
+        best = max(best, x)
+        if i > after:
+            fall = max(fall, (best - x) / abs(best))
+    return fall
+
+
+def learning(p):
+    return p["data"] + p["evaluation"] + p["probes"]
+
+
+def row(cond, task, algo, rs, base):
+    last = [r["curve"][-1] for r in rs]
+    best = [r["final_return"] for r in rs]
+    cyc = len(rs[0]["curve"])
+    fall = f"{100 * max(max_fall(r['curve']) for r in rs):.1f}%" if cyc > 10 else "n/a"
+    held = [r["held_out"][-1] for r in rs if r.get("held_out")]
+    held = f"{st.mean(held):.2f}" if held else "-"
+    steps = st.mean(learning(r["plant"]) for r in rs)
+    report = st.mean(r["plant"]["report"] for r in rs)
+    resets = st.mean(r["plant"]["resets"] for r in rs)
+    secs = st.mean(r["learning_seconds"] for r in rs)
+    ratio = "1.00x"
+    if base is not None and base is not rs:
+        ratio = f"{steps / st.mean(learning(r['plant']) for r in base):.2f}x"
+        tratio = f"{secs / st.mean(r['learning_seconds'] for r in base):.2f}x"
+    else:
+        tratio = "1.00x"
+    return (f"| {cond} | {task} | {algo} | {len(rs)} | {cyc} | {st.median(best):.2f} | "
+            f"**{st.median(last):.2f}** | {min(last):.2f} | {fall} | "
+            f"{sum(r['success'] for r in rs)}/{len(rs)} | {held} | {steps:,.0f} | {ratio} | "
+            f"{report:,.0f} | {resets:.0f} | {secs:.1f} | {tratio} |")
+
+
+print("# Learning on a plant: every step counted, policies chosen without the plant\n")
+print("`bash scripts/plant.sh` regenerates this page (the trial files stay in `out/plant/`;")
+print("about 75 minutes on 2 cores). Every trial runs `lawer experiment` (trial K uses seed K),")
+print("two at a time, one thread each. Columns as in docs/stable.md; besides them:\n")
+print("- **held-out (last)**: the mean, over trials, of the held policy's mean exploration-free")
+print("  return after the last collection from the held-out starts (20 per collection noise-free,")
+print("  100 under noise; `trainer/src/starts.rs` `held_out_starts`, a stream of their own that no")
+print("  selection sees; the same starts every collection). Their episodes are counted as")
+print("  **report** steps and never influence learning.")
+print("- **plant steps**: per trial, the steps learning cost (data entering the history, the one")
+print("  evaluation episode per collection, probes such as the kernel choice's exploring")
+print("  episodes), from the ledger of `trainer/src/plant.rs`; **x paper** is that over the paper's")
+print("  LAWER of the same task and condition. **resets**: times the plant was set to a state that")
+print("  is not a task start.")
+print("- **learning s**: wall seconds per trial of learning (collections, FQI, selection; not the")
+print("  reporting), and **x paper** the same ratio, measured in the same run.\n")
+print("| condition | task | algorithm | trials | collections | final (median) | last collection (median) | last collection (worst) | fall after 10 (worst) | success | held-out (last) | plant steps | x paper | report steps | resets | learning s | x paper |")
+print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+for cond, groups in (("clean", CLEAN), ("noisy", NOISY)):
+    for task, algos in groups:
+        base = trials(cond, task, algos[0])
+        for algo in algos:
+            rs = trials(cond, task, algo)
+            if rs:
+                print(row(cond, task, algo, rs, base if base else None))
+
+print("\n## Noisy pendulum: the held policy's held-out mean, collection by collection\n")
+print("`--plant-noise 0.02` adds Gaussian torque noise of 2% of the bound to every applied action")
+print("(the transition records the commanded one) and `--start-jitter 0.05` jitters every start's")
+print("angle by Gaussian noise of standard deviation 0.05 rad; both are deterministic per seed. A policy's return is the mean of")
+print("its 100 held-out noisy episodes. **Worst fall** is, over seeds, the largest drop of that")
+print("mean below its best so far after collection 10, relative; **seeds within 3%** counts the")
+print("seeds whose fall stays at most 3%.\n")
+print("| algorithm | trials | held-out after 10 (median) | held-out last (median) | held-out last (worst) | worst fall after 10 | seeds within 3% | plant steps x paper |")
+print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+for task, algos in NOISY:
+    base = trials("noisy", task, algos[0])
+    for algo in algos:
+        rs = trials("noisy", task, algo)
+        if not rs:
+            continue
+        falls = [max_fall(r["held_out"]) for r in rs]
+        ratio = st.mean(learning(r["plant"]) for r in rs) / st.mean(learning(r["plant"]) for r in base)
+        print(f"| {algo} | {len(rs)} | {st.median(r['held_out'][9] for r in rs):.2f} | "
+              f"{st.median(r['held_out'][-1] for r in rs):.2f} | {min(r['held_out'][-1] for r in rs):.2f} | "
+              f"{100 * max(falls):.1f}% | {sum(f <= 0.03 for f in falls)}/{len(rs)} | {ratio:.2f}x |")
+    for algo in algos:
+        rs = trials("noisy", task, algo)
+        if not rs:
+            continue
+        cyc = len(rs[0]["held_out"])
+        print(f"\n### {algo}: held-out mean after every collection\n")
+        print("| seed | " + " | ".join(str(i) for i in range(1, cyc + 1)) + " | fall after 10 |")
+        print("| ---: | " + " | ".join("---:" for _ in range(cyc)) + " | ---: |")
+        for r in rs:
+            print(f"| {r['trial']} | " + " | ".join(f"{x:.1f}" for x in r["held_out"]) +
+                  f" | {100 * max_fall(r['held_out']):.1f}% |")
+
+print("\n## Diagnostic: do the offline scores rank the candidates as the plant does?\n")
+print("With `--diagnose`, every candidate of every collection is also run from the fixed start on")
+print("the plant (reporting only). Per collection: Spearman's rank correlation of the offline")
+print("scores with those returns, and the **regret**, the truly best candidate's return less the")
+print("return of the best-scored one (0: the offline choice was the plant's).\n")
+print("| task | algorithm | collections | rank correlation (median) | rank correlation (quartiles) | regret (median) | regret (mean) | regret 0 in |")
+print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+for cond, groups in (("clean", CLEAN),):
+    for task, algos in groups:
+        for algo in algos:
+            rs = [r for r in trials(cond, task, algo) if r.get("diagnosis")]
+            pairs = [p for r in rs for p in r["diagnosis"]]
+            if not pairs:
+                continue
+            rho = sorted(p[0] for p in pairs if p[0] is not None and not math.isnan(p[0]))
+            reg = [p[1] for p in pairs]
+            q = st.quantiles(rho, n=4) if len(rho) > 1 else [math.nan] * 3
+            zero = sum(x <= 1e-9 for x in reg)
+            print(f"| {task} | {algo} | {len(pairs)} | {st.median(rho):.2f} | {q[0]:.2f} .. {q[2]:.2f} | "
+                  f"{st.median(reg):.2f} | {st.mean(reg):.2f} | {zero}/{len(reg)} |")
