@@ -45,12 +45,10 @@ def row(cond, task, algo, rs, base):
     report = st.mean(r["plant"]["report"] for r in rs)
     resets = st.mean(r["plant"]["resets"] for r in rs)
     secs = st.mean(r["learning_seconds"] for r in rs)
-    ratio = "1.00x"
-    if base is not None and base is not rs:
+    ratio = tratio = "-"
+    if base:
         ratio = f"{steps / st.mean(learning(r['plant']) for r in base):.2f}x"
         tratio = f"{secs / st.mean(r['learning_seconds'] for r in base):.2f}x"
-    else:
-        tratio = "1.00x"
     return (f"| {cond} | {task} | {algo} | {len(rs)} | {cyc} | {st.median(best):.2f} | "
             f"**{st.median(last):.2f}** | {min(last):.2f} | {fall} | "
             f"{sum(r['success'] for r in rs)}/{len(rs)} | {held} | {steps:,.0f} | {ratio} | "
@@ -59,7 +57,7 @@ def row(cond, task, algo, rs, base):
 
 print("# Learning on a plant: every step counted, policies chosen without the plant\n")
 print("`bash scripts/plant.sh` regenerates this page (the trial files stay in `out/plant/`;")
-print("about 75 minutes on 2 cores). Every trial runs `lawer experiment` (trial K uses seed K),")
+print("about 2 hours on 2 cores). Every trial runs `lawer experiment` (trial K uses seed K),")
 print("two at a time, one thread each. Columns as in docs/stable.md; besides them:\n")
 print("- **held-out (last)**: the mean, over trials, of the held policy's mean exploration-free")
 print("  return after the last collection from the held-out starts (20 per collection noise-free,")
@@ -73,6 +71,19 @@ print("  LAWER of the same task and condition. **resets**: times the plant was s
 print("  is not a task start.")
 print("- **learning s**: wall seconds per trial of learning (collections, FQI, selection; not the")
 print("  reporting), and **x paper** the same ratio, measured in the same run.\n")
+print("## What each learner asks of the plant\n")
+print("| learner | plant steps per collection (pendulum) | resets | chooses its policy with | a physical plant can run it |")
+print("| --- | ---: | ---: | --- | --- |")
+print("| `lawer` (the paper's) | 1,500 data + 150 evaluation | 0 | nothing: every FQI run's policy | yes |")
+print("| `lawer-safe`, `lawer-safe-lq` | 1,500 data + 150 evaluation (the paper's) | 0 | offline scores on the history (`trainer/src/safe.rs`) | yes |")
+print("| `lawer-guard` | 1,500 data + 150 + one noise-free episode per candidate (18) + 9-start tests | 0 | the candidates' returns on the plant | simulator only: it needs free, noise-free re-evaluation |")
+print("| `lawer-guard-lq` | the guard's, with 36 candidates | 0 | the same | simulator only |")
+print("| `lawer-guard-catch` | the guard-lq's + 100 probes near the upright + the catch candidates' episode tails | 100 + one per restarted tail | the same | simulator only: probes with chosen velocities near an unstable state, episodes restarted mid-way |")
+print("\nThe measured counts are in the tables below (the guard's under noise). `--bandwidth auto`'s")
+print("exploring episodes start from task starts and are counted as probes. `--held-out` and")
+print("`--diagnose` are reporting only; on a physical plant they too would be episodes to run, and")
+print("held-out starts need the plant set to random task starts.\n")
+print("## Results\n")
 print("| condition | task | algorithm | trials | collections | final (median) | last collection (median) | last collection (worst) | fall after 10 (worst) | success | held-out (last) | plant steps | x paper | report steps | resets | learning s | x paper |")
 print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
 for cond, groups in (("clean", CLEAN), ("noisy", NOISY)):
@@ -81,7 +92,7 @@ for cond, groups in (("clean", CLEAN), ("noisy", NOISY)):
         for algo in algos:
             rs = trials(cond, task, algo)
             if rs:
-                print(row(cond, task, algo, rs, base if base else None))
+                print(row(cond, task, algo, rs, base))
 
 print("\n## Noisy pendulum: the held policy's held-out mean, collection by collection\n")
 print("`--plant-noise 0.02` adds Gaussian torque noise of 2% of the bound to every applied action")
@@ -99,7 +110,7 @@ for task, algos in NOISY:
         if not rs:
             continue
         falls = [max_fall(r["held_out"]) for r in rs]
-        ratio = st.mean(learning(r["plant"]) for r in rs) / st.mean(learning(r["plant"]) for r in base)
+        ratio = st.mean(learning(r["plant"]) for r in rs) / st.mean(learning(r["plant"]) for r in base[:len(rs)])
         print(f"| {algo} | {len(rs)} | {st.median(r['held_out'][9] for r in rs):.2f} | "
               f"{st.median(r['held_out'][-1] for r in rs):.2f} | {min(r['held_out'][-1] for r in rs):.2f} | "
               f"{100 * max(falls):.1f}% | {sum(f <= 0.03 for f in falls)}/{len(rs)} | {ratio:.2f}x |")

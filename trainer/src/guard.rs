@@ -223,7 +223,7 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         match variant {
             Variant::GuardLq => Self::with_local_models(),
             Variant::GuardCatch => Self::with_catch(),
-            Variant::Paper | Variant::Guard | Variant::Safe | Variant::SafeLq => Self::default(),
+            _ => Self::default(),
         }
     }
 

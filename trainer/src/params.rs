@@ -167,21 +167,26 @@ pub enum Variant {
     /// `lawer-safe` whose candidates include the local LQR relabelling of
     /// [`crate::lq`] (fitted to the history, as `lawer-guard-lq`'s), also scored offline.
     SafeLq,
+    /// `lawer-safe-lq` whose candidates also come with the switched LQR catch of
+    /// [`crate::catch`] at a task's set point, its model fitted to the history's
+    /// transitions there instead of to probes: no reset, the paper's plant steps.
+    SafeCatch,
 }
 
 impl Variant {
     /// Every variant.
-    pub const ALL: [Variant; 6] = [
+    pub const ALL: [Variant; 7] = [
         Variant::Paper,
         Variant::Guard,
         Variant::GuardLq,
         Variant::GuardCatch,
         Variant::Safe,
         Variant::SafeLq,
+        Variant::SafeCatch,
     ];
 
     /// The algorithm name (`lawer`, `lawer-guard`, `lawer-guard-lq`, `lawer-guard-catch`,
-    /// `lawer-safe`, `lawer-safe-lq`).
+    /// `lawer-safe`, `lawer-safe-lq`, `lawer-safe-catch`).
     pub fn name(self) -> &'static str {
         match self {
             Variant::Paper => "lawer",
@@ -190,6 +195,7 @@ impl Variant {
             Variant::GuardCatch => "lawer-guard-catch",
             Variant::Safe => "lawer-safe",
             Variant::SafeLq => "lawer-safe-lq",
+            Variant::SafeCatch => "lawer-safe-catch",
         }
     }
 
@@ -209,9 +215,9 @@ impl Variant {
     }
 
     /// Whether the variant chooses its policies on the history alone (`lawer-safe`,
-    /// `lawer-safe-lq`): its plant steps are the paper's.
+    /// `lawer-safe-lq`, `lawer-safe-catch`): its plant steps are the paper's.
     pub fn is_offline(self) -> bool {
-        matches!(self, Variant::Safe | Variant::SafeLq)
+        matches!(self, Variant::Safe | Variant::SafeLq | Variant::SafeCatch)
     }
 }
 

@@ -35,6 +35,7 @@ use crate::offline::{quantile, replicates, rollout, Controller};
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
+use lawer_shared::catch::CatchLaw;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -52,6 +53,10 @@ pub struct Episodes<'a, const S: usize> {
     pub steps: usize,
 }
 
+/// A candidate's place in the grid: base (0: the FQI run's policy, 1: its local LQR
+/// relabelling), `kappa`, `beta`, and the catch law it carries.
+type Grid = (usize, f64, f64, Option<usize>);
+
 /// Bootstrap replicates of the acceptance test.
 pub const REPLICATES: usize = 16;
 
@@ -65,6 +70,8 @@ pub struct Choice {
     pub candidates: Vec<(f64, f64)>,
     /// Whether each candidate's support actions are the local LQR ones (`lawer-safe-lq`).
     pub local: Vec<bool>,
+    /// Which catch law each candidate carries (`lawer-safe-catch`), if any.
+    pub catch: Vec<Option<usize>>,
     /// Every candidate's offline return from the fixed start.
     pub scores: Vec<f64>,
     /// The best-scored candidate (index into `candidates`).
@@ -83,11 +90,13 @@ pub struct Choice {
 /// The held policy of `lawer-safe` and its settings.
 #[derive(Clone, Debug, Default)]
 pub struct Safe<const S: usize, const A: usize> {
-    held: Option<(LawerPolicy<S, A>, f64, f64, bool)>,
+    held: Option<(LawerPolicy<S, A>, f64, f64, bool, bool)>,
     last: Option<Choice>,
     candidates: Vec<LawerPolicy<S, A>>,
     local: Option<(ActionScale<A>, f64)>,
     relabelled: Option<usize>,
+    set_point: Option<[f64; S]>,
+    catch_fitted: Option<bool>,
 }
 
 impl<const S: usize, const A: usize> Safe<S, A> {
@@ -99,6 +108,17 @@ impl<const S: usize, const A: usize> Safe<S, A> {
         Safe {
             local: Some((scale, task.gamma())),
             ..Safe::default()
+        }
+    }
+
+    /// `lawer-safe-catch`: [`Safe::with_local_models`] whose candidates are also offered with
+    /// each switched LQR catch of [`crate::catch`] at `task`'s set point, its model fitted
+    /// to the history's transitions near the set point (no probe, no reset); none where
+    /// the task has no set point or the model is refused.
+    pub fn with_catch<T: lawer_shared::Task<S, A>>(task: &T) -> Self {
+        Safe {
+            set_point: task.set_point(),
+            ..Safe::with_local_models(task)
         }
     }
 
@@ -118,16 +138,27 @@ impl<const S: usize, const A: usize> Safe<S, A> {
         let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
         let model = DataModel::new(data, &points, (&sk, &ak), params.ridge_q, params.cutoff);
         let bases = self.bases(fitted, data);
-        let grid: Vec<(usize, f64, f64)> = (0..bases.len())
+        let laws = self.laws(fitted, data);
+        let catches: Vec<Option<usize>> = std::iter::once(None)
+            .chain((0..laws.len()).map(Some))
+            .collect();
+        let catches = &catches;
+        let grid: Vec<Grid> = (0..bases.len())
             .flat_map(|b| {
-                RESOLUTION
-                    .iter()
-                    .flat_map(move |&beta| GREEDINESS.iter().map(move |&kappa| (b, kappa, beta)))
+                catches.iter().flat_map(move |&c| {
+                    RESOLUTION.iter().flat_map(move |&beta| {
+                        GREEDINESS.iter().map(move |&kappa| (b, kappa, beta, c))
+                    })
+                })
             })
             .collect();
         self.candidates = grid
-            .iter()
-            .map(|&(b, kappa, beta)| narrowed(sharpened_mean(&bases[b], kappa), beta))
+            .par_iter()
+            .map(|&(b, kappa, beta, c)| {
+                let mut p = narrowed(sharpened_mean(&bases[b], kappa), beta);
+                p.catch = c.and_then(|i| laws.get(i).copied());
+                p
+            })
             .collect();
         let scores: Vec<f64> = self
             .candidates
@@ -137,8 +168,12 @@ impl<const S: usize, const A: usize> Safe<S, A> {
         // The first best on a tie (grid order).
         let best = (0..scores.len()).fold(0, |b, i| if scores[i] > scores[b] { i } else { b });
         let mut choice = Choice {
-            candidates: grid.iter().map(|&(_, kappa, beta)| (kappa, beta)).collect(),
-            local: grid.iter().map(|&(b, _, _)| b > 0).collect(),
+            candidates: grid
+                .iter()
+                .map(|&(_, kappa, beta, _)| (kappa, beta))
+                .collect(),
+            local: grid.iter().map(|&(b, ..)| b > 0).collect(),
+            catch: grid.iter().map(|&(.., c)| c).collect(),
             scores,
             best,
             held_score: None,
@@ -154,12 +189,12 @@ impl<const S: usize, const A: usize> Safe<S, A> {
             }
         };
         if choice.accepted {
-            let (b, kappa, beta) = grid[best];
-            let full = match (b, kappa, beta) {
-                (0, 1.0, 1.0) => fitted.clone(),
+            let (b, kappa, beta, c) = grid[best];
+            let full = match (b, kappa, beta, c) {
+                (0, 1.0, 1.0, None) => fitted.clone(),
                 _ => with_residuals(self.candidates[best].clone()),
             };
-            self.held = Some((full, kappa, beta, b > 0));
+            self.held = Some((full, kappa, beta, b > 0, c.is_some()));
         }
         let accepted = choice.accepted;
         self.last = Some(choice);
@@ -189,6 +224,31 @@ impl<const S: usize, const A: usize> Safe<S, A> {
             }
         }
         bases
+    }
+
+    /// For `lawer-safe-catch`: the catch's laws at the set point, fitted to the history's
+    /// transitions near it ([`crate::catch::laws`]).
+    fn laws(
+        &mut self,
+        fitted: &LawerPolicy<S, A>,
+        data: &[Transition<S, A>],
+    ) -> Vec<CatchLaw<f64, S, A>> {
+        let (Some(centre), Some((scale, gamma))) = (self.set_point, &self.local) else {
+            return Vec::new();
+        };
+        let fit = crate::catch::laws(data, &fitted.params.kernel, scale, *gamma, &centre);
+        self.catch_fitted = Some(fit.is_ok());
+        fit.unwrap_or_default()
+    }
+
+    /// For `lawer-safe-catch`: whether the held policy carries the catch.
+    pub fn caught(&self) -> Option<bool> {
+        self.set_point.and(self.held.as_ref().map(|h| h.4))
+    }
+
+    /// For `lawer-safe-catch`: whether the last offer's history gave the catch a model.
+    pub fn catch_fitted(&self) -> Option<bool> {
+        self.catch_fitted
     }
 
     /// For `lawer-safe-lq`: whether the held policy's support actions are the local LQR

@@ -198,6 +198,7 @@ impl<const S: usize, const A: usize> Selection<S, A> {
             guard: Guard::for_variant(variant),
             safe: match variant {
                 Variant::SafeLq => Safe::with_local_models(task),
+                Variant::SafeCatch => Safe::with_catch(task),
                 _ => Safe::default(),
             },
             others: other_starts(task),
@@ -263,7 +264,7 @@ impl<const S: usize, const A: usize> Selection<S, A> {
             beta: guard.beta().or(safe.multipliers().map(|m| m.1)),
             local: guard.local().or(safe.local()),
             relabelled: guard.relabelled().or(safe.relabelled()),
-            caught: guard.caught(),
+            caught: guard.caught().or(safe.caught()),
             offline: safe.last_choice().cloned(),
             ..report
         }

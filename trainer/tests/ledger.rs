@@ -62,7 +62,7 @@ fn held_out_reporting_is_counted_apart_and_never_changes_learning() {
 
 #[test]
 fn lawer_safe_costs_the_paper_s_plant_steps_and_no_reset() {
-    for variant in [Variant::SafeLq, Variant::Safe] {
+    for variant in [Variant::SafeCatch, Variant::SafeLq, Variant::Safe] {
         let out = run(variant, 2, |_| {});
         for c in &out.cycles {
             assert_eq!(c.plant, paper_collection(), "{variant:?} {}", c.cycle);
@@ -70,7 +70,10 @@ fn lawer_safe_costs_the_paper_s_plant_steps_and_no_reset() {
             assert_eq!(choice.scores.len(), choice.candidates.len());
             assert_eq!(choice.local.len(), choice.candidates.len());
             // The local models are fitted to the history: no plant step, but reported.
-            assert_eq!(c.relabelled.is_some(), variant == Variant::SafeLq);
+            assert_eq!(c.relabelled.is_some(), variant != Variant::Safe);
+            // The catch is fitted to the history near the upright: no probe, no reset.
+            assert_eq!(choice.catch.len(), choice.candidates.len());
+            assert_eq!(c.caught.is_some(), variant == Variant::SafeCatch);
         }
         assert_eq!(
             out.cycles[0].accepted,

@@ -106,7 +106,7 @@ pub struct ExperimentArgs {
 fn algorithm(name: &str) -> Result<Algorithm, String> {
     Algorithm::parse(name).ok_or_else(|| {
         format!(
-            "unknown algorithm '{name}' (known: lawer, lawer-tauX, lawer-auto, lawer-auto-tauX, ce-tree, ce-net, ce-lwr)"
+            "unknown algorithm '{name}' (known: lawer, lawer-guard, lawer-guard-lq, lawer-guard-catch, lawer-safe, lawer-safe-lq, each also with -auto and/or -tauX; ce-tree, ce-net, ce-lwr)"
         )
     })
 }
