@@ -14,10 +14,14 @@ CLEAN = [("pendulum", ["lawer", "lawer-safe"]),
 NOISY = [("pendulum", ["lawer", "lawer-guard", "lawer-safe"])]
 
 
-def trials(cond, task, algo):
+def trials(cond, task, algo, seeds=range(1, 11)):
+    """The trial files of `algo` whose seed is in `seeds` (trial K uses seed K)."""
     files = glob.glob(os.path.join(out, cond, task, algo, "trial-*.json"))
     rs = [json.load(open(f)) for f in files]
-    return sorted(rs, key=lambda r: r["trial"])
+    return sorted((r for r in rs if r["trial"] in seeds), key=lambda r: r["trial"])
+
+
+CONFIRM = range(11, 21)
 
 
 def max_fall(curve, after=10):
@@ -34,13 +38,15 @@ def learning(p):
     return p["data"] + p["evaluation"] + p["probes"]
 
 
-def row(cond, task, algo, rs, base):
+def row(cond, task, algo, rs, base, label=None):
     last = [r["curve"][-1] for r in rs]
     best = [r["final_return"] for r in rs]
     cyc = len(rs[0]["curve"])
     fall = f"{100 * max(max_fall(r['curve']) for r in rs):.1f}%" if cyc > 10 else "n/a"
     held = [r["held_out"][-1] for r in rs if r.get("held_out")]
     held = f"{st.mean(held):.2f}" if held else "-"
+    hfall = [max_fall(r["held_out"]) for r in rs if r.get("held_out")]
+    hfall = f"{100 * max(hfall):.1f}%" if hfall and cyc > 10 else "n/a"
     steps = st.mean(learning(r["plant"]) for r in rs)
     report = st.mean(r["plant"]["report"] for r in rs)
     resets = st.mean(r["plant"]["resets"] for r in rs)
@@ -49,9 +55,10 @@ def row(cond, task, algo, rs, base):
     if base:
         ratio = f"{steps / st.mean(learning(r['plant']) for r in base):.2f}x"
         tratio = f"{secs / st.mean(r['learning_seconds'] for r in base):.2f}x"
-    return (f"| {cond} | {task} | {algo} | {len(rs)} | {cyc} | {st.median(best):.2f} | "
+    seeds = f"{rs[0]['trial']}-{rs[-1]['trial']}"
+    return (f"| {cond} | {label or task} | {algo} | {seeds} | {cyc} | {st.median(best):.2f} | "
             f"**{st.median(last):.2f}** | {min(last):.2f} | {fall} | "
-            f"{sum(r['success'] for r in rs)}/{len(rs)} | {held} | {steps:,.0f} | {ratio} | "
+            f"{sum(r['success'] for r in rs)}/{len(rs)} | {held} | {hfall} | {steps:,.0f} | {ratio} | "
             f"{report:,.0f} | {resets:.0f} | {secs:.1f} | {tratio} |")
 
 
@@ -62,15 +69,41 @@ print("two at a time, one thread each. Columns as in docs/stable.md; besides the
 print("- **held-out (last)**: the mean, over trials, of the held policy's mean exploration-free")
 print("  return after the last collection from the held-out starts (20 per collection noise-free,")
 print("  100 under noise; `trainer/src/starts.rs` `held_out_starts`, a stream of their own that no")
-print("  selection sees; the same starts every collection). Their episodes are counted as")
-print("  **report** steps and never influence learning.")
+print("  selection sees; the same starts every collection, and under noise the same noise, since")
+print("  it is a function of seed, state and action: a held policy that is not replaced scores the")
+print("  same again, so this is one fixed test set per seed, not a fresh sample each collection).")
+print("  Their episodes are counted as **report** steps and never influence learning. Held-out")
+print("  starts are random task starts, much easier than the pendulum's hanging-down fixed start.")
+print("- **held-out fall after 10**: the largest drop of that mean below its best so far over")
+print("  collections 11 on, relative, worst over seeds.")
 print("- **plant steps**: per trial, the steps learning cost (data entering the history, the one")
 print("  evaluation episode per collection, probes such as the kernel choice's exploring")
 print("  episodes), from the ledger of `trainer/src/plant.rs`; **x paper** is that over the paper's")
 print("  LAWER of the same task and condition. **resets**: times the plant was set to a state that")
 print("  is not a task start.")
 print("- **learning s**: wall seconds per trial of learning (collections, FQI, selection; not the")
-print("  reporting), and **x paper** the same ratio, measured in the same run.\n")
+print("  reporting), and **x paper** the same ratio against the paper's LAWER on the same seeds. The")
+print("  algorithms of one `lawer experiment` call run one after the other, so machine load can")
+print("  differ between them; the noisy `lawer-guard` trials ran in a call of their own.")
+print("- **seeds**: 1-10 as in docs/stable.md; the `lawer-safe` thresholds (16 replicates, the 10%")
+print("  quantile, the 5% robustness slack, the support threshold) were set looking at seeds 1-8,")
+print("  so the **confirmation** rows (seeds 11-20) are the ones no choice was tuned on.")
+print("- Under noise, **last collection** and **fall after 10** are single noisy episodes from a")
+print("  jittered fixed start (a different jitter each collection): read the held-out columns.\n")
+print("## How `lawer-safe` chooses without the plant\n")
+print("After every collection and FQI run (`trainer/src/safe.rs`), the candidates are the guard's")
+print("eq. 15 policies (greediness `kappa`, kernel multiplier `beta`; for `lawer-safe-lq` also with")
+print("the local LQR relabelling of `trainer/src/lq.rs`, for `lawer-safe-catch` also with each catch")
+print("law fitted to the history near the set point). Each is scored by its return over an episode")
+print("from the fixed start in a model of the plant made of the history (`trainer/src/offline/`:")
+print("eq. 13's smoother over the logged state changes and rewards; where the data's joint kernel")
+print("mass near `(s, pi(s))` is below one datum's, every remaining step scores the history's worst")
+print("reward). The best replaces the held policy only if it scores higher than the held policy on")
+print("the same history, the 10% quantile of 16 paired Poisson-bootstrap differences is positive,")
+print("and its offline mean from the 8 other fixed starts is at most 5% worse. The collections run")
+print("the newest FQI run's stochastic policy, so the data are the paper's. No candidate episode,")
+print("no probe, no reset: the plant steps are the paper's, which the ledger test")
+print("(`trainer/tests/ledger.rs`) asserts.\n")
 print("## What each learner asks of the plant\n")
 print("| learner | plant steps per collection (pendulum) | resets | chooses its policy with | a physical plant can run it |")
 print("| --- | ---: | ---: | --- | --- |")
@@ -84,15 +117,17 @@ print("exploring episodes start from task starts and are counted as probes. `--h
 print("`--diagnose` are reporting only; on a physical plant they too would be episodes to run, and")
 print("held-out starts need the plant set to random task starts.\n")
 print("## Results\n")
-print("| condition | task | algorithm | trials | collections | final (median) | last collection (median) | last collection (worst) | fall after 10 (worst) | success | held-out (last) | plant steps | x paper | report steps | resets | learning s | x paper |")
-print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+print("| condition | task | algorithm | seeds | collections | final (median) | last collection (median) | last collection (worst) | fall after 10 (worst) | success | held-out (last) | held-out fall after 10 (worst) | plant steps | x paper | report steps | resets | learning s | x paper |")
+print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
 for cond, groups in (("clean", CLEAN), ("noisy", NOISY)):
     for task, algos in groups:
-        base = trials(cond, task, algos[0])
-        for algo in algos:
-            rs = trials(cond, task, algo)
-            if rs:
-                print(row(cond, task, algo, rs, base))
+        for seeds in (range(1, 11), CONFIRM):
+            base = trials(cond, task, algos[0], seeds)
+            for algo in algos:
+                rs = trials(cond, task, algo, seeds)
+                if rs:
+                    label = task if seeds.start == 1 else f"{task} (confirmation)"
+                    print(row(cond, task, algo, rs, base[: len(rs)], label))
 
 print("\n## Noisy pendulum: the held policy's held-out mean, collection by collection\n")
 print("`--plant-noise 0.02` adds Gaussian torque noise of 2% of the bound to every applied action")
@@ -130,13 +165,14 @@ print("\n## Diagnostic: do the offline scores rank the candidates as the plant d
 print("With `--diagnose`, every candidate of every collection is also run from the fixed start on")
 print("the plant (reporting only). Per collection: Spearman's rank correlation of the offline")
 print("scores with those returns, and the **regret**, the truly best candidate's return less the")
-print("return of the best-scored one (0: the offline choice was the plant's).\n")
-print("| task | algorithm | collections | rank correlation (median) | rank correlation (quartiles) | regret (median) | regret (mean) | regret 0 in |")
+print("return of the best-scored one (0: the offline choice was the plant's; when the acceptance")
+print("test then keeps the held policy, the regret is of the candidate, not of what is held).\n")
+print("| task | algorithm | collections (seeds 1-20) | rank correlation (median) | rank correlation (quartiles) | regret (median) | regret (mean) | regret 0 in |")
 print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
 for cond, groups in (("clean", CLEAN),):
     for task, algos in groups:
         for algo in algos:
-            rs = [r for r in trials(cond, task, algo) if r.get("diagnosis")]
+            rs = [r for r in trials(cond, task, algo, range(1, 21)) if r.get("diagnosis")]
             pairs = [p for r in rs for p in r["diagnosis"]]
             if not pairs:
                 continue

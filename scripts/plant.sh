@@ -3,8 +3,9 @@
 # their policies without the plant (lawer-safe, lawer-safe-lq) beside the paper's LAWER and
 # lawer-guard, 10 trials each (trial K uses seed K), two trials at a time on one thread each,
 # so the seconds per trial of one task and condition compare with each other.
-#   clean   pendulum 20 collections: lawer, lawer-safe (--diagnose: every candidate also
-#           run on the plant, counted as reporting)
+#   clean   pendulum 20 collections: lawer, lawer-safe, seeds 1-20 (11-20: the confirmation
+#           seeds, no choice tuned on them; --diagnose: every candidate also run on the plant,
+#           counted as reporting)
 #           puddle-2d 5 collections, L = 50: lawer-auto, lawer-safe-auto, lawer-safe-lq-auto
 #           puddle-3d 10 collections, L = 50: lawer-safe-lq-auto (lawer-auto's, with the same
 #           plant steps by construction, are in docs/stable.md)
@@ -19,7 +20,7 @@ L=${LAWER:-target/release/lawer}
 out=${OUT:-out/plant}
 export RAYON_NUM_THREADS=2
 x() { "$L" experiment "$@" --jobs 2 >/dev/null; }
-x pendulum --algo lawer,lawer-safe --trials 10 --cycles 20 --held-out 20 --diagnose --out "$out/clean"
+x pendulum --algo lawer,lawer-safe --trials 20 --cycles 20 --held-out 20 --diagnose --out "$out/clean"
 x puddle-2d --algo lawer-auto,lawer-safe-auto,lawer-safe-lq-auto --trials 10 --cycles 5 --iterations 50 --held-out 20 --out "$out/clean"
 noisy="--plant-noise 0.02 --start-jitter 0.05 --held-out 100 --out $out/noisy"
 x pendulum --algo lawer-safe,lawer --trials 10 --cycles 20 $noisy

@@ -50,6 +50,10 @@ print("collection: for the paper's LAWER its last FQI run's, for the variants th
 print("(trainer/src/guard.rs, trainer/src/lq.rs). **Final** is the best collection's, the paper's figure (for the")
 print("guard, by construction, the same as the last). **Fall** is the largest drop below a trial's")
 print("best so far, relative, over collections 11 on. Success as in docs/results.md.\n")
+print("**Plant steps** are not in these rows: their trials ran before the plant ledger")
+print("(trainer/src/plant.rs) counted them. docs/plant.md measures them for the paper's LAWER,")
+print("`lawer-safe` and, on a noisy pendulum, `lawer-guard`; README's variant table gives the rest")
+print("per collection from the code.\n")
 print("| task | algorithm | trials | collections | final (median) | last collection (median) | last collection (worst) | fall after 10 (worst) | success | seconds per trial |")
 print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
 have = {}
