@@ -32,12 +32,15 @@ pub struct TrainArgs {
     /// Data collections.
     #[arg(long, default_value_t = 20, value_parser = plumbing::at_least_one)]
     pub cycles: usize,
-    /// The learner: `lawer` (the paper's, default), `lawer-guard` (safe policy improvement:
-    /// a new policy replaces the held one only when it does better over the fixed set of
-    /// starts), `lawer-guard-lq` (the guard with candidates whose actions near a goal are
-    /// local LQR controllers' from models fitted to the data) or `lawer-guard-catch`
-    /// (`lawer-guard-lq` whose candidates also come with a switched LQR catch at the task's
-    /// set point, fitted to probes there; recommended).
+    /// The learner: `lawer` (the paper's, default); `lawer-safe` (a new policy replaces the
+    /// held one only when offline scores on the history say, with confidence, that it does
+    /// better: the paper's plant steps; recommended for a physical plant), `lawer-safe-lq`
+    /// and `lawer-safe-catch` (the same with local LQR candidates, and with a catch fitted
+    /// to the history near the set point); the simulator-only `lawer-guard` (candidates
+    /// judged by episodes on the plant over the fixed set of starts), `lawer-guard-lq` (the
+    /// guard with candidates whose actions near a goal are local LQR controllers' from
+    /// models fitted to the data) or `lawer-guard-catch` (`lawer-guard-lq` whose candidates
+    /// also come with a switched LQR catch at the task's set point, fitted to probes there).
     /// `lawer experiment --algo` takes the same names.
     #[arg(long, default_value = "lawer", value_parser = variant)]
     pub algo: Variant,
