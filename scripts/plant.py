@@ -7,6 +7,8 @@ import os
 import statistics as st
 import sys
 
+from curves import max_fall
+
 out = sys.argv[1]
 CLEAN = [("pendulum", ["lawer", "lawer-safe"]),
          ("puddle-2d", ["lawer-auto", "lawer-safe-auto", "lawer-safe-lq-auto"]),
@@ -22,16 +24,6 @@ def trials(cond, task, algo, seeds=range(1, 11)):
 
 
 CONFIRM = range(11, 21)
-
-
-def max_fall(curve, after=10):
-    """Largest fall below the best so far, relative, over collections after `after`."""
-    best, fall = float("-inf"), 0.0
-    for i, x in enumerate(curve, start=1):
-        best = max(best, x)
-        if i > after:
-            fall = max(fall, (best - x) / abs(best))
-    return fall
 
 
 def learning(p):

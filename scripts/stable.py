@@ -6,6 +6,8 @@ import os
 import statistics as st
 import sys
 
+from curves import max_fall
+
 out = sys.argv[1]
 TASKS = [("pendulum", ["lawer", "lawer-guard", "lawer-guard-lq", "lawer-guard-catch"]),
          ("puddle-2d", ["lawer-auto", "lawer-guard-auto", "lawer-guard-lq-auto"]),
@@ -18,16 +20,6 @@ def trials(task, algo):
     files = glob.glob(os.path.join(out, task, algo, "trial-*.json"))
     rs = [json.load(open(f)) for f in files]
     return sorted(rs, key=lambda r: r["trial"])
-
-
-def max_fall(curve, after=10):
-    """Largest fall below the best so far, relative, over collections after `after`."""
-    best, fall = float("-inf"), 0.0
-    for i, x in enumerate(curve, start=1):
-        best = max(best, x)
-        if i > after:
-            fall = max(fall, (best - x) / abs(best))
-    return fall
 
 
 def row(task, algo, rs):
