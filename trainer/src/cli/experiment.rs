@@ -2,7 +2,7 @@
 
 use super::plant::PlantArgs;
 use super::plumbing::{self, write_atomic, CliError};
-use crate::experiment::{plan, result_path, Algorithm, TrialJob, TrialResult, TrialSettings};
+use crate::experiment::{plan, result_path, Algorithm, Grid, TrialJob, TrialResult, TrialSettings};
 use crate::tasks::dispatch;
 use indicatif::{ProgressBar, ProgressStyle};
 use lawer_shared::TaskId;
@@ -94,6 +94,11 @@ pub struct ExperimentArgs {
     /// how well the offline scores ranked them.
     #[arg(long)]
     pub diagnose: bool,
+    /// Only record the grid (DIR/TASK/grids/*.json, which `lawer report` reads to list the
+    /// missing trials) and print which shard runs each trial; run nothing. A job array's
+    /// submitter runs this first, so a shard that never starts is still known.
+    #[arg(long)]
+    pub plan_only: bool,
     /// Results folder.
     #[arg(long, default_value = "out/experiments")]
     pub out: PathBuf,
@@ -153,6 +158,67 @@ fn trial_settings(args: &ExperimentArgs) -> TrialSettings {
     }
 }
 
+/// Records `grid` under `out` unless the same grid is there; a grid of the same name with
+/// other settings is an error (every shard of one call writes the same file).
+fn record_grid(grid: &Grid, out: &std::path::Path) -> Result<PathBuf, CliError> {
+    let path = grid.path(out);
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        let there: Grid = serde_json::from_str(&text)
+            .map_err(|e| CliError::input(format!("{}: not a grid file: {e}", path.display())))?;
+        if there == *grid {
+            return Ok(path);
+        }
+        return Err(CliError::input(format!(
+            "{} records the same grid with other settings ({:?}); use another --out",
+            path.display(),
+            there.settings
+        )));
+    }
+    let text = serde_json::to_string_pretty(grid).map_err(|e| CliError::other(e.to_string()))?;
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::other(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    write_atomic(&path, text.as_bytes())?;
+    Ok(path)
+}
+
+/// `--plan-only`: the grid recorded, and every planned trial with its shard printed.
+fn print_plan(grid: &Grid, path: &std::path::Path, json: bool) -> Result<(), CliError> {
+    let planned = grid
+        .planned()
+        .ok_or_else(|| CliError::other("an algorithm of the grid has no name"))?;
+    if json {
+        let trials: Vec<_> = planned
+            .iter()
+            .map(|p| json!({"algorithm": p.algorithm, "trial": p.trial, "shard": p.shard}))
+            .collect();
+        say!(
+            "{}",
+            json!({"task": grid.task, "shards": grid.shards, "grid": path.display().to_string(),
+                   "trials": trials})
+        );
+        return Ok(());
+    }
+    say!(
+        "{}: {} trials in {} shards, grid -> {}",
+        grid.task,
+        planned.len(),
+        grid.shards,
+        path.display()
+    );
+    for p in &planned {
+        say!(
+            "  shard {}/{}: {} trial {}",
+            p.shard,
+            grid.shards,
+            p.algorithm,
+            p.trial
+        );
+    }
+    Ok(())
+}
+
 /// Runs, `jobs` at a time, the trials of `algorithms` x `1..=trials` in `shard` that have no
 /// result file yet.
 pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
@@ -169,6 +235,11 @@ pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
     let settings = trial_settings(&args);
     let planned = plan(&args.algo, args.trials, shard);
     let pending = pending(&args, &planned, &settings)?;
+    let grid = Grid::new(task, &args.algo, args.trials, shard.1, settings);
+    let grid_path = record_grid(&grid, &args.out)?;
+    if args.plan_only {
+        return print_plan(&grid, &grid_path, json);
+    }
     let skipped = planned.len() - pending.len();
     let bar = if json {
         ProgressBar::hidden()
@@ -264,5 +335,50 @@ mod tests {
         // More jobs than items, and no items, are fine.
         assert_eq!(run_queue(&items[..1], 8, 4, |&i| i).unwrap(), [0]);
         assert!(run_queue(&items[..0], 2, 2, |&i| i).unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_grids_command_gives_back_its_settings() {
+        use clap::Parser;
+        let cases = [
+            TrialSettings {
+                cycles: 3,
+                ..TrialSettings::default()
+            },
+            TrialSettings {
+                cycles: 20,
+                iterations: Some(50),
+                net_epochs: Some(100),
+                max_transitions: Some(4000),
+                plant_noise: Some(0.02),
+                start_jitter: None, // asked for as --start-jitter 0
+                held_out: Some(20),
+                diagnose: Some(true),
+            },
+            TrialSettings {
+                cycles: 5,
+                plant_noise: Some(0.02),
+                start_jitter: Some(0.05),
+                ..TrialSettings::default()
+            },
+            TrialSettings {
+                cycles: 5,
+                start_jitter: Some(0.1),
+                ..TrialSettings::default()
+            },
+        ];
+        for settings in cases {
+            let algos = [Algorithm::parse("lawer-safe").unwrap()];
+            let grid = Grid::new(TaskId::Pendulum, &algos, 4, 2, settings);
+            let argv = std::iter::once("lawer".to_string())
+                .chain(grid.command(1, std::path::Path::new("out/x")));
+            let cli = super::super::Cli::try_parse_from(argv).unwrap();
+            let super::super::Command::Experiment(args) = cli.command else {
+                panic!("not an experiment")
+            };
+            assert_eq!(trial_settings(&args), settings);
+            assert_eq!((args.shard, args.trials), ((1, 2), 4));
+            assert_eq!(args.algo, algos);
+        }
     }
 }

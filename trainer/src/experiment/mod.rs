@@ -5,8 +5,10 @@
 //! once the trial ends, so a killed run leaves only whole files, and a rerun skips them.
 //! `--shard I/N` keeps the trials whose position in the plan is `I` modulo `N`, so a job
 //! array of `N` tasks (Slurm `--array=0-(N-1)`, Kubernetes indexed jobs) covers the grid
-//! once.
+//! once; the grid itself is recorded beside the trial files ([`Grid`]), so that `lawer
+//! report` can tell which trials are missing and which shard runs them again.
 
+mod grid;
 mod result;
 
 use crate::bandwidth::select_for_task;
@@ -88,6 +90,7 @@ impl fmt::Display for Algorithm {
     }
 }
 
+pub use grid::{Grid, Planned};
 pub use result::{smoothness, succeeded, Trajectory, TrialResult, TrialSettings};
 
 /// Runs one trial of `algorithm` on a task (see [`TaskJob`]).

@@ -1,6 +1,7 @@
 //! The report's markdown page.
 
 use super::stats::{group, Summary, PAPER_SECONDS};
+use super::Missing;
 use crate::experiment::TrialResult;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -15,10 +16,26 @@ pub(super) fn rel(path: &Path, base: &Path) -> String {
 pub(super) fn markdown_page(
     rows: &[Summary],
     results: &[TrialResult],
+    missing: &[Missing],
     figures: &[PathBuf],
     base: &Path,
 ) -> String {
     let mut md = String::new();
+    if !missing.is_empty() {
+        let _ = writeln!(
+            md,
+            "**{} planned trials have no result** (the recorded grids name them; run their shards again):\n",
+            missing.len()
+        );
+        for m in missing {
+            let _ = writeln!(
+                md,
+                "- {} {} trial {} (shard {}/{})",
+                m.task, m.algorithm, m.trial, m.shard, m.shards
+            );
+        }
+        let _ = writeln!(md);
+    }
     let _ = writeln!(
         md,
         "## Summary (mean and 95% confidence half-width over trials)\n"

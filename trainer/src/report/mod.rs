@@ -7,9 +7,11 @@
 //! `lawer-tauX` runs are present (Fig. 2a) and the smoothness `mean |u_t - u_{t-1}|`.
 
 mod figures;
+mod load;
 mod markdown;
 mod stats;
 
+pub use load::{load, Loaded, Missing};
 pub use stats::{group, mean_ci, summarise, Summary, PAPER_SECONDS};
 
 use crate::experiment::TrialResult;
@@ -19,39 +21,6 @@ use serde::Serialize;
 use stats::curve;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// Reads every `TASK/ALGORITHM/trial-K.json` under `dir`.
-pub fn load(dir: &Path) -> Result<Vec<TrialResult>, String> {
-    let mut out = Vec::new();
-    let read_dir = |d: &Path| -> Result<Vec<PathBuf>, String> {
-        let mut v: Vec<PathBuf> = std::fs::read_dir(d)
-            .map_err(|e| format!("cannot read {}: {e}", d.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .collect();
-        v.sort();
-        Ok(v)
-    };
-    for task in read_dir(dir)?.into_iter().filter(|p| p.is_dir()) {
-        for algo in read_dir(&task)?.into_iter().filter(|p| p.is_dir()) {
-            for file in read_dir(&algo)? {
-                let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
-                if !(name.starts_with("trial-") && name.ends_with(".json")) {
-                    continue;
-                }
-                let text = std::fs::read_to_string(&file)
-                    .map_err(|e| format!("cannot read {}: {e}", file.display()))?;
-                let r: TrialResult = serde_json::from_str(&text)
-                    .map_err(|e| format!("{}: not a trial result: {e}", file.display()))?;
-                out.push(r);
-            }
-        }
-    }
-    if out.is_empty() {
-        return Err(format!("no trial results under {}", dir.display()));
-    }
-    out.sort_by(|a, b| (&a.task, &a.algorithm, a.trial).cmp(&(&b.task, &b.algorithm, b.trial)));
-    Ok(out)
-}
 
 /// What [`write()`] produced.
 #[derive(Clone, Debug, Serialize)]
@@ -74,8 +43,13 @@ fn csv_line(cols: &[String]) -> String {
     s
 }
 
-/// Writes the CSVs, figures and `report.md` for `results` into `out`.
-pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String> {
+/// Writes the CSVs, figures and `report.md` for `results` into `out`; `missing` (the
+/// planned trials without a result) are listed on the page.
+pub fn write(
+    results: &[TrialResult],
+    missing: &[Missing],
+    out: &Path,
+) -> Result<ReportFiles, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let rows = summarise(results);
     let groups = group(results);
@@ -103,8 +77,11 @@ pub fn write(results: &[TrialResult], out: &Path) -> Result<ReportFiles, String>
     std::fs::write(&summary_csv, summary).map_err(|e| e.to_string())?;
     std::fs::write(&curves_csv, curves).map_err(|e| e.to_string())?;
     let markdown = out.join("report.md");
-    std::fs::write(&markdown, markdown_page(&rows, results, &figures, out))
-        .map_err(|e| e.to_string())?;
+    std::fs::write(
+        &markdown,
+        markdown_page(&rows, results, missing, &figures, out),
+    )
+    .map_err(|e| e.to_string())?;
     Ok(ReportFiles {
         summary_csv,
         curves_csv,
@@ -332,7 +309,7 @@ mod tests {
         assert_eq!(mean_ci(&[5.0]), (5.0, 0.0));
     }
 
-    fn trial(algorithm: &str, trial: usize, bandwidth: Option<Vec<f64>>) -> TrialResult {
+    pub(super) fn trial(algorithm: &str, trial: usize, bandwidth: Option<Vec<f64>>) -> TrialResult {
         let actions: Vec<Vec<f64>> = (0..10).map(|t| vec![t as f64 * 0.1, -0.2]).collect();
         TrialResult {
             task: "puddle-2d".into(),
@@ -388,7 +365,7 @@ mod tests {
             trial("lawer-auto", 3, Some(vec![80.0, 10.0, 1.0, 3.0, 2.0, 2.0])),
             trial("ce-tree", 1, None),
         ];
-        let files = write(&results, &out).unwrap();
+        let files = write(&results, &[], &out).unwrap();
         for algo in ["lawer-auto", "ce-tree"] {
             let svg = out.join(format!("forces-puddle-2d-{algo}.svg"));
             assert!(files.figures.contains(&svg), "{:?}", files.figures);
