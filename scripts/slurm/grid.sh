@@ -5,10 +5,11 @@
 #
 #   scripts/slurm/grid.sh --out DIR [--lawer BIN] [--shards N] [--cpus C] [--partition P]
 #                         [--time T] GRIDFILE
-#   scripts/slurm/grid.sh --out DIR [--lawer BIN] [--cpus C] [--partition P] --resubmit
+#   scripts/slurm/grid.sh --out DIR [--lawer BIN] [--cpus C] [--partition P] [--time T]
+#                         --resubmit
 #
-# GRIDFILE has one `lawer experiment` per line without --out, --shard and --jobs
-# (`#` starts a comment), e.g. scripts/slurm/stable.grid:
+# GRIDFILE has one `lawer experiment` per line without --out, --shard and --jobs, each with
+# --algo and --trials (`#` starts a comment), e.g. scripts/slurm/stable.grid:
 #   pendulum --algo lawer,lawer-guard --trials 10 --cycles 20
 # DIR must be a folder every node sees (trial files land in DIR/TASK/ALGORITHM/trial-K.json,
 # Slurm's logs in DIR/slurm-logs). --shards: array tasks per line (default: one per planned
@@ -29,7 +30,7 @@ while [ $# -gt 0 ]; do
     --partition) partition=$2; shift 2 ;;
     --time) time_limit=$2; shift 2 ;;
     --resubmit) resubmit=1; shift ;;
-    -h | --help) sed -n '2,21p' "$0"; exit 0 ;;
+    -h | --help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     -*) echo "grid.sh: unknown option $1" >&2; exit 2 ;;
     *) gridfile=$1; shift ;;
   esac
@@ -41,8 +42,10 @@ if [ -z "$resubmit" ] && [ ! -f "$gridfile" ]; then
 fi
 if [ -z "$lawer" ]; then
   lawer=$(command -v lawer || echo "$PWD/target/release/lawer")
+elif [[ $lawer != */* ]]; then
+  lawer=$(command -v "$lawer" || echo "$lawer")   # a bare name: found on PATH
 fi
-lawer=$(cd "$(dirname "$lawer")" && pwd)/$(basename "$lawer")
+[ -e "$lawer" ] && lawer=$(cd "$(dirname "$lawer")" && pwd)/$(basename "$lawer")
 [ -x "$lawer" ] || { echo "grid.sh: $lawer is not an executable lawer (--lawer BIN)" >&2; exit 2; }
 mkdir -p "$out/slurm-logs"
 out=$(cd "$out" && pwd)
@@ -110,7 +113,7 @@ else
     [ "$n" -gt "$total" ] && n=$total
     "$lawer" experiment "${line[@]}" --out "$out" --shard "0/$n" --plan-only >/dev/null
     submit_array "$n" "0-$((n - 1))" "${line[@]}"
-  done < <(sed 's/#.*//' "$gridfile")
+  done < <(sed 's/#.*//' "$gridfile"; echo)   # echo: a last line without a newline counts
 fi
 [ ${#jobs[@]} -gt 0 ] || { echo "grid.sh: $gridfile has no experiment line" >&2; exit 2; }
 deps=$(IFS=:; echo "${jobs[*]}")

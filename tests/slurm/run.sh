@@ -8,7 +8,7 @@
 #   2. a second submission has one array task killed while it runs: the report job fails
 #      naming that trial and its shard, `grid.sh --resubmit` submits only that shard, and
 #      then the report says nothing is missing and the trial files are again the local ones.
-# Needs root, slurm-wlm and munge (.ci/run installs them). About 2 minutes on 2 cores.
+# Needs root (or sudo), slurm-wlm and munge (.ci/run installs them). About 90 s on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build -q -p lawer-trainer

@@ -139,6 +139,22 @@ fn shards_on_two_machines_merge_into_the_one_folder_report() {
     ));
     let e = bad(report(&[&a, &other], &[]));
     assert!(e.contains("mixed settings on pendulum"), "{e}");
+    // A folder holds one set of settings per task: a second grid with others is refused
+    // before anything runs, and so is an algorithm named twice.
+    let e = bad(experiment(
+        &one,
+        &["--max-transitions", "500", "--plan-only"],
+    ));
+    assert!(e.contains("with other settings"), "{e}");
+    let e = bad(lawer(&[
+        "experiment",
+        "pendulum",
+        "--algo",
+        "lawer,lawer-tau4",
+        "--out",
+        one.to_str().unwrap(),
+    ]));
+    assert!(e.contains("--algo names lawer twice"), "{e}");
     for d in [a, b, one, merged, single, other] {
         let _ = std::fs::remove_dir_all(d);
     }

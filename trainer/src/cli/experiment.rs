@@ -158,21 +158,40 @@ fn trial_settings(args: &ExperimentArgs) -> TrialSettings {
     }
 }
 
-/// Records `grid` under `out` unless the same grid is there; a grid of the same name with
-/// other settings is an error (every shard of one call writes the same file).
+/// Records `grid` under `out` unless the same grid is there. Every grid of a task in one
+/// folder has the same settings (a trial file holds one result per algorithm and trial):
+/// a grid of the task recorded with other settings, or a grid file that is not valid, is an
+/// error, checked before anything runs.
 fn record_grid(grid: &Grid, out: &std::path::Path) -> Result<PathBuf, CliError> {
     let path = grid.path(out);
-    if let Ok(text) = std::fs::read_to_string(&path) {
-        let there: Grid = serde_json::from_str(&text)
-            .map_err(|e| CliError::input(format!("{}: not a grid file: {e}", path.display())))?;
-        if there == *grid {
-            return Ok(path);
+    let mut same = false;
+    let dir = path.parent().map(|d| d.to_path_buf()).unwrap_or_default();
+    let mut others: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    others.sort();
+    for other in others {
+        let name = other.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if name.starts_with('.') || !name.ends_with(".json") {
+            continue;
         }
-        return Err(CliError::input(format!(
-            "{} records the same grid with other settings ({:?}); use another --out",
-            path.display(),
-            there.settings
-        )));
+        let bad = |why: String| CliError::input(format!("{}: {why}", other.display()));
+        let text = std::fs::read_to_string(&other).map_err(|e| bad(e.to_string()))?;
+        let there: Grid =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not a grid file: {e}")))?;
+        there
+            .check()
+            .map_err(|e| bad(format!("not a valid grid: {e}")))?;
+        if there.settings != grid.settings {
+            return Err(bad(format!(
+                "records a grid of {} with other settings ({:?}); use another --out",
+                grid.task, there.settings
+            )));
+        }
+        same |= other == path && there == *grid;
+    }
+    if same {
+        return Ok(path);
     }
     let text = serde_json::to_string_pretty(grid).map_err(|e| CliError::other(e.to_string()))?;
     if let Some(dir) = path.parent() {
@@ -219,9 +238,9 @@ fn print_plan(grid: &Grid, path: &std::path::Path, json: bool) -> Result<(), Cli
     Ok(())
 }
 
-/// Runs, `jobs` at a time, the trials of `algorithms` x `1..=trials` in `shard` that have no
-/// result file yet.
-pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
+/// What clap cannot check: the history cap's range, and no algorithm named twice (it would
+/// plan the same trial twice).
+fn check(args: &ExperimentArgs) -> Result<(), CliError> {
     if args
         .max_transitions
         .is_some_and(|n| n > crate::params::MAX_HISTORY_CAP)
@@ -231,6 +250,21 @@ pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
             crate::params::MAX_HISTORY_CAP
         )));
     }
+    for (i, a) in args.algo.iter().enumerate() {
+        if args.algo[..i]
+            .iter()
+            .any(|b| b.to_string() == a.to_string())
+        {
+            return Err(CliError::input(format!("--algo names {a} twice")));
+        }
+    }
+    Ok(())
+}
+
+/// Runs, `jobs` at a time, the trials of `algorithms` x `1..=trials` in `shard` that have no
+/// result file yet.
+pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
+    check(&args)?;
     let (task, shard, json) = (args.task, args.shard, args.json);
     let settings = trial_settings(&args);
     let planned = plan(&args.algo, args.trials, shard);

@@ -34,13 +34,13 @@ fn missing_lines(missing: &[Missing]) -> String {
         .iter()
         .map(|m| {
             format!(
-                "  {} {} trial {}: shard {}/{} (lawer {})",
+                "  {} {} trial {}: shard {}/{} ({})",
                 m.task,
                 m.algorithm,
                 m.trial,
                 m.shard,
                 m.shards,
-                m.command.join(" ")
+                m.command_line()
             )
         })
         .collect::<Vec<_>>()

@@ -67,9 +67,33 @@ impl Grid {
         ))
     }
 
-    /// Every planned trial with its shard, in plan order ([`plan`]); `None` if an algorithm
-    /// name is not one `lawer` knows (a file from another version).
+    /// Why this grid cannot be one that `lawer experiment` recorded (a file edited by hand or
+    /// from another version): an unknown task or algorithm, an algorithm named twice, no
+    /// trials or no shards.
+    pub fn check(&self) -> Result<(), String> {
+        if TaskId::from_name(&self.task).is_none() {
+            return Err(format!("unknown task '{}'", self.task));
+        }
+        if self.trials == 0 || self.shards == 0 || self.algorithms.is_empty() {
+            return Err("a grid needs at least one algorithm, trial and shard".into());
+        }
+        let mut names = Vec::new();
+        for a in &self.algorithms {
+            let algo = Algorithm::parse(a)
+                .ok_or_else(|| format!("an algorithm this lawer does not know ('{a}')"))?;
+            let name = algo.to_string();
+            if names.contains(&name) {
+                return Err(format!("the algorithm {name} twice"));
+            }
+            names.push(name);
+        }
+        Ok(())
+    }
+
+    /// Every planned trial with its shard, in plan order ([`plan`]); `None` if the grid
+    /// fails [`Grid::check`].
     pub fn planned(&self) -> Option<Vec<Planned>> {
+        self.check().ok()?;
         let algos = self
             .algorithms
             .iter()
@@ -175,10 +199,31 @@ mod tests {
             path,
             Path::new("out/pendulum/grids/lawer+lawer-safe.trials-3.shards-4.json")
         );
-        let unknown = Grid {
-            algorithms: vec!["dqn".into()],
-            ..grid
-        };
-        assert!(unknown.planned().is_none());
+        assert_eq!(grid.check(), Ok(()));
+        let bad = [
+            Grid {
+                algorithms: vec!["dqn".into()],
+                ..grid.clone()
+            },
+            Grid {
+                algorithms: vec!["lawer".into(), "lawer-tau4".into()],
+                ..grid.clone()
+            },
+            Grid {
+                shards: 0,
+                ..grid.clone()
+            },
+            Grid {
+                trials: 0,
+                ..grid.clone()
+            },
+            Grid {
+                task: "cartpole".into(),
+                ..grid.clone()
+            },
+        ];
+        for g in bad {
+            assert!(g.check().is_err() && g.planned().is_none(), "{g:?}");
+        }
     }
 }

@@ -22,8 +22,28 @@ pub struct Missing {
     pub shard: usize,
     /// Shards of that grid.
     pub shards: usize,
-    /// The `lawer` arguments that run that shard again into the first folder.
+    /// The `lawer` arguments that run that shard again: into the folder that holds the
+    /// shard's finished trials (which it then skips), else the first folder.
     pub command: Vec<String>,
+}
+
+impl Missing {
+    /// The command that runs its shard again, as a shell line (arguments quoted where a
+    /// shell would split or expand them).
+    pub fn command_line(&self) -> String {
+        let quote = |a: &String| {
+            let plain = !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "_./:=,+-@%".contains(c));
+            if plain {
+                a.clone()
+            } else {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            }
+        };
+        let args: Vec<String> = self.command.iter().map(quote).collect();
+        format!("lawer {}", args.join(" "))
+    }
 }
 
 /// What the folders hold.
@@ -71,6 +91,22 @@ fn read_trial(file: &Path, task: &str, algorithm: &str) -> Result<TrialResult, S
     Ok(r)
 }
 
+/// A grid must be valid and lie where `lawer experiment` writes it ([`Grid::path`]).
+fn check_grid(grid: &Grid, file: &Path, task: &str) -> Result<(), String> {
+    grid.check()
+        .map_err(|e| format!("{}: not a valid grid: {e}", file.display()))?;
+    let expected = grid.path(Path::new(""));
+    if grid.task != task || name_of(&expected) != name_of(file) {
+        return Err(format!(
+            "{} holds a grid of {} that belongs at TASK/{}",
+            file.display(),
+            grid.task,
+            expected.display()
+        ));
+    }
+    Ok(())
+}
+
 /// Reads every `TASK/ALGORITHM/trial-K.json` and `TASK/grids/*.json` under `dir`.
 fn read_folder(
     dir: &Path,
@@ -88,6 +124,7 @@ fn read_folder(
                         .map_err(|e| format!("cannot read {}: {e}", file.display()))?;
                     let grid: Grid = serde_json::from_str(&text)
                         .map_err(|e| format!("{}: not a grid file: {e}", file.display()))?;
+                    check_grid(&grid, &file, &task_name)?;
                     grids.push((grid, file));
                 } else if !is_grids && name.starts_with("trial-") && name.ends_with(".json") {
                     let r = read_trial(&file, &task_name, name_of(&sub))?;
@@ -100,7 +137,7 @@ fn read_folder(
 }
 
 /// Reads and checks the trial files of every folder in `dirs` (the same folder named twice
-/// is read once; folders with neither trials nor grids are an error): a trial found twice, two settings within one task, or a grid recorded
+/// is read once; a folder with neither trials nor grids is an error): a trial found twice, two settings within one task, or a grid recorded
 /// with other settings than its trials ran with, is an error that names the files.
 pub fn load(dirs: &[PathBuf]) -> Result<Loaded, String> {
     let mut seen_dirs: Vec<PathBuf> = Vec::new();
@@ -113,11 +150,15 @@ pub fn load(dirs: &[PathBuf]) -> Result<Loaded, String> {
             continue;
         }
         seen_dirs.push(canonical);
+        let before = trials.len() + grids.len();
         read_folder(dir, &mut trials, &mut grids)?;
-    }
-    if trials.is_empty() && grids.is_empty() {
-        let names: Vec<_> = dirs.iter().map(|d| d.display().to_string()).collect();
-        return Err(format!("no trial results under {}", names.join(", ")));
+        if trials.len() + grids.len() == before {
+            // A mistyped or not yet synced folder would otherwise pass unseen.
+            return Err(format!(
+                "no trial results or grids under {} (TASK/ALGORITHM/trial-K.json)",
+                dir.display()
+            ));
+        }
     }
     trials.sort_by(|(a, _), (b, _)| {
         (&a.task, &a.algorithm, a.trial).cmp(&(&b.task, &b.algorithm, b.trial))
@@ -135,8 +176,8 @@ pub fn load(dirs: &[PathBuf]) -> Result<Loaded, String> {
             ));
         }
     }
-    let settings = task_settings(&trials)?;
-    let grids = distinct_grids(grids, &settings)?;
+    let mut settings = task_settings(&trials)?;
+    let grids = distinct_grids(grids, &mut settings)?;
     let missing = missing(&trials, &grids, dirs.first().map_or(Path::new("."), |d| d));
     let planned: std::collections::BTreeSet<_> = grids
         .iter()
@@ -180,48 +221,71 @@ fn task_settings(
     Ok(by_task)
 }
 
-/// The grids without repeats (every shard's folder holds a copy); a grid whose settings
-/// differ from its task's trials, or two grids of one name that differ, are errors.
+/// The grids without repeats (every shard's folder holds a copy). A task's grids and
+/// trials all have one set of settings: a grid that differs from its task's trials or
+/// other grids is an error.
 fn distinct_grids(
     grids: Vec<(Grid, PathBuf)>,
-    settings: &BTreeMap<String, (TrialSettings, PathBuf)>,
+    settings: &mut BTreeMap<String, (TrialSettings, PathBuf)>,
 ) -> Result<Vec<Grid>, String> {
-    let mut out: Vec<(Grid, PathBuf)> = Vec::new();
+    let mut out: Vec<Grid> = Vec::new();
     for (grid, path) in grids {
-        if let Some((s, trial)) = settings.get(&grid.task) {
-            if *s != grid.settings {
+        match settings.get(&grid.task) {
+            Some((s, first)) if *s != grid.settings => {
                 return Err(format!(
-                    "mixed settings on {}: the grid {} asks for {:?}, {} ran with {:?}",
+                    "mixed settings on {}: the grid {} asks for {:?}, {} has {:?}",
                     grid.task,
                     path.display(),
                     grid.settings,
-                    trial.display(),
+                    first.display(),
                     s
                 ));
             }
+            Some(_) => {}
+            None => {
+                settings.insert(grid.task.clone(), (grid.settings, path.clone()));
+            }
         }
-        if grid.planned().is_none() {
-            return Err(format!(
-                "{}: the grid names an algorithm this lawer does not know ({})",
-                path.display(),
-                grid.algorithms.join(", ")
-            ));
+        if !out.contains(&grid) {
+            out.push(grid);
         }
-        if out.iter().any(|(g, _)| *g == grid) {
-            continue;
-        }
-        if let Some((_, other)) = out.iter().find(|(g, p)| {
-            g.task == grid.task && name_of(p) == name_of(&path) && g.settings != grid.settings
-        }) {
-            return Err(format!(
-                "mixed settings: {} and {} record the same grid with other settings",
-                other.display(),
-                path.display()
-            ));
-        }
-        out.push((grid, path));
     }
-    Ok(out.into_iter().map(|(g, _)| g).collect())
+    Ok(out)
+}
+
+/// The folder a trial file lies in (`FOLDER/TASK/ALGORITHM/trial-K.json`).
+fn folder_of(path: &Path) -> &Path {
+    path.ancestors().nth(3).unwrap_or(Path::new("."))
+}
+
+/// Where shard `shard` of `grid` ran: the folder holding most of its finished trials (so
+/// that running the shard again there skips them), else `first`.
+fn shard_folder<'a>(
+    trials: &'a [(TrialResult, PathBuf)],
+    grid: &Grid,
+    planned: &[crate::experiment::Planned],
+    shard: usize,
+    first: &'a Path,
+) -> &'a Path {
+    let mut counts: Vec<(&Path, usize)> = Vec::new();
+    for p in planned.iter().filter(|p| p.shard == shard) {
+        let found = trials
+            .iter()
+            .find(|(r, _)| r.task == grid.task && r.algorithm == p.algorithm && r.trial == p.trial);
+        if let Some((_, path)) = found {
+            let folder = folder_of(path);
+            match counts.iter_mut().find(|(f, _)| *f == folder) {
+                Some(c) => c.1 += 1,
+                None => counts.push((folder, 1)),
+            }
+        }
+    }
+    // The most trials; on a tie the first found.
+    counts
+        .iter()
+        .rev()
+        .max_by_key(|(_, n)| *n)
+        .map_or(first, |(f, _)| *f)
 }
 
 /// The planned trials of `grids` that no folder holds, each with the shard that runs it.
@@ -233,7 +297,8 @@ fn missing(trials: &[(TrialResult, PathBuf)], grids: &[Grid], first: &Path) -> V
     };
     let mut out: Vec<Missing> = Vec::new();
     for grid in grids {
-        for p in grid.planned().unwrap_or_default() {
+        let planned = grid.planned().unwrap_or_default();
+        for p in planned.iter().cloned() {
             let already = out
                 .iter()
                 .any(|m| m.task == grid.task && m.algorithm == p.algorithm && m.trial == p.trial);
@@ -246,7 +311,10 @@ fn missing(trials: &[(TrialResult, PathBuf)], grids: &[Grid], first: &Path) -> V
                 trial: p.trial,
                 shard: p.shard,
                 shards: grid.shards,
-                command: grid.command(p.shard, first),
+                command: grid.command(
+                    p.shard,
+                    shard_folder(trials, grid, &planned, p.shard, first),
+                ),
             });
         }
     }
@@ -367,5 +435,89 @@ mod tests {
         let e = load(std::slice::from_ref(&a)).unwrap_err();
         assert!(e.contains("does not know"), "{e}");
         let _ = std::fs::remove_dir_all(a);
+    }
+
+    #[test]
+    fn a_shard_split_over_folders_is_run_again_where_its_trials_are() {
+        let (a, b) = (folder("split-a"), folder("split-b"));
+        let g = grid(2, 2); // shards: lawer-auto 1 -> 0, 2 -> 1, ce-tree 1 -> 0, 2 -> 1
+        put_grid(&a, &g);
+        put_grid(&b, &g);
+        put_trial(&a, "lawer-auto", 1);
+        put_trial(&a, "ce-tree", 1);
+        put_trial(&b, "lawer-auto", 2); // shard 1 ran in b; its ce-tree 2 is missing
+        let loaded = load(&[a.clone(), b.clone()]).unwrap();
+        let m = &loaded.missing[0];
+        assert_eq!((m.algorithm.as_str(), m.shard), ("ce-tree", 1));
+        assert!(m
+            .command
+            .ends_with(&["--out".into(), b.display().to_string()]));
+        // A shard none of whose trials exist goes to the first folder.
+        let _ = std::fs::remove_file(b.join("puddle-2d/lawer-auto/trial-2.json"));
+        let loaded = load(&[a.clone(), b.clone()]).unwrap();
+        assert!(loaded
+            .missing
+            .iter()
+            .all(|m| m.command.last() == Some(&a.display().to_string())));
+        // A folder with nothing in it (mistyped, not synced) is refused.
+        let empty = folder("split-empty");
+        let e = load(&[a.clone(), empty.clone()]).unwrap_err();
+        assert!(e.contains("no trial results or grids under"), "{e}");
+        for d in [a, b, empty] {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
+
+    #[test]
+    fn grids_must_lie_where_they_belong_and_agree_on_settings() {
+        let a = folder("grids");
+        let g = grid(2, 2);
+        // A grid of puddle-2d under another task's folder, and one under another name.
+        let wrong = a.join("pendulum/grids");
+        std::fs::create_dir_all(&wrong).unwrap();
+        let text = serde_json::to_string(&g).unwrap();
+        std::fs::write(
+            wrong.join(g.path(Path::new("")).file_name().unwrap()),
+            &text,
+        )
+        .unwrap();
+        let e = load(std::slice::from_ref(&a)).unwrap_err();
+        assert!(e.contains("belongs at TASK/puddle-2d/grids/"), "{e}");
+        let _ = std::fs::remove_dir_all(a.join("pendulum"));
+        let renamed = a.join("puddle-2d/grids/lawer.trials-9.shards-7.json");
+        std::fs::create_dir_all(renamed.parent().unwrap()).unwrap();
+        std::fs::write(&renamed, &text).unwrap();
+        assert!(load(std::slice::from_ref(&a))
+            .unwrap_err()
+            .contains("belongs at"));
+        std::fs::remove_file(&renamed).unwrap();
+        // Two grids of one task with other settings, no trial yet: refused.
+        put_grid(&a, &g);
+        let mut other = grid(3, 1);
+        other.settings.cycles = 3;
+        put_grid(&a, &other);
+        let e = load(std::slice::from_ref(&a)).unwrap_err();
+        assert!(e.starts_with("mixed settings on puddle-2d"), "{e}");
+        let _ = std::fs::remove_dir_all(a);
+    }
+
+    #[test]
+    fn rerun_commands_quote_what_a_shell_would_split() {
+        let m = Missing {
+            task: "pendulum".into(),
+            algorithm: "lawer".into(),
+            trial: 1,
+            shard: 0,
+            shards: 1,
+            command: vec![
+                "experiment".into(),
+                "--out".into(),
+                "my results/it's".into(),
+            ],
+        };
+        assert_eq!(
+            m.command_line(),
+            r"lawer experiment --out 'my results/it'\''s'"
+        );
     }
 }

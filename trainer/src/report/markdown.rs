@@ -30,8 +30,13 @@ pub(super) fn markdown_page(
         for m in missing {
             let _ = writeln!(
                 md,
-                "- {} {} trial {} (shard {}/{})",
-                m.task, m.algorithm, m.trial, m.shard, m.shards
+                "- {} {} trial {} (shard {}/{}): `{}`",
+                m.task,
+                m.algorithm,
+                m.trial,
+                m.shard,
+                m.shards,
+                m.command_line()
             );
         }
         let _ = writeln!(md);
