@@ -5,6 +5,7 @@
 use crate::history::Transition;
 use crate::thinning::{Thinner, Thinning};
 use crate::transitions_file::{self, Columns, FileError};
+use core::f64::consts::PI;
 use lawer_shared::kernel::Kernel;
 use std::io::BufRead;
 
@@ -39,6 +40,28 @@ pub struct Batch<const S: usize, const A: usize> {
     pub format: Format,
     /// Cells of the thinning grid the data visit (`None` without thinning).
     pub cells: Option<usize>,
+    /// Angle values (of `s` and `s'`) outside `[-pi, pi)` that were wrapped on read.
+    pub wrapped: usize,
+}
+
+/// Wraps the angle dims of `t`'s states into `[-pi, pi)` ([`lawer_shared::angle::wrap`]), as
+/// every state of the plants is: a log may hold multi-turn values (an encoder's count, `6 pi`
+/// plus a small angle), and the runtime looks its queries up among support points in that
+/// range. Values already in range are kept bit for bit. Returns how many were wrapped.
+pub fn wrap_angles<const S: usize, const A: usize>(
+    t: &mut Transition<S, A>,
+    angles: &[bool; S],
+) -> usize {
+    let mut wrapped = 0;
+    for (k, _) in angles.iter().enumerate().filter(|(_, a)| **a) {
+        for x in [&mut t.s[k], &mut t.next[k]] {
+            if !(-PI..PI).contains(x) {
+                *x = lawer_shared::angle::wrap(*x);
+                wrapped += 1;
+            }
+        }
+    }
+    wrapped
 }
 
 /// Where the transitions go as they are read.
@@ -63,26 +86,30 @@ pub fn load<const S: usize, const A: usize>(
     mut input: impl BufRead,
     columns: &Columns,
     (low, high): (&[f64; A], &[f64; A]),
+    angles: &[bool; S],
     thin: Option<(Kernel<f64, S>, Thinning)>,
 ) -> Result<Batch<S, A>, FileError> {
     let mut sink = match thin {
         Some((kernel, rule)) => Sink::Thin(Box::new(Thinner::new(kernel, (*low, *high), rule))),
         None => Sink::All(Vec::new()),
     };
+    let mut wrapped = 0;
+    let mut push = |mut t: Transition<S, A>| {
+        wrapped += wrap_angles(&mut t, angles);
+        sink.push(t)
+    };
     let start = input
         .fill_buf()
         .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
     let format = Format::sniff(start);
     let read = match format {
-        Format::Csv => {
-            transitions_file::read_columns_into(input, columns, low, high, |t| sink.push(t))?
-        }
+        Format::Csv => transitions_file::read_columns_into(input, columns, low, high, &mut push)?,
         Format::Npz => {
             let mut bytes = Vec::new();
             input
                 .read_to_end(&mut bytes)
                 .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
-            crate::npz::transitions::read_npz(&bytes, low, high, |t| sink.push(t))?
+            crate::npz::transitions::read_npz(&bytes, low, high, &mut push)?
         }
     };
     Ok(match sink {
@@ -91,12 +118,14 @@ pub fn load<const S: usize, const A: usize>(
             read,
             format,
             cells: None,
+            wrapped,
         },
         Sink::Thin(thin) => Batch {
             cells: Some(thin.cells()),
             read,
             format,
             transitions: thin.finish(),
+            wrapped,
         },
     })
 }
@@ -131,6 +160,7 @@ mod tests {
             open(name),
             &Columns::standard(2, 1),
             (&[-5.0], &[5.0]),
+            &[true, false],
             thin,
         )
     }
@@ -162,6 +192,7 @@ mod tests {
             open("pendulum-600.npz"),
             &Columns::standard(2, 1),
             (&[-1.0], &[1.0]),
+            &[true, false],
             None,
         )
         .unwrap_err()
@@ -185,5 +216,60 @@ mod tests {
         assert_eq!(streamed.cells, Some(cells));
         assert_eq!(streamed.read, 600);
         assert!(after.len() < 600, "the exploring data revisit cells");
+    }
+
+    #[test]
+    fn multi_turn_angles_are_wrapped_on_read_and_in_range_ones_kept_exactly() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fixtures/batch/pendulum-600.csv"
+        ))
+        .unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap();
+        let cols: Vec<&str> = header.split(',').collect();
+        let angle_cols: Vec<usize> = (0..cols.len())
+            .filter(|&i| cols[i] == "s0" || cols[i] == "next_s0")
+            .collect();
+        assert_eq!(angle_cols.len(), 2, "{header}");
+        // The same log as an encoder would count it: three turns on.
+        let mut shifted = format!("{header}\n");
+        for line in lines {
+            let row: Vec<String> = line
+                .split(',')
+                .enumerate()
+                .map(|(i, v)| match angle_cols.contains(&i) {
+                    true => format!("{:?}", v.parse::<f64>().unwrap() + 6.0 * PI),
+                    false => v.to_string(),
+                })
+                .collect();
+            shifted.push_str(&row.join(","));
+            shifted.push('\n');
+        }
+        let read = |input: &[u8], angles: [bool; 2]| {
+            load::<2, 1>(
+                input,
+                &Columns::standard(2, 1),
+                (&[-5.0], &[5.0]),
+                &angles,
+                None,
+            )
+            .unwrap()
+        };
+        let plain = read(text.as_bytes(), [true, false]);
+        let turned = read(shifted.as_bytes(), [true, false]);
+        assert_eq!((plain.wrapped, turned.wrapped), (0, 1200));
+        for (p, t) in plain.transitions.iter().zip(&turned.transitions) {
+            assert!((p.s[0] - t.s[0]).abs() < 1e-12, "{p:?} {t:?}");
+            assert!((p.next[0] - t.next[0]).abs() < 1e-12);
+            assert_eq!((p.s[1], p.a, p.r), (t.s[1], t.a, t.r));
+        }
+        // In-range values stay bit for bit (the data of every earlier result).
+        assert_eq!(
+            plain.transitions,
+            load2("pendulum-600.csv", None).unwrap().transitions
+        );
+        // Without the angle dim, nothing is wrapped.
+        assert_eq!(read(shifted.as_bytes(), [false, false]).wrapped, 0);
     }
 }

@@ -56,7 +56,7 @@ impl FitJob {
         let reader = self.reader();
         let bounds = (&problem.action_low, &problem.action_high);
         let batch = reader
-            .and_then(|r| batch::load::<S, A>(r, &columns, bounds, thin))
+            .and_then(|r| batch::load::<S, A>(r, &columns, bounds, &problem.angle_mask, thin))
             .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())));
         reading.finish_and_clear();
         let batch = batch?;

@@ -273,7 +273,7 @@ impl FitJob {
             .filter(|_| !chosen_later && !self.check)
             .map(|rule| (problem.state_kernel(), rule));
         let batch = self.read::<S, A>(&problem, thin_now)?;
-        let n = batch.read;
+        let (n, wrapped) = (batch.read, batch.wrapped);
         if self.check {
             self.print_valid(n);
             return Ok(());
@@ -301,6 +301,7 @@ impl FitJob {
             "transitions": n,
             "thinning": self.thinning.map(|t| json!({"cell": t.cell, "per_cell": t.per_cell, "seed": t.seed, "strata": t.stratify, "cells": cells})),
             "transitions_kept": transitions.len(),
+            "angles_wrapped": wrapped,
             "state_dim": S,
             "action_dim": A,
             "iterations": iterations,
