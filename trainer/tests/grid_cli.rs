@@ -155,6 +155,22 @@ fn shards_on_two_machines_merge_into_the_one_folder_report() {
         one.to_str().unwrap(),
     ]));
     assert!(e.contains("--algo names lawer twice"), "{e}");
+    // Another algorithm's run with other settings is refused too (the folder's lawer and
+    // ce-lwr trials have 2 collections), before it records or runs anything.
+    let e = bad(lawer(&[
+        "experiment",
+        "pendulum",
+        "--algo",
+        "lawer-auto",
+        "--trials",
+        "1",
+        "--cycles",
+        "3",
+        "--out",
+        one.to_str().unwrap(),
+    ]));
+    assert!(e.contains("was run with other settings"), "{e}");
+    assert!(!one.join("pendulum/lawer-auto").exists());
     for d in [a, b, one, merged, single, other] {
         let _ = std::fs::remove_dir_all(d);
     }

@@ -2,7 +2,9 @@
 
 use super::plant::PlantArgs;
 use super::plumbing::{self, write_atomic, CliError};
-use crate::experiment::{plan, result_path, Algorithm, Grid, TrialJob, TrialResult, TrialSettings};
+use crate::experiment::{
+    plan, result_path, Algorithm, Grid, TrialJob, TrialResult, TrialSettings, MAX_TRIALS,
+};
 use crate::tasks::dispatch;
 use indicatif::{ProgressBar, ProgressStyle};
 use lawer_shared::TaskId;
@@ -144,6 +146,44 @@ fn pending(
     Ok(pending)
 }
 
+/// Every trial file of the task already in the folder, of any algorithm, has `settings`
+/// (`lawer report` refuses two settings in one task, so a call that would make them is
+/// refused before it runs).
+fn folder_agrees(args: &ExperimentArgs, settings: &TrialSettings) -> Result<(), CliError> {
+    #[derive(serde::Deserialize)]
+    struct Settings {
+        settings: TrialSettings,
+    }
+    let task_dir = args.out.join(args.task.name());
+    let Ok(algos) = std::fs::read_dir(&task_dir) else {
+        return Ok(());
+    };
+    let mut files: Vec<PathBuf> = algos
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir() && !p.ends_with("grids"))
+        .flat_map(|d| std::fs::read_dir(d).into_iter().flatten())
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            name.starts_with("trial-") && name.ends_with(".json")
+        })
+        .collect();
+    files.sort();
+    for path in files {
+        let bad = |why: String| CliError::input(format!("{}: {why}", path.display()));
+        let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
+        let done: Settings =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not a trial result: {e}")))?;
+        if done.settings != *settings {
+            return Err(bad(format!(
+                "was run with other settings ({:?}); one folder holds one set of settings per task: use another --out",
+                done.settings
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The settings every trial of `args` shares (what its result files record).
 fn trial_settings(args: &ExperimentArgs) -> TrialSettings {
     TrialSettings {
@@ -250,6 +290,11 @@ fn check(args: &ExperimentArgs) -> Result<(), CliError> {
             crate::params::MAX_HISTORY_CAP
         )));
     }
+    if args.trials > MAX_TRIALS {
+        return Err(CliError::input(format!(
+            "--trials must be in 1..={MAX_TRIALS}"
+        )));
+    }
     for (i, a) in args.algo.iter().enumerate() {
         if args.algo[..i]
             .iter()
@@ -269,6 +314,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), CliError> {
     let settings = trial_settings(&args);
     let planned = plan(&args.algo, args.trials, shard);
     let pending = pending(&args, &planned, &settings)?;
+    folder_agrees(&args, &settings)?;
     let grid = Grid::new(task, &args.algo, args.trials, shard.1, settings);
     let grid_path = record_grid(&grid, &args.out)?;
     if args.plan_only {

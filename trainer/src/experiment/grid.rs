@@ -11,6 +11,9 @@ use lawer_shared::TaskId;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// The most trials per algorithm a grid plans (trial K uses seed K; a plan is held whole).
+pub const MAX_TRIALS: usize = 100_000;
+
 /// One `lawer experiment` call's grid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Grid {
@@ -77,6 +80,9 @@ impl Grid {
         if self.trials == 0 || self.shards == 0 || self.algorithms.is_empty() {
             return Err("a grid needs at least one algorithm, trial and shard".into());
         }
+        if self.trials > MAX_TRIALS {
+            return Err(format!("more than {MAX_TRIALS} trials per algorithm"));
+        }
         let mut names = Vec::new();
         for a in &self.algorithms {
             let algo = Algorithm::parse(a)
@@ -124,11 +130,16 @@ impl Grid {
             self.trials.to_string(),
         ];
         args.extend(self.settings.to_args());
+        // A folder named like a flag (`-x`) is written `./-x`, so the command parses.
+        let mut out = out.display().to_string();
+        if out.starts_with('-') {
+            out.insert_str(0, "./");
+        }
         args.extend([
             "--shard".into(),
             format!("{shard}/{}", self.shards),
             "--out".into(),
-            out.display().to_string(),
+            out,
         ]);
         args
     }
@@ -194,6 +205,9 @@ mod tests {
                 .collect();
             assert_eq!(ours, theirs, "shard {shard}");
         }
+        assert!(grid
+            .command(0, Path::new("-x"))
+            .ends_with(&["--out".into(), "./-x".into()]));
         let path = grid.path(Path::new("out"));
         assert_eq!(
             path,
@@ -215,6 +229,10 @@ mod tests {
             },
             Grid {
                 trials: 0,
+                ..grid.clone()
+            },
+            Grid {
+                trials: MAX_TRIALS + 1,
                 ..grid.clone()
             },
             Grid {

@@ -90,7 +90,7 @@ impl fmt::Display for Algorithm {
     }
 }
 
-pub use grid::{Grid, Planned};
+pub use grid::{Grid, Planned, MAX_TRIALS};
 pub use result::{smoothness, succeeded, Trajectory, TrialResult, TrialSettings};
 
 /// Runs one trial of `algorithm` on a task (see [`TaskJob`]).
