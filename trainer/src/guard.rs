@@ -127,6 +127,21 @@ pub(crate) fn relabelled<const S: usize, const A: usize>(
     p
 }
 
+/// The FQI run `fitted` with its support actions relabelled by the local LQR controllers of
+/// [`crate::lq`] (models fitted to `data`), and how many points they relabelled; no policy
+/// where they relabel none.
+pub(crate) fn lq_relabelled<const S: usize, const A: usize>(
+    fitted: &LawerPolicy<S, A>,
+    data: &[Transition<S, A>],
+    scale: &ActionScale<A>,
+    gamma: f64,
+) -> (usize, Option<LawerPolicy<S, A>>) {
+    let actions = lq::relabel(data, &fitted.params.kernel, scale, gamma);
+    let actions: Vec<Option<[f64; A]>> = actions.into_iter().map(Result::ok).collect();
+    let count = actions.iter().filter(|a| a.is_some()).count();
+    (count, (count > 0).then(|| relabelled(fitted, &actions)))
+}
+
 /// Step 2's `R_0` of every candidate of `grid` (in its order), built from `bases` and
 /// `laws`, and how many episodes were restarted mid-way. Each candidate's episode without a
 /// catch runs once; with a catch, only the steps from the first where its law acts run
@@ -276,13 +291,9 @@ impl<const S: usize, const A: usize> Guard<S, A> {
         let mut bases = vec![(fitted.clone(), false)];
         let scale = ActionScale::of(&task.action_low(), &task.action_high());
         if self.local {
-            let actions = lq::relabel(data, &fitted.params.kernel, &scale, task.gamma());
-            let actions: Vec<Option<[f64; A]>> = actions.into_iter().map(Result::ok).collect();
-            let count = actions.iter().filter(|a| a.is_some()).count();
+            let (count, local) = lq_relabelled(fitted, data, &scale, task.gamma());
             self.relabelled = Some(count);
-            if count > 0 {
-                bases.push((relabelled(fitted, &actions), true));
-            }
+            bases.extend(local.map(|p| (p, true)));
         }
         let laws = self.fit_catch(task, fitted, &scale);
         let catches: Vec<Option<usize>> = std::iter::once(None)

@@ -27,7 +27,9 @@
 //! noisy samples to ratchet up (the guard's winner's curse), and no plant step is spent on a
 //! candidate. What it trusts instead is the history's coverage of where the candidates go.
 
-use crate::guard::{narrowed, relabelled, sharpened_mean, with_residuals, GREEDINESS, RESOLUTION};
+use crate::guard::{
+    lq_relabelled, narrowed, sharpened_mean, with_residuals, GREEDINESS, RESOLUTION,
+};
 use crate::history::Transition;
 use crate::lq::ActionScale;
 use crate::offline::model::DataModel;
@@ -215,13 +217,9 @@ impl<const S: usize, const A: usize> Safe<S, A> {
     ) -> Vec<LawerPolicy<S, A>> {
         let mut bases = vec![fitted.clone()];
         if let Some((scale, gamma)) = &self.local {
-            let actions = crate::lq::relabel(data, &fitted.params.kernel, scale, *gamma);
-            let actions: Vec<Option<[f64; A]>> = actions.into_iter().map(Result::ok).collect();
-            let count = actions.iter().filter(|a| a.is_some()).count();
+            let (count, local) = lq_relabelled(fitted, data, scale, *gamma);
             self.relabelled = Some(count);
-            if count > 0 {
-                bases.push(relabelled(fitted, &actions));
-            }
+            bases.extend(local);
         }
         bases
     }

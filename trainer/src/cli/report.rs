@@ -50,15 +50,7 @@ fn missing_lines(missing: &[Missing]) -> String {
 /// `--complete`'s refusal, in one line (errors are): the trials and their shards; `lawer
 /// report` without it prints the commands.
 fn incomplete(missing: &[Missing]) -> CliError {
-    let list: Vec<_> = missing
-        .iter()
-        .map(|m| {
-            format!(
-                "{} {} trial {} (shard {}/{})",
-                m.task, m.algorithm, m.trial, m.shard, m.shards
-            )
-        })
-        .collect();
+    let list: Vec<_> = missing.iter().map(Missing::label).collect();
     CliError::input(format!(
         "{} planned trials have no result: {}; run their shards again",
         missing.len(),

@@ -28,6 +28,14 @@ pub struct Missing {
 }
 
 impl Missing {
+    /// `TASK ALGORITHM trial K (shard I/N)`.
+    pub fn label(&self) -> String {
+        format!(
+            "{} {} trial {} (shard {}/{})",
+            self.task, self.algorithm, self.trial, self.shard, self.shards
+        )
+    }
+
     /// The command that runs its shard again, as a shell line (arguments quoted where a
     /// shell would split or expand them).
     pub fn command_line(&self) -> String {

@@ -28,16 +28,7 @@ pub(super) fn markdown_page(
             missing.len()
         );
         for m in missing {
-            let _ = writeln!(
-                md,
-                "- {} {} trial {} (shard {}/{}): `{}`",
-                m.task,
-                m.algorithm,
-                m.trial,
-                m.shard,
-                m.shards,
-                m.command_line()
-            );
+            let _ = writeln!(md, "- {}: `{}`", m.label(), m.command_line());
         }
         let _ = writeln!(md);
     }
