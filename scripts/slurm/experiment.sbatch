@@ -22,5 +22,5 @@ shards=$1 lawer=$2
 shift 2
 threads=${SLURM_CPUS_PER_TASK:-1}
 export RAYON_NUM_THREADS=$threads
-echo "shard $SLURM_ARRAY_TASK_ID/$shards on $(hostname -s), $threads threads: $*"
+echo "shard $SLURM_ARRAY_TASK_ID/$shards on $(uname -n | cut -d. -f1), $threads threads: $*"
 exec "$lawer" experiment "$@" --shard "$SLURM_ARRAY_TASK_ID/$shards" --jobs "$threads"

@@ -18,7 +18,7 @@ start() {
   rm -rf "$state"/ctld "$state"/spool  # no jobs of an earlier run
   mkdir -p "$state"/{ctld,spool,log}
   local node cpus mem
-  node=$(hostname -s)
+  node=$(uname -n | cut -d. -f1)
   cpus=$(nproc)
   mem=$(( $(awk '/MemTotal/ {print $2}' /proc/meminfo) / 1024 - 512 ))
   cat > "$SLURM_CONF" <<CONF
