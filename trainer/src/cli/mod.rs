@@ -24,6 +24,7 @@ mod plumbing;
 mod progress;
 mod report;
 mod run;
+mod run_starts;
 mod sample;
 mod sign;
 mod stdout;

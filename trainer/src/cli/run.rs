@@ -1,6 +1,7 @@
 //! `lawer run`: a snapshot flown by the `f32` runtime in the simulated control loop.
 
 use super::plumbing::{self, builtin, read_snapshot, CliError};
+use super::run_starts::{read_starts, Starts};
 use crate::flight::{fly_traced, FlightError};
 use crate::tasks::TaskJob;
 use lawer_runtime::controller::DEFAULT_SUPPORT_THRESHOLD;
@@ -26,6 +27,18 @@ pub struct RunArgs {
     /// Steps (default: the task's episode length).
     #[arg(long, value_parser = plumbing::at_least_one)]
     pub steps: Option<usize>,
+    /// Fly from `N` random starts of the task (its own random-start map, drawn from a
+    /// stream of `--seed`) and report their mean, median and worst return.
+    #[arg(long, value_parser = plumbing::at_least_one, conflicts_with = "starts")]
+    pub random_starts: Option<usize>,
+    /// Seed of `--random-starts`.
+    #[arg(long, default_value_t = 0, requires = "random_starts")]
+    pub seed: u64,
+    /// Fly from every start state in this CSV file (one state per line, the state's values
+    /// comma-separated; a first line that is not numbers is a header) and report their mean,
+    /// median and worst return.
+    #[arg(long)]
+    pub starts: Option<PathBuf>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -35,11 +48,17 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> Result<(), CliError> {
     let bytes = read_snapshot(&args.snapshot)?;
     check_task(&bytes, &args)?;
+    let starts = match (&args.starts, args.random_starts) {
+        (Some(path), _) => Starts::File(read_starts(path)?),
+        (None, Some(n)) => Starts::Random(n, args.seed),
+        (None, None) => Starts::Fixed,
+    };
     let job = RunJob {
         bytes,
         path: args.snapshot,
         steps: args.steps,
         json: args.json,
+        starts,
     };
     builtin(args.task, job)
 }
@@ -93,11 +112,12 @@ fn snapshot_task(bytes: &[u8]) -> Result<(u8, usize, usize), SnapshotError> {
     Ok((task, s.into(), a.into()))
 }
 
-struct RunJob {
-    bytes: Vec<u8>,
-    path: PathBuf,
-    steps: Option<usize>,
-    json: bool,
+pub(super) struct RunJob {
+    pub(super) bytes: Vec<u8>,
+    pub(super) path: PathBuf,
+    pub(super) steps: Option<usize>,
+    pub(super) json: bool,
+    starts: Starts,
 }
 
 impl TaskJob for RunJob {
@@ -107,6 +127,9 @@ impl TaskJob for RunJob {
         task: &T,
         _settings: &TaskSettings<S, A>,
     ) -> Self::Output {
+        if let Some(starts) = self.starts.states(task)? {
+            return self.fly_many(task, &starts);
+        }
         let (ep, reads) = fly_traced(&self.bytes, task, None, self.steps).map_err(|e| match e {
             FlightError::Load(e) => CliError::input(format!("{}: {e}", self.path.display())),
             e => CliError::other(e.to_string()),
