@@ -3,6 +3,7 @@
 //! ([`crate::thinning`]), so that only the transitions the fit keeps are ever held.
 
 use crate::history::Transition;
+use crate::offline::episodes::Episodes;
 use crate::thinning::{Thinner, Thinning};
 use crate::transitions_file::{self, Columns, FileError};
 use core::f64::consts::PI;
@@ -42,6 +43,8 @@ pub struct Batch<const S: usize, const A: usize> {
     pub cells: Option<usize>,
     /// Angle values (of `s` and `s'`) outside `[-pi, pi)` that were wrapped on read.
     pub wrapped: usize,
+    /// The file's episodes, recovered from the order of its rows (before any thinning).
+    pub episodes: Episodes<S>,
 }
 
 /// Wraps the angle dims of `t`'s states into `[-pi, pi)` ([`lawer_shared::angle::wrap`]), as
@@ -94,8 +97,10 @@ pub fn load<const S: usize, const A: usize>(
         None => Sink::All(Vec::new()),
     };
     let mut wrapped = 0;
+    let mut episodes = Episodes::default();
     let mut push = |mut t: Transition<S, A>| {
         wrapped += wrap_angles(&mut t, angles);
+        episodes.push(&t.s, &t.next, t.terminal);
         sink.push(t)
     };
     let start = input
@@ -119,6 +124,7 @@ pub fn load<const S: usize, const A: usize>(
             format,
             cells: None,
             wrapped,
+            episodes,
         },
         Sink::Thin(thin) => Batch {
             cells: Some(thin.cells()),
@@ -126,6 +132,7 @@ pub fn load<const S: usize, const A: usize>(
             format,
             transitions: thin.finish(),
             wrapped,
+            episodes,
         },
     })
 }

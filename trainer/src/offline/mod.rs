@@ -11,10 +11,15 @@
 //!   replicate, so two policies can be compared on the same resampled data (paired) and a
 //!   value given an interval.
 //!
+//! - [`estimate`]: a fitted policy's mean return over the data's episode starts
+//!   ([`episodes`]) by those rollouts, with a bootstrap interval: what `lawer fit` reports.
+//!
 //! The rollouts need the policy and the episode's start and length only; they take the
 //! data's transitions as the truth about the plant, so they are as good as the data's
 //! coverage of where the policy goes.
 
+pub mod episodes;
+pub mod estimate;
 pub mod model;
 
 use crate::neighbours::Neighbour;
@@ -34,6 +39,9 @@ pub struct Rollout {
     pub value: f64,
     /// Steps the model answered before it refused (the episode's length if it never did).
     pub supported: usize,
+    /// Steps answered on a kernel mass below [`model::MIN_SUPPORT`] (by a model that answers
+    /// there, [`DataModel::with_min_support`]).
+    pub low_support: usize,
 }
 
 /// `policy`'s return over `steps` steps from `start` in `model` (`SA = S + A`), with the
@@ -46,18 +54,20 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     multiplicity: Option<&[f64]>,
 ) -> Rollout {
     let mut buf: Vec<Neighbour<S>> = Vec::new();
-    let (mut s, mut value) = (start, 0.0);
+    let (mut s, mut value, mut low_support) = (start, 0.0, 0);
     for t in 0..steps {
         let a = policy(&s);
         match model.predict::<SA>(&s, &a, multiplicity, &mut buf) {
             Some(p) => {
                 value += p.reward;
                 s = p.next;
+                low_support += usize::from(p.support < model::MIN_SUPPORT);
             }
             None => {
                 return Rollout {
                     value: value + (steps - t) as f64 * model.worst_reward(),
                     supported: t,
+                    low_support,
                 }
             }
         }
@@ -65,6 +75,7 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     Rollout {
         value,
         supported: steps,
+        low_support,
     }
 }
 
@@ -86,6 +97,15 @@ pub fn poisson_multiplicity(n: usize, seed: u64, replicate: usize) -> Vec<f64> {
             k
         })
         .collect()
+}
+
+/// Exp(1) weights of `n` transitions for replicate `replicate` of stream `seed`: the Bayesian
+/// bootstrap (Rubin 1981), every transition reweighted and none dropped, so a replicate's
+/// model answers where the data's does and differs only in its regressions.
+pub fn exponential_multiplicity(n: usize, seed: u64, replicate: usize) -> Vec<f64> {
+    let stream = seed ^ (replicate as u64).wrapping_mul(0x9E37_79B9) ^ 0xB5AD_4ECE_DA1C_E2A9;
+    let mut rng = ChaCha8Rng::seed_from_u64(stream);
+    (0..n).map(|_| -(1.0 - rng.gen::<f64>()).ln()).collect()
 }
 
 /// The offline returns of every policy of `policies` from `start`, in each of `replicates`

@@ -26,6 +26,16 @@ pub struct Prediction<const S: usize> {
     pub support: f64,
 }
 
+/// The data's neighbours of one query `(s, a)`: `(index, joint weight, scaled [s, a]
+/// difference)` for every transition at or above the cut-off, and their total weight.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Query<const SA: usize> {
+    /// `(j, w_j(s) w_j^a(a), [s_j - s, a_j - a] scaled)`.
+    pub rows: Vec<(u32, f64, [f64; SA])>,
+    /// `sum_j w_j(s) w_j^a(a)`: the data's kernel mass at the query.
+    pub support: f64,
+}
+
 /// Logged transitions indexed as a model of the plant.
 pub struct DataModel<'a, const S: usize, const A: usize> {
     data: &'a [Transition<S, A>],
@@ -35,6 +45,7 @@ pub struct DataModel<'a, const S: usize, const A: usize> {
     ridge: f64,
     cutoff: f64,
     worst_reward: f64,
+    min_support: f64,
 }
 
 impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
@@ -55,7 +66,15 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
             ridge,
             cutoff,
             worst_reward: data.iter().map(|t| t.r).fold(f64::INFINITY, f64::min),
+            min_support: MIN_SUPPORT,
         }
+    }
+
+    /// The same model answering wherever the data's kernel mass reaches `min_support`
+    /// (default [`MIN_SUPPORT`]; 0: wherever the regression has any datum within the cut-off).
+    pub fn with_min_support(mut self, min_support: f64) -> Self {
+        self.min_support = min_support;
+        self
     }
 
     /// The transitions behind the model.
@@ -68,10 +87,52 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
         self.worst_reward
     }
 
+    /// The data's neighbours of the query `(s, a)` (`SA = S + A`): every transition whose
+    /// joint weight `w_j(s) w_j^a(a)` reaches the cut-off, with that weight and the scaled
+    /// `[s, a]` difference, and the total weight (the support). `buf` is scratch space for
+    /// the neighbour search.
+    pub fn neighbours<const SA: usize>(
+        &self,
+        s: &[f64; S],
+        a: &[f64; A],
+        buf: &mut Vec<Neighbour<S>>,
+    ) -> Query<SA> {
+        let query = self.state_kernel.wrap_query(s);
+        self.index.query(&query, buf);
+        let mut support = 0.0;
+        let mut rows = Vec::with_capacity(buf.len());
+        for n in buf.iter() {
+            let t = &self.data[n.index as usize];
+            let (w, d) = joint_input::<S, A, SA>(self.action_kernel, n.weight, &n.z, &t.a, a);
+            if w >= self.cutoff {
+                support += w;
+                rows.push((n.index, w, d));
+            }
+        }
+        Query { rows, support }
+    }
+
+    /// Eq. 13's smoother row over a query's neighbours, every weight multiplied by
+    /// `multiplicity[j]` (a bootstrap replicate; `None`: all 1). Empty where the regression
+    /// has no data.
+    pub fn row<const SA: usize>(
+        &self,
+        query: &Query<SA>,
+        multiplicity: Option<&[f64]>,
+    ) -> Vec<(u32, f64)> {
+        let weighted = query.rows.iter().filter_map(|&(j, w, d)| {
+            let m = multiplicity.map_or(1.0, |m| m.get(j as usize).copied().unwrap_or(0.0));
+            (m > 0.0).then_some((j, w * m, d))
+        });
+        q_smoother_row::<SA>(self.ridge, self.cutoff, weighted)
+    }
+
     /// The model at `(s, a)` (`SA = S + A`), with every transition's weight in the regression
     /// multiplied by `multiplicity[j]` (a bootstrap replicate; `None`: all 1). `None` where
-    /// the data's support (without the multiplicities) is below [`MIN_SUPPORT`]. `buf` is
-    /// scratch space for the neighbour search.
+    /// the data's support (without the multiplicities: whether the model may answer is a
+    /// property of the coverage) is below the model's least support ([`MIN_SUPPORT`] unless
+    /// [`DataModel::with_min_support`] says otherwise). `buf` is scratch space for the
+    /// neighbour search.
     pub fn predict<const SA: usize>(
         &self,
         s: &[f64; S],
@@ -80,30 +141,15 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
         buf: &mut Vec<Neighbour<S>>,
     ) -> Option<Prediction<S>> {
         let query = self.state_kernel.wrap_query(s);
-        self.index.query(&query, buf);
-        let mut support = 0.0;
-        let mut rows: Vec<(u32, f64, [f64; SA])> = Vec::with_capacity(buf.len());
-        for n in buf.iter() {
-            let t = &self.data[n.index as usize];
-            let (w, d) = joint_input::<S, A, SA>(self.action_kernel, n.weight, &n.z, &t.a, a);
-            if w < self.cutoff {
-                continue;
-            }
-            // The support is the data's, not a replicate's: whether the model may answer
-            // is a property of the coverage; the replicate reweights the regression only.
-            support += w;
-            let m = multiplicity.map_or(1.0, |m| m.get(n.index as usize).copied().unwrap_or(0.0));
-            if m > 0.0 {
-                rows.push((n.index, w * m, d));
-            }
-        }
-        if support < MIN_SUPPORT {
+        let found = self.neighbours::<SA>(s, a, buf);
+        if found.support < self.min_support {
             return None;
         }
-        let row = q_smoother_row::<SA>(self.ridge, self.cutoff, rows.into_iter());
+        let row = self.row(&found, multiplicity);
         if row.is_empty() {
             return None;
         }
+        let support = found.support;
         let mask = self.state_kernel.angle;
         let (mut change, mut reward) = ([0.0; S], 0.0);
         for (j, h) in row {

@@ -2,7 +2,12 @@
 //! for a built-in task (whose plant then evaluates the result) or for a custom one given by
 //! its dims, action bounds and angle dims.
 
+mod estimate;
 mod input;
+mod summary;
+
+use estimate::EstimateRule;
+use summary::print_summary;
 
 use super::kernels::{self, Bandwidth};
 use super::plumbing::{
@@ -13,13 +18,13 @@ use crate::lawer;
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
-use crate::starts::{returns_from_starts, StartReturns};
+use crate::starts::{return_from, returns_from_starts, StartReturns};
 use crate::tasks::{dispatch_dims, DimsJob, TaskJob};
 use crate::tasks::{MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
 use crate::thinning::Thinning;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
-use serde_json::{json, Value};
+use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -85,6 +90,16 @@ pub struct FitArgs {
     /// Choose a cell's transitions at random, without spreading them over action strata.
     #[arg(long)]
     pub no_strata: bool,
+    /// Steps per episode of the offline estimate (default: the data's median episode length,
+    /// episodes recovered from the order of the rows; at most 1000).
+    #[arg(long, value_parser = plumbing::at_least_one)]
+    pub horizon: Option<usize>,
+    /// Bootstrap replicates of the offline estimate's interval (0: none).
+    #[arg(long, default_value_t = crate::offline::estimate::REPLICATES)]
+    pub replicates: usize,
+    /// Skip the offline estimate of the fitted policy's return.
+    #[arg(long)]
+    pub no_estimate: bool,
     /// Only read and validate the file; fit nothing.
     #[arg(long)]
     pub check: bool,
@@ -128,6 +143,7 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         json: args.json,
         state_columns: args.state.clone(),
         action_columns: args.action.clone(),
+        estimate: EstimateRule::of(&args),
         thinning: (args.per_cell > 0).then_some(Thinning {
             cell: args.cell,
             per_cell: args.per_cell,
@@ -186,6 +202,7 @@ struct FitJob {
     state_columns: Vec<String>,
     action_columns: Vec<String>,
     thinning: Option<Thinning>,
+    estimate: Option<EstimateRule>,
 }
 
 /// A custom problem as given on the command line; dims are checked by the dispatch.
@@ -206,6 +223,10 @@ const CUSTOM_ITERATIONS: usize = 100;
 type Plant<'a, const S: usize, const A: usize> =
     dyn Fn(&LawerPolicy<S, A>, &[u8]) -> (StartReturns, Option<f64>) + 'a;
 
+/// A built-in task's plant: the mean return of the fitted (f64) policy from given starts.
+type PlantFrom<'a, const S: usize, const A: usize> =
+    dyn Fn(&LawerPolicy<S, A>, &[[f64; S]]) -> f64 + 'a;
+
 impl TaskJob for FitJob {
     type Output = Result<(), CliError>;
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
@@ -221,7 +242,11 @@ impl TaskJob for FitJob {
             let flown = crate::flight::fly(bytes, task, None, None).map(|e| e.total_return);
             (returns_from_starts(task, p), flown.ok())
         };
-        self.fit::<S, A, SA>(problem, iterations, Some(&plant))
+        let from = |p: &LawerPolicy<S, A>, starts: &[[f64; S]]| {
+            let r: Vec<f64> = starts.iter().map(|s| return_from(task, p, *s)).collect();
+            r.iter().sum::<f64>() / r.len().max(1) as f64
+        };
+        self.fit::<S, A, SA>(problem, iterations, Some((&plant, &from)))
     }
 }
 
@@ -257,7 +282,7 @@ impl FitJob {
         self,
         mut problem: Problem<S, A>,
         iterations: usize,
-        plant: Option<&Plant<'_, S, A>>,
+        plant: Option<(&Plant<'_, S, A>, &PlantFrom<'_, S, A>)>,
     ) -> Result<(), CliError> {
         let start = Instant::now();
         // The task's or the given kernels are known before reading: set them now, so the
@@ -273,7 +298,7 @@ impl FitJob {
             .filter(|_| !chosen_later && !self.check)
             .map(|rule| (problem.state_kernel(), rule));
         let batch = self.read::<S, A>(&problem, thin_now)?;
-        let (n, wrapped) = (batch.read, batch.wrapped);
+        let (n, wrapped, episodes) = (batch.read, batch.wrapped, batch.episodes);
         if self.check {
             self.print_valid(n);
             return Ok(());
@@ -293,7 +318,12 @@ impl FitJob {
         let bytes = snapshot_bytes(&policy, "the fitted policy")?;
         let snapshot_path = self.out.join("policy.lawer");
         write_atomic(&snapshot_path, &bytes)?;
-        let (returns, runtime_return) = plant.map(|f| f(&policy, &bytes)).unzip();
+        let (returns, runtime_return) = plant.map(|(f, _)| f(&policy, &bytes)).unzip();
+        let (estimate, estimate_seconds) =
+            self.offline_estimate::<S, A, SA>(&problem, &transitions, &episodes, &policy);
+        let plant_from_starts = plant
+            .zip(estimate.as_ref())
+            .map(|((_, from), _)| from(&policy, &episodes.starts));
         let report = json!({
             "task": problem.id.name(),
             "algorithm": "lawer-fit",
@@ -312,6 +342,10 @@ impl FitJob {
             "runtime_return": runtime_return.flatten(),
             "returns_from_starts": returns,
             "fit_seconds": seconds,
+            "episodes": episodes.count,
+            "offline_estimate": estimate,
+            "offline_estimate_seconds": estimate_seconds,
+            "return_from_data_starts": plant_from_starts,
             "snapshot_bytes": bytes.len(),
             "support_points": policy.support.len(),
         });
@@ -360,41 +394,4 @@ impl FitJob {
             problem.gamma
         )
     }
-}
-
-fn print_summary(report: &Value, snapshot: &std::path::Path) {
-    let bw = &report["bandwidth"];
-    let kept = match report["thinning"]["cells"].as_u64() {
-        Some(cells) => format!(
-            " (kept {} in {cells} cells, at most {} per cell)",
-            report["transitions_kept"], report["thinning"]["per_cell"]
-        ),
-        None => String::new(),
-    };
-    say!(
-        "{}: fitted {} transitions{kept} in {} FQI iterations ({:.1} s); D = {} {}, D_A = {}",
-        report["task"].as_str().unwrap_or("?"),
-        report["transitions"],
-        report["iterations"],
-        report["fit_seconds"].as_f64().unwrap_or(f64::NAN),
-        bw["state"],
-        bw["source"].as_str().unwrap_or("?"),
-        bw["action"],
-    );
-    match report["return"].as_f64() {
-        Some(r) => say!(
-            "  exploration-free return {r:.2} of the trainer's f64 policy on the task's plant (over it and {} other starts: mean {:.2}, worst {:.2}); the snapshot flown by the f32 runtime: {:.2}",
-            report["returns_from_starts"]["others"].as_array().map_or(0, Vec::len),
-            report["returns_from_starts"]["mean"].as_f64().unwrap_or(f64::NAN),
-            report["returns_from_starts"]["worst"].as_f64().unwrap_or(f64::NAN),
-            report["runtime_return"].as_f64().unwrap_or(f64::NAN),
-        ),
-        None => say!("  custom task: no built-in plant to evaluate on"),
-    }
-    say!(
-        "  {} bytes, {} support points -> {}",
-        report["snapshot_bytes"],
-        report["support_points"],
-        snapshot.display()
-    );
 }

@@ -1,0 +1,60 @@
+//! `lawer fit`'s summary in text: what was fitted, what the plant (for a built-in task) and
+//! the offline estimate say of it, and where the snapshot went.
+
+use serde_json::Value;
+
+/// Prints the summary of `report` (the JSON that `report.json` holds).
+pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
+    let bw = &report["bandwidth"];
+    let kept = match report["thinning"]["cells"].as_u64() {
+        Some(cells) => format!(
+            " (kept {} in {cells} cells, at most {} per cell)",
+            report["transitions_kept"], report["thinning"]["per_cell"]
+        ),
+        None => String::new(),
+    };
+    say!(
+        "{}: fitted {} transitions{kept} in {} FQI iterations ({:.1} s); D = {} {}, D_A = {}",
+        report["task"].as_str().unwrap_or("?"),
+        report["transitions"],
+        report["iterations"],
+        report["fit_seconds"].as_f64().unwrap_or(f64::NAN),
+        bw["state"],
+        bw["source"].as_str().unwrap_or("?"),
+        bw["action"],
+    );
+    match report["return"].as_f64() {
+        Some(r) => say!(
+            "  exploration-free return {r:.2} of the trainer's f64 policy on the task's plant (over it and {} other starts: mean {:.2}, worst {:.2}); the snapshot flown by the f32 runtime: {:.2}",
+            report["returns_from_starts"]["others"].as_array().map_or(0, Vec::len),
+            report["returns_from_starts"]["mean"].as_f64().unwrap_or(f64::NAN),
+            report["returns_from_starts"]["worst"].as_f64().unwrap_or(f64::NAN),
+            report["runtime_return"].as_f64().unwrap_or(f64::NAN),
+        ),
+        None => say!("  custom task: no built-in plant to evaluate on"),
+    }
+    let e = &report["offline_estimate"];
+    if let Some(v) = e["value"].as_f64() {
+        let truth = report["return_from_data_starts"]
+            .as_f64()
+            .map_or(String::new(), |t| {
+                format!("; the plant from the same starts: {t:.2}")
+            });
+        say!(
+            "  offline estimate (rollouts in the data's model, no plant): mean return {v:.2} over the data's {} episode starts, {} steps, {:.0}% interval [{:.2}, {:.2}] of {} bootstrap replicates; {:.1}% of its steps on low support{truth}",
+            e["starts"],
+            e["horizon"],
+            100.0 * e["level"].as_f64().unwrap_or(f64::NAN),
+            e["interval"][0].as_f64().unwrap_or(f64::NAN),
+            e["interval"][1].as_f64().unwrap_or(f64::NAN),
+            e["replicates"],
+            100.0 * e["low_support_fraction"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    say!(
+        "  {} bytes, {} support points -> {}",
+        report["snapshot_bytes"],
+        report["support_points"],
+        snapshot.display()
+    );
+}
