@@ -17,6 +17,18 @@ use std::time::Instant;
 /// of a continuing task): `--horizon` sets another.
 pub const MAX_HORIZON: usize = 1000;
 
+/// The most episode starts the estimate flies from (evenly spaced through the log's): its cost
+/// is starts x horizon x (1 + replicates) policy evaluations, so a million-row log of 6,667
+/// episodes is judged from 100 of them, not all.
+pub const MAX_STARTS: usize = 100;
+
+/// The starts the estimate flies from: at most [`MAX_STARTS`] of the log's, evenly spaced.
+pub(super) fn estimate_starts<const S: usize>(episodes: &Episodes<S>) -> Vec<[f64; S]> {
+    let all = &episodes.starts;
+    let k = all.len().min(MAX_STARTS);
+    (0..k).map(|i| all[i * all.len() / k]).collect()
+}
+
 /// What the estimate needs besides the data and the policy.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct EstimateRule {
@@ -59,10 +71,11 @@ impl EstimateRule {
         let model = DataModel::new(data, &points, (&sk, &ak), config.ridge_q, config.cutoff)
             .with_min_support(0.0);
         let mean = |s: &[f64; S]| policy.mean(s);
+        let starts = estimate_starts(episodes);
         Some(estimate::by_rollouts::<S, A, SA>(
             &model,
             &mean,
-            &episodes.starts,
+            &starts,
             horizon,
             self.replicates,
             self.seed,

@@ -323,7 +323,7 @@ impl FitJob {
             self.offline_estimate::<S, A, SA>(&problem, &transitions, &episodes, &policy);
         let plant_from_starts = plant
             .zip(estimate.as_ref())
-            .map(|((_, from), _)| from(&policy, &episodes.starts));
+            .map(|((_, from), _)| from(&policy, &estimate::estimate_starts(&episodes)));
         let report = json!({
             "task": problem.id.name(),
             "algorithm": "lawer-fit",
