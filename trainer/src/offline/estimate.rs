@@ -14,7 +14,12 @@
 //!   thinned log (a few per cell) that removes support the data have, so its replicates fall
 //!   below the estimate (measured: an interval of [-169.0, -104.1] about -104.1 on the foreign
 //!   `good` log). It measures the variance from the data's finiteness, not the smoother's
-//!   bias; the low-support fraction says where to distrust the figure.
+//!   bias; the low-support fraction says where to distrust the figure. The replicates fly
+//!   from at most [`REPLICATE_STARTS`] of the starts (evenly spaced), and each replicate's
+//!   deviation from the plain model on those starts is added to the estimate over all of
+//!   them: the interval is the data's variance measured on a subset of the starts, at a
+//!   fifth of the cost of flying every replicate from every start (on 15,000 foreign
+//!   transitions that was 150 s of a 211 s fit).
 //!
 //! Why rollouts and not fitted Q evaluation (FQE, iterating `Q_k(s, a) = E[r + Q_{k-1}(s',
 //! pi(s'))]` through the same smoother): eq. 13's local linear rows are not an averager
@@ -34,6 +39,9 @@ use serde::Serialize;
 
 /// Bootstrap replicates `lawer fit` runs by default.
 pub const REPLICATES: usize = 20;
+
+/// The most starts each bootstrap replicate flies from.
+pub const REPLICATE_STARTS: usize = 20;
 
 /// The two-sided level of the reported percentile interval.
 pub const LEVEL: f64 = 0.9;
@@ -73,21 +81,32 @@ pub fn by_rollouts<const S: usize, const A: usize, const SA: usize>(
     seed: u64,
 ) -> Estimate {
     let n = model.data().len();
-    let run = |m: Option<&[f64]>| -> Vec<Rollout> {
+    let run = |starts: &[[f64; S]], m: Option<&[f64]>| -> Vec<Rollout> {
         starts
             .par_iter()
             .map(|s| rollout::<S, A, SA>(model, policy, *s, horizon, m))
             .collect()
     };
     let mean = |out: &[Rollout]| out.iter().map(|r| r.value).sum::<f64>() / out.len().max(1) as f64;
-    let plain = run(None);
+    let plain = run(starts, None);
     let steps = (plain.len() * horizon).max(1) as f64;
     let low = plain.iter().map(|r| r.low_support).sum::<usize>() as f64 / steps;
     let lost = plain.iter().map(|r| horizon - r.supported).sum::<usize>() as f64 / steps;
-    let draws: Vec<f64> = (0..replicates)
-        .map(|b| mean(&run(Some(&exponential_multiplicity(n, seed, b)))))
-        .collect();
     let value = mean(&plain);
+    let m = starts.len().clamp(1, REPLICATE_STARTS);
+    let picks: Vec<usize> = (0..m).map(|k| k * starts.len() / m).collect();
+    let few: Vec<[f64; S]> = picks
+        .iter()
+        .filter_map(|&i| starts.get(i).copied())
+        .collect();
+    let few_plain: Vec<Rollout> = picks
+        .iter()
+        .filter_map(|&i| plain.get(i).copied())
+        .collect();
+    let shift = value - mean(&few_plain);
+    let draws: Vec<f64> = (0..replicates)
+        .map(|b| mean(&run(&few, Some(&exponential_multiplicity(n, seed, b)))) + shift)
+        .collect();
     let tail = (1.0 - LEVEL) / 2.0;
     let interval = if draws.is_empty() {
         [value, value]

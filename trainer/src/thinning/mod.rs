@@ -35,6 +35,7 @@
 //! cell over the dozens of cells within the cut-off. docs/batch.md measures the effect on the
 //! return.
 
+pub mod budget;
 pub mod grid;
 
 use crate::history::{cell_of, Transition};

@@ -2,7 +2,7 @@
 //! streams ([`crate::batch`]), the column names, and the kernels given, the task's or chosen
 //! from the data.
 
-use super::FitJob;
+use super::{FitJob, Thin};
 use crate::bandwidth;
 use crate::batch::{self, Batch, Format};
 use crate::cli::plumbing::CliError;
@@ -10,7 +10,7 @@ use crate::cli::progress;
 use crate::history::Transition;
 use crate::npz;
 use crate::problem::Problem;
-use crate::thinning::Thinning;
+use crate::thinning::{budget, Thinning};
 use crate::transitions_file::{Columns, FileError};
 use lawer_shared::kernel::Kernel;
 use serde_json::{json, Value};
@@ -99,29 +99,76 @@ impl FitJob {
         Ok(Box::new(BufReader::new(npz::bounded(reader))))
     }
 
-    /// `--bandwidth auto` on `data`: with thinning, the data are first thinned on a fine
-    /// provisional grid (from the data's spread, [`bandwidth::PROVISIONAL_MULTIPLIER`]), the
-    /// kernels are chosen on what is left, and `data` is then thinned with the chosen state
-    /// kernel. Returns the transitions to fit, the cells visited and the bandwidth report.
+    /// `--bandwidth auto` on `data`: the data are first thinned on a fine provisional grid
+    /// (from the data's spread, [`bandwidth::PROVISIONAL_MULTIPLIER`], 4 per cell, or the
+    /// given cap), the kernels are chosen on what is left, and `data` is then kept whole,
+    /// thinned with the chosen kernel to the cap, or to the budget. Why not choose on what the
+    /// FQI uses: on a log whose density follows one behaviour's path, the leave-one-out
+    /// error favours kernels fitted to that path (docs/batch.md measures what they lose).
+    /// Returns the transitions to fit, the thinning report and the bandwidth report.
     pub(super) fn choose_kernels<const S: usize, const A: usize, const SA: usize>(
         &self,
         problem: &mut Problem<S, A>,
         data: Vec<Transition<S, A>>,
         iterations: usize,
-    ) -> Result<(Vec<Transition<S, A>>, Option<usize>, Value), CliError> {
-        let Some(rule) = self.thinning else {
-            let report = self.kernels::<S, A, SA>(problem, &data, iterations)?;
-            return Ok((data, None, report));
+    ) -> Result<(Vec<Transition<S, A>>, Value, Value), CliError> {
+        let pilot_rule = match self.thinning {
+            Thin::All => {
+                let report = self.kernels::<S, A, SA>(problem, &data, iterations)?;
+                return Ok((data, Value::Null, report));
+            }
+            Thin::Cap(rule) => rule,
+            Thin::Budget(b) => b.thinning,
         };
         let (base, _) = bandwidth::base(&data);
         let provisional = base.map(|d| d * bandwidth::PROVISIONAL_MULTIPLIER);
         let provisional = Kernel::from_bandwidth(&provisional, problem.angle_mask);
         let bounds = (problem.action_low, problem.action_high);
-        let (pilot, _) = batch::thin(&data, provisional, bounds, rule);
+        let (pilot, _) = batch::thin(&data, provisional, bounds, pilot_rule);
         let mut report = self.kernels::<S, A, SA>(problem, &pilot, iterations)?;
         report["pilot_transitions"] = json!(pilot.len());
-        let (kept, cells) = batch::thin(&data, problem.state_kernel(), bounds, rule);
-        Ok((kept, Some(cells), report))
+        let (kept, thinning) = self.keep(problem, data, None);
+        Ok((kept, thinning, report))
+    }
+
+    /// The transitions to fit with `problem`'s kernels set, and the `thinning` report:
+    /// `data` whole (`--per-cell 0`, or within the budget), thinned to the fixed cap (`cells`
+    /// counted while it streamed, or thinned now), or to the budget's largest cap.
+    pub(super) fn keep<const S: usize, const A: usize>(
+        &self,
+        problem: &Problem<S, A>,
+        data: Vec<Transition<S, A>>,
+        cells: Option<usize>,
+    ) -> (Vec<Transition<S, A>>, Value) {
+        let bounds = (problem.action_low, problem.action_high);
+        let rule_json = |t: &Thinning, cells: Option<usize>| json!({"cell": t.cell, "per_cell": t.per_cell, "seed": t.seed, "strata": t.stratify, "cells": cells});
+        match self.thinning {
+            Thin::All => (data, Value::Null),
+            Thin::Cap(rule) => match cells {
+                Some(c) => (data, rule_json(&rule, Some(c))),
+                None => {
+                    let (kept, c) = batch::thin(&data, problem.state_kernel(), bounds, rule);
+                    (kept, rule_json(&rule, Some(c)))
+                }
+            },
+            Thin::Budget(b) => {
+                let d = budget::within(&data, &problem.state_kernel(), self.radius2(), bounds, &b);
+                let mut report = match &d.thinning {
+                    Some(rule) => rule_json(rule, d.cells),
+                    None => json!({"per_cell": null}),
+                };
+                report["rule"] = json!("budget");
+                report["fqi_memory_budget"] = json!(b.bytes);
+                report["fqi_memory_all"] = json!(d.all_bytes);
+                report["fqi_memory_kept"] = json!(d.kept_bytes);
+                (d.kept, report)
+            }
+        }
+    }
+
+    /// The squared scaled distance of the kernel's weight cut-off.
+    fn radius2(&self) -> f64 {
+        (1.0 / self.config.cutoff).ln()
     }
 
     /// The column names for `S` x `A` dims: the given ones, or the standard `s0.., a0..`.

@@ -5,9 +5,11 @@
 mod estimate;
 mod input;
 mod summary;
+mod thin;
 
 use estimate::EstimateRule;
-use summary::print_summary;
+use summary::{print_summary, print_valid};
+use thin::{per_cell, PerCell, Thin};
 
 use super::kernels::{self, Bandwidth};
 use super::plumbing::{
@@ -21,6 +23,7 @@ use crate::problem::Problem;
 use crate::starts::{return_from, returns_from_starts, StartReturns};
 use crate::tasks::{dispatch_dims, DimsJob, TaskJob};
 use crate::tasks::{MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
+use crate::thinning::budget;
 use crate::thinning::Thinning;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::{Task, TaskId};
@@ -78,9 +81,15 @@ pub struct FitArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Transitions kept per cell of the state kernel's grid (batch thinning, the paper's
-    /// local forgetting applied to the file: docs/batch.md); 0 keeps every transition.
-    #[arg(long, default_value_t = Thinning::default().per_cell)]
-    pub per_cell: usize,
+    /// local forgetting applied to the file: docs/batch.md); 0 keeps every transition;
+    /// `auto` keeps every transition while the FQI fits in --fqi-memory, otherwise the
+    /// largest cap per cell that fits.
+    #[arg(long, default_value = "4", value_parser = per_cell)]
+    pub per_cell: PerCell,
+    /// The budget of `--per-cell auto`: the FQI's estimated peak memory in MiB (its time
+    /// grows with the same count: docs/batch.md).
+    #[arg(long, default_value_t = (budget::DEFAULT_BYTES >> 20) as usize, value_parser = plumbing::at_least_one)]
+    pub fqi_memory: usize,
     /// Side of the thinning grid's cells in scaled state units.
     #[arg(long, default_value_t = Thinning::default().cell, value_parser = plumbing::positive)]
     pub cell: f64,
@@ -144,12 +153,7 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         state_columns: args.state.clone(),
         action_columns: args.action.clone(),
         estimate: EstimateRule::of(&args),
-        thinning: (args.per_cell > 0).then_some(Thinning {
-            cell: args.cell,
-            per_cell: args.per_cell,
-            seed: args.seed,
-            stratify: !args.no_strata,
-        }),
+        thinning: Thin::of(&args),
     };
     if let Some(id) = args.task {
         create_dir(&out)?;
@@ -201,7 +205,7 @@ struct FitJob {
     json: bool,
     state_columns: Vec<String>,
     action_columns: Vec<String>,
-    thinning: Option<Thinning>,
+    thinning: Thin,
     estimate: Option<EstimateRule>,
 }
 
@@ -293,26 +297,23 @@ impl FitJob {
         } else {
             Some(self.kernels::<S, A, SA>(&mut problem, &[], iterations)?)
         };
-        let thin_now = self
-            .thinning
+        let thin_now = (self.thinning.cap())
             .filter(|_| !chosen_later && !self.check)
             .map(|rule| (problem.state_kernel(), rule));
         let batch = self.read::<S, A>(&problem, thin_now)?;
         let (n, wrapped, episodes) = (batch.read, batch.wrapped, batch.episodes);
         if self.check {
-            self.print_valid(n);
+            print_valid(&self.path, n, self.json);
             return Ok(());
         }
-        let (transitions, cells, bandwidth_report) = match known {
-            Some(report) => (batch.transitions, batch.cells, report),
+        let (transitions, thinning_report, bandwidth_report) = match known {
+            Some(report) => {
+                let (kept, thinning) = self.keep(&problem, batch.transitions, batch.cells);
+                (kept, thinning, report)
+            }
             None => self.choose_kernels::<S, A, SA>(&mut problem, batch.transitions, iterations)?,
         };
-        let bar = progress::bar(iterations, "fit", "FQI iterations");
-        let mut policy =
-            lawer::fit_with::<S, A, SA>(&self.config, &problem, &transitions, iterations, |_| {
-                bar.inc(1)
-            });
-        bar.finish_and_clear();
+        let mut policy = self.fqi::<S, A, SA>(&problem, &transitions, iterations);
         policy.settings = self.settings(n, iterations, &problem);
         let seconds = start.elapsed().as_secs_f64();
         let bytes = snapshot_bytes(&policy, "the fitted policy")?;
@@ -329,7 +330,7 @@ impl FitJob {
             "algorithm": "lawer-fit",
             "data": self.path.display().to_string(),
             "transitions": n,
-            "thinning": self.thinning.map(|t| json!({"cell": t.cell, "per_cell": t.per_cell, "seed": t.seed, "strata": t.stratify, "cells": cells})),
+            "thinning": thinning_report,
             "transitions_kept": transitions.len(),
             "angles_wrapped": wrapped,
             "state_dim": S,
@@ -358,15 +359,20 @@ impl FitJob {
         Ok(())
     }
 
-    /// The `--check` answer: the file is valid, with `n` transitions.
-    fn print_valid(&self, n: usize) {
-        let summary =
-            json!({"data": self.path.display().to_string(), "transitions": n, "valid": true});
-        if self.json {
-            say!("{summary}");
-        } else {
-            say!("{}: {n} valid transitions", self.path.display());
-        }
+    /// LAWER on the kept transitions, with a progress bar.
+    fn fqi<const S: usize, const A: usize, const SA: usize>(
+        &self,
+        problem: &Problem<S, A>,
+        transitions: &[crate::history::Transition<S, A>],
+        iterations: usize,
+    ) -> LawerPolicy<S, A> {
+        let bar = progress::bar(iterations, "fit", "FQI iterations");
+        let policy =
+            lawer::fit_with::<S, A, SA>(&self.config, problem, transitions, iterations, |_| {
+                bar.inc(1)
+            });
+        bar.finish_and_clear();
+        policy
     }
 
     /// The snapshot's settings string: how this fit was made.
@@ -376,12 +382,7 @@ impl FitJob {
         iterations: usize,
         problem: &Problem<S, A>,
     ) -> String {
-        let thinning = self.thinning.map_or("per-cell=all".to_string(), |t| {
-            format!(
-                "cell={} per-cell={} seed={} strata={}",
-                t.cell, t.per_cell, t.seed, t.stratify
-            )
-        });
+        let thinning = self.thinning.setting();
         format!(
             "fit data={} transitions={n} {thinning} task={} tau={} L={iterations} {} gamma={}",
             self.path

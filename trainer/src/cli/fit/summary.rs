@@ -6,11 +6,23 @@ use serde_json::Value;
 /// Prints the summary of `report` (the JSON that `report.json` holds).
 pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
     let bw = &report["bandwidth"];
-    let kept = match report["thinning"]["cells"].as_u64() {
+    let thinning = &report["thinning"];
+    let mib = |key: &str| thinning[key].as_f64().unwrap_or(f64::NAN) / f64::from(1 << 20);
+    let budget = if thinning["rule"] == "budget" {
+        format!(
+            "; the FQI on all of them would need about {:.0} MiB of the {:.0} MiB budget",
+            mib("fqi_memory_all"),
+            mib("fqi_memory_budget")
+        )
+    } else {
+        String::new()
+    };
+    let kept = match thinning["cells"].as_u64() {
         Some(cells) => format!(
-            " (kept {} in {cells} cells, at most {} per cell)",
-            report["transitions_kept"], report["thinning"]["per_cell"]
+            " (kept {} in {cells} cells, at most {} per cell{budget})",
+            report["transitions_kept"], thinning["per_cell"]
         ),
+        None if !budget.is_empty() => format!(" (all kept{budget})"),
         None => String::new(),
     };
     say!(
@@ -57,4 +69,15 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
         report["support_points"],
         snapshot.display()
     );
+}
+
+/// The `--check` answer: the file `path` is valid, with `n` transitions.
+pub(super) fn print_valid(path: &std::path::Path, n: usize, json: bool) {
+    let summary =
+        serde_json::json!({"data": path.display().to_string(), "transitions": n, "valid": true});
+    if json {
+        say!("{summary}");
+    } else {
+        say!("{}: {n} valid transitions", path.display());
+    }
 }
