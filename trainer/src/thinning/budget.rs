@@ -33,9 +33,11 @@ pub const DEFAULT_BYTES: u64 = 1 << 30;
 pub const PROBES: usize = 512;
 
 /// Peak bytes per neighbour of a data state: its entries in the lists of states and of next
-/// states (12 bytes each, built through a 16-byte row) and in the hat matrix (16 bytes),
-/// measured as the peak resident memory of `lawer fit --per-cell 0` over the estimated
-/// neighbours on docs/batch.md's foreign logs (ratios 45 to 60): the larger, rounded up.
+/// states (12 bytes each, built through a 16-byte row) and in the hat matrix (16 bytes).
+/// Measured as the peak resident memory of `lawer fit --per-cell 0` (which includes the data,
+/// the binary and the estimate) over the estimated neighbours, on four of docs/batch.md's
+/// foreign logs: 54 (expert), 57 (mediocre), 75 (random), 81 (mixture) bytes. 64 is within
+/// 25% of each: the budget is an estimate to that precision.
 pub const BYTES_PER_NEIGHBOUR: f64 = 64.0;
 
 /// The largest cap per cell tried when the whole file does not fit.
