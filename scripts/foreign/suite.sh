@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The foreign-data suite (issue 38): every log of scripts/foreign/pendulum.py fitted by
 # `lawer fit` as a custom system with no task knowledge (kernels chosen from the data), with
-# the default thinning at several seeds and with --per-cell 0, then flown by the runtime on
+# the default thinning and --per-cell auto at several seeds and with --per-cell 0, then flown by the runtime on
 # the built-in pendulum from the log's own episode starts and from 100 random starts. Prints
 # a markdown table (and writes OUT/suite.csv): fit seconds, kept transitions, the offline
 # estimate and its interval, and the plant's returns.
@@ -42,6 +42,9 @@ for set in $sets; do
     d="$out/fit-$set-default-$seed"
     $lawer fit --data "$out/$set.csv" "${custom[@]}" --seed "$seed" --out "$d" --json > /dev/null
     row "$set" default "$seed" "$d"
+    d="$out/fit-$set-auto-$seed"
+    $lawer fit --data "$out/$set.csv" "${custom[@]}" --seed "$seed" --per-cell auto --out "$d" --json > /dev/null
+    row "$set" auto "$seed" "$d"
   done
   d="$out/fit-$set-all"
   # The issue's terms: the full fit counts where it finishes in 10 minutes.
