@@ -1000,6 +1000,43 @@ fn fit_thins_dense_data_by_a_cap_per_cell() {
         settings.contains("cell=0.5 per-cell=2 seed=0 strata=true"),
         "{settings}"
     );
+    // `auto`: everything within the default budget; over a tiny one, the largest
+    // power-of-two cap whose estimate fits (or one per cell when nothing fits).
+    let auto = fit("auto", "auto");
+    assert_eq!(auto["transitions_kept"], 600);
+    assert_eq!(auto["thinning"]["rule"], "budget");
+    assert!(auto["thinning"]["per_cell"].is_null());
+    let need = auto["thinning"]["fqi_memory_all"].as_u64().unwrap();
+    assert!(need > 0 && need <= auto["thinning"]["fqi_memory_budget"].as_u64().unwrap());
+    let tight = json(&lawer(&[
+        "fit",
+        "--data",
+        data.to_str().unwrap(),
+        "--task",
+        "pendulum",
+        "--iterations",
+        "5",
+        "--per-cell",
+        "auto",
+        "--fqi-memory",
+        "1",
+        // Kernels ten times wider than the paper's: many more neighbours per transition.
+        "--bandwidth",
+        "0.3,0.03,0.2",
+        "--out",
+        dir.join("tight").to_str().unwrap(),
+        "--json",
+    ]));
+    let t = &tight["thinning"];
+    let wide = t["fqi_memory_all"].as_u64().unwrap();
+    assert!(wide > 1 << 20, "the test needs data over 1 MiB: {wide}");
+    let cap = t["per_cell"].as_u64().unwrap();
+    assert!(cap.is_power_of_two(), "{t}");
+    assert!(
+        cap == 1 || t["fqi_memory_kept"].as_u64().unwrap() <= 1 << 20,
+        "{t}"
+    );
+    assert!(tight["transitions_kept"].as_u64().unwrap() < 600);
 }
 
 #[test]
