@@ -956,22 +956,21 @@ fn fit_reads_numpy_archives() {
 fn fit_thins_dense_data_by_a_cap_per_cell() {
     let dir = tmpdir("thin");
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/batch/pendulum-600.csv");
-    let fit = |per_cell: &str, out: &str| {
-        json(&lawer(&[
+    let fit_with = |per_cell: &str, out: &str, extra: &[&str]| {
+        let out = dir.join(out);
+        let mut args = vec![
             "fit",
             "--data",
             data.to_str().unwrap(),
             "--task",
             "pendulum",
-            "--iterations",
-            "5",
-            "--per-cell",
-            per_cell,
-            "--out",
-            dir.join(out).to_str().unwrap(),
-            "--json",
-        ]))
+        ];
+        args.extend(["--iterations", "5", "--per-cell", per_cell]);
+        args.extend(extra);
+        args.extend(["--out", out.to_str().unwrap(), "--json"]);
+        json(&lawer(&args))
     };
+    let fit = |per_cell: &str, out: &str| fit_with(per_cell, out, &[]);
     let all = fit("0", "all");
     assert_eq!(
         (all["transitions"].clone(), all["transitions_kept"].clone()),
@@ -1008,25 +1007,9 @@ fn fit_thins_dense_data_by_a_cap_per_cell() {
     assert!(auto["thinning"]["per_cell"].is_null());
     let need = auto["thinning"]["fqi_memory_all"].as_u64().unwrap();
     assert!(need > 0 && need <= auto["thinning"]["fqi_memory_budget"].as_u64().unwrap());
-    let tight = json(&lawer(&[
-        "fit",
-        "--data",
-        data.to_str().unwrap(),
-        "--task",
-        "pendulum",
-        "--iterations",
-        "5",
-        "--per-cell",
-        "auto",
-        "--fqi-memory",
-        "1",
-        // Kernels ten times wider than the paper's: many more neighbours per transition.
-        "--bandwidth",
-        "0.3,0.03,0.2",
-        "--out",
-        dir.join("tight").to_str().unwrap(),
-        "--json",
-    ]));
+    // Kernels ten times wider than the paper's: many more neighbours per transition.
+    let wide = ["--fqi-memory", "1", "--bandwidth", "0.3,0.03,0.2"];
+    let tight = fit_with("auto", "tight", &wide);
     let t = &tight["thinning"];
     let wide = t["fqi_memory_all"].as_u64().unwrap();
     assert!(wide > 1 << 20, "the test needs data over 1 MiB: {wide}");
