@@ -3,11 +3,13 @@
 //! ([`crate::thinning`]), so that only the transitions the fit keeps are ever held.
 
 use crate::history::Transition;
+use crate::npz::Array;
 use crate::offline::episodes::Episodes;
 use crate::thinning::{Thinner, Thinning};
 use crate::transitions_file::{self, Columns, FileError};
 use core::f64::consts::PI;
 use lawer_shared::kernel::Kernel;
+use sha2::{Digest, Sha256};
 use std::io::BufRead;
 
 /// The formats `lawer fit` reads, told apart by the file's first bytes.
@@ -17,6 +19,8 @@ pub enum Format {
     Csv,
     /// A numpy archive (a zip file) of the five arrays of [`crate::npz::transitions::NPZ_ARRAYS`].
     Npz,
+    /// The same arrays in memory ([`load_arrays`], the Python face).
+    Arrays,
 }
 
 impl Format {
@@ -45,6 +49,10 @@ pub struct Batch<const S: usize, const A: usize> {
     pub wrapped: usize,
     /// The file's episodes, recovered from the order of its rows (before any thinning).
     pub episodes: Episodes<S>,
+    /// SHA-256 of every transition read (after angle wrapping, before thinning), as
+    /// little-endian `f64`s `s, a, r, s'` and a terminal byte: the data's identity in the
+    /// snapshot, the same for a CSV, an `.npz` and numpy arrays of the same values.
+    pub digest: [u8; 32],
 }
 
 /// Wraps the angle dims of `t`'s states into `[-pi, pi)` ([`lawer_shared::angle::wrap`]), as
@@ -73,11 +81,64 @@ enum Sink<const S: usize, const A: usize> {
     Thin(Box<Thinner<S, A>>),
 }
 
-impl<const S: usize, const A: usize> Sink<S, A> {
-    fn push(&mut self, t: Transition<S, A>) {
-        match self {
+/// What every transition read goes through, whatever it was read from: angle wrapping, the
+/// episodes, the content digest, then the sink (kept whole or thinned).
+struct Loader<const S: usize, const A: usize> {
+    sink: Sink<S, A>,
+    angles: [bool; S],
+    wrapped: usize,
+    episodes: Episodes<S>,
+    digest: Sha256,
+}
+
+impl<const S: usize, const A: usize> Loader<S, A> {
+    fn new(
+        (low, high): (&[f64; A], &[f64; A]),
+        angles: &[bool; S],
+        thin: Option<(Kernel<f64, S>, Thinning)>,
+    ) -> Self {
+        let sink = match thin {
+            Some((kernel, rule)) => Sink::Thin(Box::new(Thinner::new(kernel, (*low, *high), rule))),
+            None => Sink::All(Vec::new()),
+        };
+        Loader {
+            sink,
+            angles: *angles,
+            wrapped: 0,
+            episodes: Episodes::default(),
+            digest: Sha256::new(),
+        }
+    }
+
+    fn push(&mut self, mut t: Transition<S, A>) {
+        self.wrapped += wrap_angles(&mut t, &self.angles);
+        self.episodes.push(&t.s, &t.next, t.terminal);
+        let values = t.s.iter().chain(&t.a).chain([&t.r]).chain(&t.next);
+        values.for_each(|x| self.digest.update(x.to_le_bytes()));
+        self.digest.update([u8::from(t.terminal)]);
+        match &mut self.sink {
             Sink::All(v) => v.push(t),
             Sink::Thin(thin) => thin.push(t),
+        }
+    }
+
+    fn finish(self, read: usize, format: Format) -> Batch<S, A> {
+        let digest = self.digest.finalize().into();
+        let (transitions, cells) = match self.sink {
+            Sink::All(transitions) => (transitions, None),
+            Sink::Thin(thin) => {
+                let cells = thin.cells();
+                (thin.finish(), Some(cells))
+            }
+        };
+        Batch {
+            transitions,
+            read,
+            format,
+            cells,
+            wrapped: self.wrapped,
+            episodes: self.episodes,
+            digest,
         }
     }
 }
@@ -92,24 +153,15 @@ pub fn load<const S: usize, const A: usize>(
     angles: &[bool; S],
     thin: Option<(Kernel<f64, S>, Thinning)>,
 ) -> Result<Batch<S, A>, FileError> {
-    let mut sink = match thin {
-        Some((kernel, rule)) => Sink::Thin(Box::new(Thinner::new(kernel, (*low, *high), rule))),
-        None => Sink::All(Vec::new()),
-    };
-    let mut wrapped = 0;
-    let mut episodes = Episodes::default();
-    let mut push = |mut t: Transition<S, A>| {
-        wrapped += wrap_angles(&mut t, angles);
-        episodes.push(&t.s, &t.next, t.terminal);
-        sink.push(t)
-    };
+    let mut loader = Loader::new((low, high), angles, thin);
+    let mut push = |t| loader.push(t);
     let start = input
         .fill_buf()
         .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
     let format = Format::sniff(start);
     let read = match format {
         Format::Csv => transitions_file::read_columns_into(input, columns, low, high, &mut push)?,
-        Format::Npz => {
+        Format::Npz | Format::Arrays => {
             let mut bytes = Vec::new();
             input
                 .read_to_end(&mut bytes)
@@ -117,24 +169,20 @@ pub fn load<const S: usize, const A: usize>(
             crate::npz::transitions::read_npz(&bytes, low, high, &mut push)?
         }
     };
-    Ok(match sink {
-        Sink::All(transitions) => Batch {
-            transitions,
-            read,
-            format,
-            cells: None,
-            wrapped,
-            episodes,
-        },
-        Sink::Thin(thin) => Batch {
-            cells: Some(thin.cells()),
-            read,
-            format,
-            transitions: thin.finish(),
-            wrapped,
-            episodes,
-        },
-    })
+    Ok(loader.finish(read, format))
+}
+
+/// [`load`] for arrays in memory under the `.npz` names ([`crate::npz::transitions::NPZ_ARRAYS`]):
+/// the same checks, wrapping, digest and thinning.
+pub fn load_arrays<const S: usize, const A: usize>(
+    arrays: &[Array],
+    (low, high): (&[f64; A], &[f64; A]),
+    angles: &[bool; S],
+    thin: Option<(Kernel<f64, S>, Thinning)>,
+) -> Result<Batch<S, A>, FileError> {
+    let mut loader = Loader::new((low, high), angles, thin);
+    let read = crate::npz::transitions::read_arrays(arrays, low, high, |t| loader.push(t))?;
+    Ok(loader.finish(read, Format::Arrays))
 }
 
 /// Thins transitions already in memory (the kernel was chosen after reading).

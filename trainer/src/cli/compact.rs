@@ -5,7 +5,7 @@ use super::stdout::printable;
 use crate::compact::compact;
 use crate::flight::fly;
 use crate::policy::LawerPolicy;
-use crate::tasks::{dispatch, DimsJob, TaskJob};
+use crate::tasks::{dispatch, dispatch_dims, DimsJob, TaskJob};
 use crate::train::evaluate;
 use lawer_shared::settings::TaskSettings;
 use lawer_shared::snapshot;
@@ -171,5 +171,52 @@ impl CompactJob {
             );
         }
         Ok(())
+    }
+}
+
+/// Snapshot `bytes` compacted to at most `budget` support points (none: as it is) and, with
+/// `quantize`, written as a fixed-point snapshot: what `lawer compact` writes, for callers
+/// that are not the command line (the Python face). A signature does not carry over.
+pub fn convert(bytes: &[u8], budget: Option<usize>, quantize: bool) -> Result<Vec<u8>, CliError> {
+    let (_, s, a) = crate::snapshot::shape(bytes).map_err(|e| CliError::input(e.to_string()))?;
+    if budget == Some(0) {
+        return Err(CliError::input(
+            "the budget must be at least 1 support point",
+        ));
+    }
+    let job = Convert {
+        bytes,
+        budget,
+        quantize,
+    };
+    dispatch_dims(s, a, job).unwrap_or_else(|_| {
+        Err(CliError::input(format!(
+            "{s} state and {a} action dims are not supported by this build"
+        )))
+    })
+}
+
+struct Convert<'a> {
+    bytes: &'a [u8],
+    budget: Option<usize>,
+    quantize: bool,
+}
+
+impl DimsJob for Convert<'_> {
+    type Output = Result<Vec<u8>, CliError>;
+    fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
+        let full = LawerPolicy::<S, A>::from_snapshot(self.bytes)
+            .map_err(|e| CliError::input(e.to_string()))?;
+        let policy = match self.budget {
+            Some(m) => compact(&full, m),
+            None => full,
+        };
+        if self.quantize {
+            policy
+                .to_quantized_snapshot()
+                .map_err(|e| CliError::input(format!("cannot quantize: {e}")))
+        } else {
+            snapshot_bytes(&policy, "the compacted policy")
+        }
     }
 }

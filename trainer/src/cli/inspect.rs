@@ -23,38 +23,46 @@ pub struct InspectArgs {
 /// Runs `lawer inspect`.
 pub fn run(args: InspectArgs) -> Result<(), CliError> {
     let bytes = read_snapshot(&args.snapshot)?;
+    let name = args.snapshot.display().to_string();
     if snapshot::frame(&bytes).is_ok_and(|f| f.quantized) {
-        let name = args.snapshot.display().to_string();
         return super::inspect_quantized::run(&bytes, &name, args.json);
     }
-    let payload = snapshot::parse(&bytes)
-        .map_err(|e| CliError::input(format!("{}: {e}", args.snapshot.display())))?;
+    let summary = summary(&bytes, &name)?;
+    if args.json {
+        say!("{summary}");
+    } else {
+        print_text(&summary);
+    }
+    Ok(())
+}
+
+/// The summary `lawer inspect --json` prints of snapshot `bytes` (`f32` or fixed point);
+/// `name` names it in errors.
+pub fn summary(bytes: &[u8], name: &str) -> Result<serde_json::Value, CliError> {
+    if snapshot::frame(bytes).is_ok_and(|f| f.quantized) {
+        return super::inspect_quantized::summary(bytes, name);
+    }
+    let payload = snapshot::parse(bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let (s, a) = (payload.state_dim as usize, payload.action_dim as usize);
     let task = TaskId::from_code(payload.task)
         .ok_or_else(|| CliError::input("snapshot names an unknown task"))?;
-    let job = InspectJob {
-        bytes,
-        task,
-        json: args.json,
-    };
+    let job = InspectJob { bytes, task };
     dispatch_dims(s, a, job).unwrap_or_else(|_| {
         Err(CliError::input(format!(
-            "{}: {s} state and {a} action dims are not supported by this build",
-            args.snapshot.display()
+            "{name}: {s} state and {a} action dims are not supported by this build"
         )))
     })
 }
 
-struct InspectJob {
-    bytes: Vec<u8>,
+struct InspectJob<'a> {
+    bytes: &'a [u8],
     task: TaskId,
-    json: bool,
 }
 
-impl DimsJob for InspectJob {
-    type Output = Result<(), CliError>;
+impl DimsJob for InspectJob<'_> {
+    type Output = Result<serde_json::Value, CliError>;
     fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
-        let rt = crate::flight::load_runtime::<S, A>(&self.bytes)
+        let rt = crate::flight::load_runtime::<S, A>(self.bytes)
             .map_err(|e| CliError::input(e.to_string()))?;
         let m = rt.support_len();
         let ram = Policy::<S, A>::ram_bytes();
@@ -70,7 +78,7 @@ impl DimsJob for InspectJob {
         let visits = visits_at_support(&rt);
         let identity = rt.identity();
         let digest = crate::signing::to_hex(&rt.content_digest());
-        let signer = snapshot::frame(&self.bytes)
+        let signer = snapshot::frame(self.bytes)
             .ok()
             .and_then(|f| f.signature)
             .map(|t| crate::signing::to_hex(t.public_key));
@@ -118,12 +126,7 @@ impl DimsJob for InspectJob {
             "action_high": p.action_high.to_vec(),
             "catch": catch,
         });
-        if self.json {
-            say!("{summary}");
-        } else {
-            print_text(&summary);
-        }
-        Ok(())
+        Ok(summary)
     }
 }
 

@@ -12,6 +12,19 @@ use serde_json::json;
 
 /// Summarises the fixed-point snapshot `bytes` (already framed as quantized).
 pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
+    let summary = summary(bytes, name)?;
+    if as_json {
+        say!("{summary}");
+    } else {
+        let p = quant::parse(bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+        let ram = summary["policy_ram_bytes"].as_u64().unwrap_or(0) as usize;
+        print_text(&summary, &p, bytes.len(), ram);
+    }
+    Ok(())
+}
+
+/// The summary `lawer inspect --json` prints of the fixed-point snapshot `bytes`.
+pub fn summary(bytes: &[u8], name: &str) -> Result<serde_json::Value, CliError> {
     let p = quant::parse(bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let (s, a) = (p.state_dim as usize, p.action_dim as usize);
     let (ram, worst) = dispatch_dims(s, a, Loaded { bytes })
@@ -59,12 +72,7 @@ pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
         "signature_verified": false,
         "worst_case": super::inspect::worst_case_json(&worst),
     });
-    if as_json {
-        say!("{summary}");
-    } else {
-        print_text(&summary, &p, bytes.len(), ram);
-    }
-    Ok(())
+    Ok(summary)
 }
 
 /// The summary of a fixed-point snapshot as text.

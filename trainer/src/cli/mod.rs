@@ -31,7 +31,10 @@ mod stdout;
 mod train;
 mod upgrade;
 
-pub use plumbing::CliError;
+pub use compact::convert as convert_snapshot;
+pub use fit::{fit_arrays, parse_args as parse_fit_args, FitArgs, Fitted};
+pub use inspect::summary as inspect_summary;
+pub use plumbing::{read_at_most, write_atomic, CliError};
 pub use stdout::printable;
 
 use clap::{Parser, Subcommand};

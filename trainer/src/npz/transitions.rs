@@ -24,10 +24,21 @@ pub fn read_npz<const S: usize, const A: usize>(
     bytes: &[u8],
     low: &[f64; A],
     high: &[f64; A],
-    mut sink: impl FnMut(Transition<S, A>),
+    sink: impl FnMut(Transition<S, A>),
 ) -> Result<usize, FileError> {
     let arrays = super::parse(bytes).map_err(|e| FileError::whole(e.0))?;
-    let array = |names: &[&str], width: usize| npz_array(&arrays, names, width);
+    read_arrays(&arrays, low, high, sink)
+}
+
+/// [`read_npz`] on arrays already in memory (numpy's, from the Python face): the same
+/// names, shapes and checks, hence the same transitions and the same errors.
+pub fn read_arrays<const S: usize, const A: usize>(
+    arrays: &[Array],
+    low: &[f64; A],
+    high: &[f64; A],
+    mut sink: impl FnMut(Transition<S, A>),
+) -> Result<usize, FileError> {
+    let array = |names: &[&str], width: usize| npz_array(arrays, names, width);
     let obs = array(&["observations"], S)?;
     let actions = array(&["actions"], A)?;
     let rewards = array(&["rewards"], 1)?;

@@ -15,6 +15,35 @@ use crate::transitions_file::{Columns, FileError};
 use lawer_shared::kernel::Kernel;
 use serde_json::{json, Value};
 use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+
+/// Where `lawer fit`'s transitions come from.
+pub(super) enum Source {
+    /// A CSV or `.npz` file.
+    File {
+        /// The open file.
+        file: std::fs::File,
+        /// Its path, for messages and the report.
+        path: PathBuf,
+    },
+    /// Arrays in memory under the `.npz` names (the Python face).
+    Arrays {
+        /// The arrays.
+        arrays: Vec<crate::npz::Array>,
+        /// What the report and messages call them.
+        name: String,
+    },
+}
+
+impl Source {
+    /// The data's name in messages and the report.
+    pub(super) fn name(&self) -> String {
+        match self {
+            Source::File { path, .. } => path.display().to_string(),
+            Source::Arrays { name, .. } => name.clone(),
+        }
+    }
+}
 
 impl FitJob {
     /// Sets the kernels of `problem` as `--bandwidth` says (choosing them on `data` for
@@ -52,51 +81,30 @@ impl FitJob {
         thin: Option<(Kernel<f64, S>, Thinning)>,
     ) -> Result<Batch<S, A>, CliError> {
         let columns = self.columns::<S, A>()?;
-        let reading = progress::spinner(format!("reading {}", self.path.display()));
-        let reader = self.reader();
+        let name = self.source.name();
         let bounds = (&problem.action_low, &problem.action_high);
-        let batch = reader
-            .and_then(|r| batch::load::<S, A>(r, &columns, bounds, &problem.angle_mask, thin))
-            .map_err(|e| CliError::input(format!("{}: {e}", self.path.display())));
-        reading.finish_and_clear();
-        let batch = batch?;
+        let angles = &problem.angle_mask;
+        let batch = match &self.source {
+            Source::File { file, .. } => {
+                let reading = progress::spinner(format!("reading {name}"));
+                let batch = reader(file)
+                    .and_then(|r| batch::load::<S, A>(r, &columns, bounds, angles, thin));
+                reading.finish_and_clear();
+                batch
+            }
+            Source::Arrays { arrays, .. } => {
+                batch::load_arrays::<S, A>(arrays, bounds, angles, thin)
+            }
+        };
+        let batch = batch.map_err(|e| CliError::input(format!("{name}: {e}")))?;
         let named = !(self.state_columns.is_empty() && self.action_columns.is_empty());
         if batch.format == Format::Npz && named {
             return Err(CliError::input(format!(
-                "{}: --state and --action name CSV columns; an .npz file has the arrays {}",
-                self.path.display(),
+                "{name}: --state and --action name CSV columns; an .npz file has the arrays {}",
                 crate::npz::transitions::NPZ_ARRAYS.join(", ")
             )));
         }
         Ok(batch)
-    }
-
-    /// The file, buffered. An `.npz` archive (read whole by [`batch::load`]) is bounded:
-    /// more than [`npz::MAX_ARCHIVE_BYTES`] is refused, by its size where it has one, or as
-    /// soon as a stream gives more; a CSV is read a line at a time, each line bounded
-    /// ([`crate::transitions_file::MAX_LINE_BYTES`]).
-    fn reader(&self) -> Result<Box<dyn BufRead + '_>, FileError> {
-        let mut reader = BufReader::with_capacity(1 << 16, &self.file);
-        let start = reader
-            .fill_buf()
-            .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
-        if Format::sniff(start) == Format::Csv {
-            return Ok(Box::new(reader));
-        }
-        let size = self
-            .file
-            .metadata()
-            .ok()
-            .filter(|m| m.is_file())
-            .map(|m| m.len());
-        if size.is_some_and(|n| n > npz::MAX_ARCHIVE_BYTES) {
-            return Err(FileError::whole(format!(
-                "{} bytes: {}",
-                size.unwrap_or(0),
-                npz::too_large()
-            )));
-        }
-        Ok(Box::new(BufReader::new(npz::bounded(reader))))
     }
 
     /// `--bandwidth auto` on `data`: the data are first thinned on a fine provisional grid
@@ -187,4 +195,31 @@ impl FitJob {
             action: pick(&self.action_columns, A, standard.action, "action")?,
         })
     }
+}
+
+/// The file, buffered. An `.npz` archive (read whole by [`batch::load`]) is bounded:
+/// more than [`npz::MAX_ARCHIVE_BYTES`] is refused, by its size where it has one, or as
+/// soon as a stream gives more; a CSV is read a line at a time, each line bounded
+/// ([`crate::transitions_file::MAX_LINE_BYTES`]).
+fn reader(file: &std::fs::File) -> Result<Box<dyn BufRead + '_>, FileError> {
+    let mut reader = BufReader::with_capacity(1 << 16, file);
+    let start = reader
+        .fill_buf()
+        .map_err(|e| FileError::whole(format!("cannot read: {e}")))?;
+    if Format::sniff(start) == Format::Csv {
+        return Ok(Box::new(reader));
+    }
+    let size = file
+        .metadata()
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len());
+    if size.is_some_and(|n| n > npz::MAX_ARCHIVE_BYTES) {
+        return Err(FileError::whole(format!(
+            "{} bytes: {}",
+            size.unwrap_or(0),
+            npz::too_large()
+        )));
+    }
+    Ok(Box::new(BufReader::new(npz::bounded(reader))))
 }

@@ -2,26 +2,27 @@
 //! for a built-in task (whose plant then evaluates the result) or for a custom one given by
 //! its dims, action bounds and angle dims.
 
+mod arrays;
 mod estimate;
 mod input;
 mod summary;
 mod thin;
 
+pub use arrays::{fit_arrays, parse_args, Fitted};
 use estimate::EstimateRule;
+use input::Source;
 use summary::{print_summary, print_valid};
 use thin::{per_cell, PerCell, Thin};
 
 use super::kernels::{self, Bandwidth};
-use super::plumbing::{
-    self, builtin, create_dir, snapshot_bytes, write_atomic, write_json, CliError,
-};
+use super::plumbing::{self, create_dir, snapshot_bytes, write_atomic, write_json, CliError};
 use super::progress;
 use crate::lawer;
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
 use crate::starts::{return_from, returns_from_starts, StartReturns};
-use crate::tasks::{dispatch_dims, DimsJob, TaskJob};
+use crate::tasks::{dispatch, dispatch_dims, DimsJob, TaskJob};
 use crate::tasks::{MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
 use crate::thinning::budget;
 use crate::thinning::Thinning;
@@ -142,12 +143,13 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         (Some(b), _) => b.clone(),
     };
     let job = FitJob {
-        file,
-        path: args.data.clone(),
+        source: Source::File {
+            file,
+            path: args.data.clone(),
+        },
         config,
         iterations: args.iterations,
         bandwidth,
-        out: out.clone(),
         check: args.check,
         json: args.json,
         state_columns: args.state.clone(),
@@ -155,12 +157,36 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         estimate: EstimateRule::of(&args),
         thinning: Thin::of(&args),
     };
-    if let Some(id) = args.task {
+    let json = args.json;
+    let fitted = if let Some(id) = args.task {
         create_dir(&out)?;
-        return builtin(id, job);
+        dispatch(id, job).unwrap_or_else(|_| {
+            Err(CliError::input(format!(
+                "'{}' has no built-in plant",
+                id.name()
+            )))
+        })?
+    } else {
+        let custom = custom_fit(&args, job)?;
+        create_dir(&out)?;
+        fit_custom(&args, custom)?
+    };
+    let Some(fitted) = fitted else {
+        return Ok(());
+    };
+    let snapshot_path = out.join("policy.lawer");
+    write_atomic(&snapshot_path, &fitted.snapshot)?;
+    write_json(&out.join("report.json"), &fitted.report)?;
+    if json {
+        say!("{}", fitted.report);
+    } else {
+        print_summary(&fitted.report, &snapshot_path);
     }
-    let custom = custom_fit(&args, job)?;
-    create_dir(&out)?;
+    Ok(())
+}
+
+/// Runs a custom fit at its dims.
+fn fit_custom(args: &FitArgs, custom: CustomFit) -> Result<Option<Fitted>, CliError> {
     let (s, a) = (args.state_dims.unwrap_or(0), args.action_bounds.len());
     dispatch_dims(s, a, custom).unwrap_or_else(|_| Err(CliError::input("unsupported dims")))
 }
@@ -195,12 +221,10 @@ fn custom_fit(args: &FitArgs, job: FitJob) -> Result<CustomFit, CliError> {
 
 /// Everything `fit` needs besides the problem.
 struct FitJob {
-    file: std::fs::File,
-    path: PathBuf,
+    source: Source,
     config: LawerParams,
     iterations: Option<usize>,
     bandwidth: Bandwidth,
-    out: PathBuf,
     check: bool,
     json: bool,
     state_columns: Vec<String>,
@@ -232,7 +256,7 @@ type PlantFrom<'a, const S: usize, const A: usize> =
     dyn Fn(&LawerPolicy<S, A>, &[[f64; S]]) -> f64 + 'a;
 
 impl TaskJob for FitJob {
-    type Output = Result<(), CliError>;
+    type Output = Result<Option<Fitted>, CliError>;
     fn run<T: Task<S, A>, const S: usize, const A: usize, const SA: usize>(
         self,
         task: &T,
@@ -255,7 +279,7 @@ impl TaskJob for FitJob {
 }
 
 impl DimsJob for CustomFit {
-    type Output = Result<(), CliError>;
+    type Output = Result<Option<Fitted>, CliError>;
     fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
         let mut angle_mask = [false; S];
         for &k in &self.angle_dims {
@@ -287,7 +311,7 @@ impl FitJob {
         mut problem: Problem<S, A>,
         iterations: usize,
         plant: Option<(&Plant<'_, S, A>, &PlantFrom<'_, S, A>)>,
-    ) -> Result<(), CliError> {
+    ) -> Result<Option<Fitted>, CliError> {
         let start = Instant::now();
         // The task's or the given kernels are known before reading: set them now, so the
         // thinning can run while the file streams.
@@ -302,9 +326,10 @@ impl FitJob {
             .map(|rule| (problem.state_kernel(), rule));
         let batch = self.read::<S, A>(&problem, thin_now)?;
         let (n, wrapped, episodes) = (batch.read, batch.wrapped, batch.episodes);
+        let digest = batch.digest;
         if self.check {
-            print_valid(&self.path, n, self.json);
-            return Ok(());
+            print_valid(&self.source.name(), n, self.json);
+            return Ok(None);
         }
         let (transitions, thinning_report, bandwidth_report) = match known {
             Some(report) => {
@@ -314,11 +339,9 @@ impl FitJob {
             None => self.choose_kernels::<S, A, SA>(&mut problem, batch.transitions, iterations)?,
         };
         let mut policy = self.fqi::<S, A, SA>(&problem, &transitions, iterations);
-        policy.settings = self.settings(n, iterations, &problem);
+        policy.settings = self.settings(n, &digest, iterations, &problem);
         let seconds = start.elapsed().as_secs_f64();
         let bytes = snapshot_bytes(&policy, "the fitted policy")?;
-        let snapshot_path = self.out.join("policy.lawer");
-        write_atomic(&snapshot_path, &bytes)?;
         let (returns, runtime_return) = plant.map(|(f, _)| f(&policy, &bytes)).unzip();
         let (estimate, estimate_seconds) =
             self.offline_estimate::<S, A, SA>(&problem, &transitions, &episodes, &policy);
@@ -328,7 +351,8 @@ impl FitJob {
         let report = json!({
             "task": problem.id.name(),
             "algorithm": "lawer-fit",
-            "data": self.path.display().to_string(),
+            "data": self.source.name(),
+            "data_sha256": crate::signing::to_hex(&digest),
             "transitions": n,
             "thinning": thinning_report,
             "transitions_kept": transitions.len(),
@@ -350,13 +374,10 @@ impl FitJob {
             "snapshot_bytes": bytes.len(),
             "support_points": policy.support.len(),
         });
-        write_json(&self.out.join("report.json"), &report)?;
-        if self.json {
-            say!("{report}");
-        } else {
-            print_summary(&report, &snapshot_path);
-        }
-        Ok(())
+        Ok(Some(Fitted {
+            snapshot: bytes,
+            report,
+        }))
     }
 
     /// LAWER on the kept transitions, with a progress bar.
@@ -376,19 +397,19 @@ impl FitJob {
     }
 
     /// The snapshot's settings string: how this fit was made.
+    /// The data are named by their digest's first 8 bytes, not by a file name: the same
+    /// transitions from a CSV, an `.npz` or numpy arrays give the same snapshot bytes.
     fn settings<const S: usize, const A: usize>(
         &self,
         n: usize,
+        digest: &[u8; 32],
         iterations: usize,
         problem: &Problem<S, A>,
     ) -> String {
         let thinning = self.thinning.setting();
         format!(
-            "fit data={} transitions={n} {thinning} task={} tau={} L={iterations} {} gamma={}",
-            self.path
-                .file_name()
-                .map(|f| f.to_string_lossy())
-                .unwrap_or_default(),
+            "fit data=sha256:{} transitions={n} {thinning} task={} tau={} L={iterations} {} gamma={}",
+            crate::signing::to_hex(&digest[..8]),
             problem.id.name(),
             self.config.tau,
             problem.kernels_setting(),

@@ -72,12 +72,11 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
 }
 
 /// The `--check` answer: the file `path` is valid, with `n` transitions.
-pub(super) fn print_valid(path: &std::path::Path, n: usize, json: bool) {
-    let summary =
-        serde_json::json!({"data": path.display().to_string(), "transitions": n, "valid": true});
+pub(super) fn print_valid(name: &str, n: usize, json: bool) {
+    let summary = serde_json::json!({"data": name, "transitions": n, "valid": true});
     if json {
         say!("{summary}");
     } else {
-        say!("{}: {n} valid transitions", path.display());
+        say!("{name}: {n} valid transitions");
     }
 }
