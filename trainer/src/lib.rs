@@ -10,6 +10,8 @@
 //! - [`history`] and [`collect`]: the history with local forgetting (section 4.1), and data
 //!   collection with the stochastic policy;
 //! - [`plant`]: the plant as a learner touches it: every step counted by use, and noise;
+//! - [`env`]: the online loop on a plant that is only reset and stepped (gymnasium's `Env`,
+//!   a physical plant), every step counted;
 //! - [`train`]: the online loop of collections and FQI runs; [`starts`]: the start states a
 //!   policy is judged from; [`guard`]: `lawer-guard`, the variant beyond the paper whose held
 //!   policy never gets worse from the task's start (safe policy improvement); [`lq`]: the
@@ -45,6 +47,7 @@ pub mod catch;
 pub mod cli;
 pub mod collect;
 pub mod compact;
+pub mod env;
 pub mod experiment;
 pub mod fixtures;
 pub mod flight;

@@ -56,6 +56,11 @@ impl<const S: usize, const A: usize> Problem<S, A> {
         )
     }
 
+    /// `a` clipped to the action bounds.
+    pub fn clip(&self, a: &[f64; A]) -> [f64; A] {
+        std::array::from_fn(|k| a[k].clamp(self.action_low[k], self.action_high[k]))
+    }
+
     /// The state kernel `D` of eqs. 12-15.
     pub fn state_kernel(&self) -> Kernel<f64, S> {
         Kernel::from_bandwidth(&self.state_bandwidth, self.angle_mask)
