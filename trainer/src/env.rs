@@ -378,12 +378,11 @@ fn evaluate<E: Env<S, A>, const S: usize, const A: usize>(
     Ok(Some(sum / n as f64))
 }
 
-/// The offline estimate of `policy`'s exploration-free return over `horizon` steps from
-/// `starts`, in the model of `data` with the problem's kernels, pessimistic where the data
-/// are thin: the model refuses below one datum's kernel mass ([`crate::offline::model::MIN_SUPPORT`], as `lawer-safe`'s
-/// scores do) and every step after a refusal scores the history's worst reward. `lawer fit`'s
-/// report answers down to any datum instead: it estimates one policy, where this ranks
-/// several, and a policy that leaves the data must not win by the model's extrapolation.
+/// The offline estimate of `policy`'s return over `horizon` steps from `starts` in the model
+/// of `data`, pessimistic where the data are thin: the model refuses below one datum's kernel
+/// mass ([`crate::offline::model::MIN_SUPPORT`], as for `lawer-safe`) and every later step
+/// scores the worst reward. `lawer fit`'s report answers down to any datum instead: it
+/// estimates one policy, this ranks several, and leaving the data must not win.
 fn offline_value<const S: usize, const A: usize, const SA: usize>(
     problem: &Problem<S, A>,
     config: &LawerParams,

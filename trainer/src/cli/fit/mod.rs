@@ -3,12 +3,14 @@
 //! its dims, action bounds and angle dims.
 
 mod arrays;
+mod custom;
 mod estimate;
 mod input;
 mod summary;
 mod thin;
 
 pub use arrays::{fit_arrays, parse_args, Fitted};
+use custom::{custom_fit, fit_custom};
 use estimate::EstimateRule;
 use input::Source;
 use summary::{print_summary, print_valid};
@@ -22,8 +24,7 @@ use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
 use crate::starts::{return_from, returns_from_starts, StartReturns};
-use crate::tasks::{dispatch, dispatch_dims, DimsJob, TaskJob};
-use crate::tasks::{MAX_CUSTOM_ACTION_DIMS, MAX_CUSTOM_STATE_DIMS};
+use crate::tasks::{dispatch, TaskJob};
 use crate::thinning::budget;
 use crate::thinning::Thinning;
 use lawer_shared::settings::TaskSettings;
@@ -185,40 +186,6 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Runs a custom fit at its dims.
-fn fit_custom(args: &FitArgs, custom: CustomFit) -> Result<Option<Fitted>, CliError> {
-    let (s, a) = (args.state_dims.unwrap_or(0), args.action_bounds.len());
-    dispatch_dims(s, a, custom).unwrap_or_else(|_| Err(CliError::input("unsupported dims")))
-}
-
-/// The custom problem of the command line, checked.
-fn custom_fit(args: &FitArgs, job: FitJob) -> Result<CustomFit, CliError> {
-    let Some(s) = args.state_dims else {
-        return Err(CliError::input(
-            "give --task TASK, or --state-dims N and --action-bounds LOW:HIGH,.. for your own system",
-        ));
-    };
-    let a = args.action_bounds.len();
-    if !(1..=MAX_CUSTOM_STATE_DIMS).contains(&s) || !(1..=MAX_CUSTOM_ACTION_DIMS).contains(&a) {
-        return Err(CliError::input(format!(
-            "{s} state and {a} action dims are not supported: state dims 1-{MAX_CUSTOM_STATE_DIMS}, action dims 1-{MAX_CUSTOM_ACTION_DIMS}"
-        )));
-    }
-    let gamma = args.gamma.unwrap_or(0.99);
-    if !(gamma > 0.0 && gamma < 1.0) {
-        return Err(CliError::input(format!(
-            "--gamma must be in (0, 1), got {gamma}"
-        )));
-    }
-    Ok(CustomFit {
-        job,
-        angle_dims: plumbing::angle_dims(&args.angle_dims, s)?,
-        action_low: args.action_bounds.iter().map(|b| b.0).collect(),
-        action_high: args.action_bounds.iter().map(|b| b.1).collect(),
-        gamma,
-    })
-}
-
 /// Everything `fit` needs besides the problem.
 struct FitJob {
     source: Source,
@@ -232,19 +199,6 @@ struct FitJob {
     thinning: Thin,
     estimate: Option<EstimateRule>,
 }
-
-/// A custom problem as given on the command line; dims are checked by the dispatch.
-struct CustomFit {
-    job: FitJob,
-    angle_dims: Vec<usize>,
-    action_low: Vec<f64>,
-    action_high: Vec<f64>,
-    gamma: f64,
-}
-
-/// FQI iterations of a custom fit when `--iterations` is not given (about the horizon of
-/// `gamma = 0.99`; the paper's tasks use 100-150).
-const CUSTOM_ITERATIONS: usize = 100;
 
 /// What a built-in task's plant reports of a fitted policy and its written snapshot: the f64
 /// policy's returns from the starts, and the runtime's flight of the bytes.
@@ -275,31 +229,6 @@ impl TaskJob for FitJob {
             r.iter().sum::<f64>() / r.len().max(1) as f64
         };
         self.fit::<S, A, SA>(problem, iterations, Some((&plant, &from)))
-    }
-}
-
-impl DimsJob for CustomFit {
-    type Output = Result<Option<Fitted>, CliError>;
-    fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
-        let mut angle_mask = [false; S];
-        for &k in &self.angle_dims {
-            // Indices were checked against the state dims before dispatch.
-            if let Some(m) = angle_mask.get_mut(k) {
-                *m = true;
-            }
-        }
-        let problem = Problem {
-            id: TaskId::Custom,
-            angle_mask,
-            // Replaced by the given or selected bandwidth before use.
-            state_bandwidth: [1.0; S],
-            action_bandwidth: [1.0; A],
-            action_low: std::array::from_fn(|k| self.action_low[k]),
-            action_high: std::array::from_fn(|k| self.action_high[k]),
-            gamma: self.gamma,
-        };
-        let iterations = self.job.iterations.unwrap_or(CUSTOM_ITERATIONS);
-        self.job.fit::<S, A, SA>(problem, iterations, None)
     }
 }
 
