@@ -188,17 +188,12 @@ impl Policy {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (obs, single) = batch(py, observations)?;
         let out = self.outputs(obs.as_array())?;
+        let (m, s) = (shaped(py, out.mean, single), shaped(py, out.std, single));
         if single {
-            let row = |a: Array2<f32>| a.row(0).to_owned().into_pyarray(py);
             let w = out.weight.first().copied().unwrap_or(0.0);
-            return (row(out.mean), row(out.std), w).into_pyobject(py);
+            return (m, s, w).into_pyobject(py);
         }
-        let (m, s, w) = (
-            out.mean.into_pyarray(py),
-            out.std.into_pyarray(py),
-            out.weight.into_pyarray(py),
-        );
-        (m, s, w).into_pyobject(py)
+        (m, s, out.weight.into_pyarray(py)).into_pyobject(py)
     }
 
     /// The exploration-free action (eq. 15's mean) at `observations` (`(N, S)` or `(S,)`):
@@ -209,11 +204,7 @@ impl Policy {
         observations: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (obs, single) = batch(py, observations)?;
-        let mean = self.outputs(obs.as_array())?.mean;
-        Ok(match single {
-            true => mean.row(0).to_owned().into_pyarray(py).into_any(),
-            false => mean.into_pyarray(py).into_any(),
-        })
+        Ok(shaped(py, self.outputs(obs.as_array())?.mean, single))
     }
 
     /// Actions drawn from eq. 15's Gaussian, `clip(mean + std * z)` with `z` standard normal
@@ -241,10 +232,7 @@ impl Policy {
             let a = f64::from(*m) + f64::from(out.std[(i, k)]) * noise[(i, k)];
             *m = a.clamp(out.low[k], out.high[k]) as f32;
         }
-        Ok(match single {
-            true => actions.row(0).to_owned().into_pyarray(py).into_any(),
-            false => actions.into_pyarray(py).into_any(),
-        })
+        Ok(shaped(py, actions, single))
     }
 
     /// The snapshot compacted to at most `budget` support points (`lawer compact`), `f32`
@@ -306,4 +294,13 @@ fn batch<'py>(
         }
     };
     Ok((array.extract()?, single))
+}
+
+/// A batch's `(N, A)` array as numpy, or its one row `(A,)` when the input was one
+/// observation.
+fn shaped<'py>(py: Python<'py>, a: Array2<f32>, single: bool) -> Bound<'py, PyAny> {
+    match single {
+        true => a.row(0).to_owned().into_pyarray(py).into_any(),
+        false => a.into_pyarray(py).into_any(),
+    }
 }
