@@ -128,7 +128,8 @@ def train(
     FQI by AWR refits the policy on the history. ``steps`` defaults to the environment's
     ``spec.max_episode_steps``. ``bandwidth="auto"`` chooses the kernels by leave-one-out
     error on the first collection's data; ``"doubling"`` again whenever the history has
-    doubled; S + A numbers give them. With ``evaluation_episodes`` each collection's policy is also flown
+    doubled; S + A numbers give them. The history forgets locally, keeping ``per_cell``
+    transitions per cell of half a kernel width (``0`` keeps every one, up to 12,000). With ``evaluation_episodes`` each collection's policy is also flown
     exploration-free that many times (steps counted) and the best is returned, otherwise the
     last. Returns the policy and the report: learning curve, plant steps, seconds. Only
     ``algo="lawer"`` runs on an environment: the guard variants need resets to chosen states.

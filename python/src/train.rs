@@ -250,6 +250,14 @@ pub fn train(
     lawer
         .check()
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    // `per_cell = 0` keeps every transition (up to the history cap), as for `lawer fit`.
+    let forgetting = Forgetting {
+        per_cell: if per_cell == 0 { usize::MAX } else { per_cell },
+        ..Forgetting::default()
+    };
+    forgetting
+        .check()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let job = TrainJob {
         env,
         f32_actions,
@@ -264,10 +272,7 @@ pub fn train(
             steps,
             iterations,
             lawer,
-            forgetting: Forgetting {
-                per_cell,
-                ..Forgetting::default()
-            },
+            forgetting,
             select_kernels: kernel_selection(bandwidth.is_some(), &selection)?,
             evaluation_episodes,
             offline_choice,

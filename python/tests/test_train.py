@@ -54,6 +54,15 @@ def test_the_loop_respects_terminated_and_truncated():
     assert [c["cycle"] for c in report["cycles"]] == [1, 2, 3]
 
 
+def test_per_cell_zero_keeps_every_transition():
+    _, kept = lawer.train(Corridor(), collections=2, episodes=3, steps=30, bandwidth=[20.0, 4.0],
+                          iterations=5, per_cell=0, seed=2, progress=False)
+    _, thinned = lawer.train(Corridor(), collections=2, episodes=3, steps=30, bandwidth=[20.0, 4.0],
+                             iterations=5, per_cell=1, seed=2, progress=False)
+    assert kept["cycles"][-1]["transitions"] == kept["plant"]["data"]
+    assert 0 < thinned["cycles"][-1]["transitions"] < thinned["plant"]["data"]
+
+
 def test_the_same_seed_gives_the_same_policy():
     a, _ = lawer.train(Corridor(), collections=2, episodes=3, steps=30, bandwidth=[20.0, 4.0],
                        iterations=5, seed=4, progress=False)
