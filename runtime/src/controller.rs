@@ -11,6 +11,9 @@ pub trait Evaluate<const S: usize, const A: usize> {
     fn evaluate_traced(&self, state: &[f32; S])
         -> Result<(PolicyOutput<f32, A>, Trace), EvalError>;
 
+    /// The content digest of the snapshot it was loaded from (SHA-256, computed on each call).
+    fn content_digest(&self) -> [u8; 32];
+
     /// Eq. 15 at `state`: mean action, std and total kernel weight.
     fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
         self.evaluate_traced(state).map(|(out, _)| out)
@@ -24,6 +27,10 @@ impl<const S: usize, const A: usize> Evaluate<S, A> for Policy<'_, S, A> {
     ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
         Policy::evaluate_traced(self, state)
     }
+
+    fn content_digest(&self) -> [u8; 32] {
+        Policy::content_digest(self)
+    }
 }
 
 impl<const S: usize, const A: usize> Evaluate<S, A> for QuantizedPolicy<'_, S, A> {
@@ -32,6 +39,10 @@ impl<const S: usize, const A: usize> Evaluate<S, A> for QuantizedPolicy<'_, S, A
         state: &[f32; S],
     ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
         QuantizedPolicy::evaluate_traced(self, state)
+    }
+
+    fn content_digest(&self) -> [u8; 32] {
+        QuantizedPolicy::content_digest(self)
     }
 }
 

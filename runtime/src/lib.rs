@@ -12,6 +12,8 @@
 //! - [`signature`] (feature `signature`): `Policy::load_signed` accepts a snapshot only if
 //!   it is signed by the key the firmware was built with (Ed25519, `ed25519-dalek`).
 //! - [`controller`] closes the loop over a simulated plant from [`lawer_shared`].
+//! - [`selftest`](selftest()) checks a loaded policy on its target against the golden vectors
+//!   `lawer golden` made on the host (its identity, then its arithmetic).
 //!
 //! ```
 //! # use lawer_runtime::Policy;
@@ -28,6 +30,7 @@
 pub mod controller;
 mod policy;
 mod quantized;
+pub mod selftest;
 #[cfg(feature = "signature")]
 pub mod signature;
 
@@ -36,3 +39,4 @@ pub use lawer_shared::snapshot::SnapshotError;
 pub use lawer_shared::worst_case::WorstCase;
 pub use policy::{Policy, Trace};
 pub use quantized::QuantizedPolicy;
+pub use selftest::{selftest, Golden};

@@ -48,4 +48,25 @@ fn main() {
         .map(|i| format!("0x{}", &hex[2 * i..2 * i + 2]))
         .collect();
     std::fs::write(out.join("public_key.rs"), format!("[{}]", bytes.join(", "))).unwrap();
+    selftest_inputs(&out);
+}
+
+/// The self-test firmware's snapshot and golden module (feature `selftest`), from the paths in
+/// LAWER_SELFTEST_SNAPSHOT and LAWER_SELFTEST_GOLDEN.
+fn selftest_inputs(out: &std::path::Path) {
+    println!("cargo:rerun-if-env-changed=LAWER_SELFTEST_SNAPSHOT");
+    println!("cargo:rerun-if-env-changed=LAWER_SELFTEST_GOLDEN");
+    if std::env::var_os("CARGO_FEATURE_SELFTEST").is_none() {
+        return;
+    }
+    for (var, to) in [
+        ("LAWER_SELFTEST_SNAPSHOT", "selftest.lawer"),
+        ("LAWER_SELFTEST_GOLDEN", "golden.rs"),
+    ] {
+        let src = std::env::var(var).unwrap_or_else(|_| {
+            panic!("feature selftest: set {var} (the snapshot, and its `lawer golden` golden.rs)")
+        });
+        std::fs::copy(&src, out.join(to)).unwrap_or_else(|e| panic!("{var}={src}: {e}"));
+        println!("cargo:rerun-if-changed={src}");
+    }
 }

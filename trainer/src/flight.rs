@@ -96,6 +96,10 @@ impl<P: Evaluate<S, A>, const S: usize, const A: usize> Evaluate<S, A> for Traci
         self.reads.set(self.reads.get().add(&trace));
         Ok((out, trace))
     }
+
+    fn content_digest(&self) -> [u8; 32] {
+        self.policy.content_digest()
+    }
 }
 
 fn traced_episode<T: Task<S, A>, P: Evaluate<S, A>, const S: usize, const A: usize>(

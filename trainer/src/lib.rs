@@ -52,6 +52,7 @@ pub mod experiment;
 pub mod fixtures;
 pub mod flight;
 pub mod fqi;
+pub mod golden;
 pub mod guard;
 pub mod history;
 pub mod lawer;

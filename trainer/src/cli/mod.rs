@@ -15,6 +15,7 @@ mod compact;
 mod experiment;
 mod fit;
 mod fixtures;
+mod golden;
 mod inspect;
 mod inspect_quantized;
 mod kernels;
@@ -33,6 +34,7 @@ mod upgrade;
 
 pub use compact::convert as convert_snapshot;
 pub use fit::{fit_arrays, parse_args as parse_fit_args, FitArgs, Fitted};
+pub use golden::{parse_states, vectors as golden_vectors};
 pub use inspect::summary as inspect_summary;
 pub use plumbing::{read_at_most, write_atomic, CliError};
 pub use stdout::printable;
@@ -74,6 +76,10 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Regenerate fixtures/: the compact pendulum snapshot, golden vectors, runtime return.
     Fixtures(fixtures::FixturesArgs),
+    /// Golden vectors of any snapshot for its self-test on target: states and the host's
+    /// outputs as JSON, a Rust module (`lawer_runtime::selftest`) and a C header
+    /// (`lawer_selftest`).
+    Golden(golden::GoldenArgs),
     /// Time the sparse LAWER regressors against the dense reference on pendulum data.
     Bench(bench::BenchArgs),
     /// Rewrite a snapshot of an older format (1) in the current one (2), adding its index.
@@ -98,6 +104,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Experiment(args) => experiment::run(args),
         Command::Report(args) => report::run(args),
         Command::Fixtures(args) => fixtures::run(args),
+        Command::Golden(args) => golden::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Upgrade(args) => upgrade::run(args),
         Command::Keygen(args) => keygen::run(args),
