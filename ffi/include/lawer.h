@@ -99,7 +99,7 @@ extern "C" {
 #define LAWER_E_MISALIGNED (-5)          /* the storage is not aligned to lawer_storage_align(), or a float or size_t pointer for its type */
 #define LAWER_E_WRONG_STORAGE (-6)       /* the storage's check word does not match: copied or moved from where it was loaded, or its header overwritten */
 #define LAWER_E_SHAPE (-7)               /* state or action length differs from the loaded policy's dims */
-#define LAWER_E_UNSUPPORTED_SHAPE (-8)   /* the snapshot's dims are outside 1..=6 state x 1..=3 action */
+#define LAWER_E_UNSUPPORTED_SHAPE (-8)   /* the snapshot's dims are not among the shapes this library was built with (the full build: 1..=6 state x 1..=3 action) */
 #define LAWER_E_OVERLAP (-9)             /* an output overlaps another buffer of the call, or the storage overlaps the snapshot or key */
 #define LAWER_E_TRUNCATED (-10)          /* truncated snapshot */
 #define LAWER_E_BAD_MAGIC (-11)          /* bad magic (not a lawer snapshot) */
@@ -125,6 +125,62 @@ extern "C" {
 #define LAWER_E_SIGNATURE (-34)          /* signature does not verify: the snapshot was changed after signing */
 #define LAWER_E_SCALE (-35)              /* fixed-point snapshot: a scale is out of the range its integer arithmetic allows */
 #define LAWER_E_CODE_RANGE (-36)         /* fixed-point snapshot: a support point's code lies outside the grid */
+#define LAWER_E_UNSUPPORTED_KIND (-37)   /* this library was built without the snapshot's kind (f32 or fixed point: cargo features f32, fixed-point) */
+#define LAWER_E_NO_VERIFIER (-38)        /* this library was built without the signature verifier (cargo feature signature) */
+#define LAWER_E_SELFTEST_IDENTITY (-39)  /* self-test: the loaded snapshot is not the one the golden vectors were made from */
+#define LAWER_E_SELFTEST_MISMATCH (-40)  /* self-test: an output at a golden state is out of tolerance */
+#define LAWER_E_GOLDEN (-41)             /* self-test: the golden vectors are malformed (a NULL array, no states, or dims other than the policy's) */
+
+/* The header's version; lawer_version() is the library's. */
+#define LAWER_VERSION "0.1.0"
+
+/* Storage for a policy of any shape in the full build (lawer_storage_size() and
+ * lawer_storage_align() of a library built with every shape; one built with fewer needs at
+ * most this), for static allocation in C99, C11 and C++:
+ *     static lawer_storage_t policy;
+ *     lawer_load(&policy, sizeof policy, snapshot, snapshot_len);
+ * Checked against the functions by ffi's tests (64-bit host) and the C firmware (32-bit). */
+#if UINTPTR_MAX > 0xFFFFFFFFu
+#define LAWER_STORAGE_SIZE 640
+#define LAWER_STORAGE_ALIGN 8
+#else
+#define LAWER_STORAGE_SIZE 484
+#define LAWER_STORAGE_ALIGN 4
+#endif
+/* LAWER_STORAGE_SIZE bytes aligned as the storage needs (its widest member is a pointer). */
+typedef union lawer_storage_t {
+    uint8_t bytes[LAWER_STORAGE_SIZE];
+    uintptr_t align_pointer;
+    uint32_t align_u32;
+    float align_float;
+} lawer_storage_t;
+
+/* What lawer_info() writes of a loaded policy. */
+typedef struct lawer_info_t {
+    uint8_t content_digest[32]; /* SHA-256 of content flags and payload: its identity */
+    uint32_t format;            /* snapshot format version */
+    uint32_t support_points;    /* M */
+    float cutoff;               /* kernel cut-off d^2 */
+    uint8_t state_dim;
+    uint8_t action_dim;
+    uint8_t fixed_point;        /* 1: fixed point, 0: f32 */
+    uint8_t reserved;
+} lawer_info_t;
+
+/* Golden vectors for lawer_selftest(): `lawer golden SNAPSHOT --out DIR` writes DIR/golden.h,
+ * whose LAWER_GOLDEN_INIT fills one: const lawer_golden_t g = LAWER_GOLDEN_INIT; */
+typedef struct lawer_golden_t {
+    const uint8_t *digest;      /* 32 bytes: the content digest of the snapshot */
+    size_t count;               /* golden states */
+    size_t state_dim;
+    size_t action_dim;
+    const float *states;        /* count * state_dim, row-major */
+    const float *mean;          /* count * action_dim */
+    const float *std;           /* count * action_dim */
+    const float *kernel_weight; /* count */
+    const float *action_range;  /* action_dim: high - low */
+    const float *tolerance;     /* 3: mean (fraction of the range), std, kernel weight (relative) */
+} lawer_golden_t;
 
 /* Bytes of storage a policy needs, whatever its shape. */
 size_t lawer_storage_size(void);
@@ -191,6 +247,21 @@ int32_t lawer_evaluate(const void *storage, size_t storage_len, const float *sta
  * LAWER_OK, LAWER_E_NULL, LAWER_E_STORAGE_SIZE or LAWER_E_MISALIGNED. Writes the storage:
  * not while another call uses it. */
 int32_t lawer_unload(void *storage, size_t storage_len);
+
+/* The library's version, NUL-terminated (a static string). */
+const char *lawer_version(void);
+
+/* Writes what identifies the loaded policy (content digest, snapshot format, support points,
+ * cut-off, dims, kind) to info. The storage checks of lawer_evaluate(), then info NULL
+ * (LAWER_E_NULL), misaligned or overlapping the storage or snapshot. */
+int32_t lawer_info(const void *storage, size_t storage_len, lawer_info_t *info);
+
+/* The golden self-test of the loaded policy (docs/selftest.md): its content digest against
+ * golden->digest (LAWER_E_SELFTEST_IDENTITY), then every golden state evaluated and compared
+ * within golden->tolerance (LAWER_E_SELFTEST_MISMATCH, the first failing state's index in
+ * failed_index unless NULL). LAWER_E_GOLDEN for a NULL array, no states or other dims. */
+int32_t lawer_selftest(const void *storage, size_t storage_len, const lawer_golden_t *golden,
+                       size_t *failed_index);
 
 /* A NUL-terminated description of an error code (a static string); never NULL. */
 const char *lawer_error_message(int32_t code);

@@ -35,7 +35,7 @@ codes! {
     E_MISALIGNED = -5, "E_MISALIGNED", "the storage is not aligned to lawer_storage_align(), or a float or size_t pointer for its type";
     E_WRONG_STORAGE = -6, "E_WRONG_STORAGE", "the storage's check word does not match: copied or moved from where it was loaded, or its header overwritten";
     E_SHAPE = -7, "E_SHAPE", "state or action length differs from the loaded policy's dims";
-    E_UNSUPPORTED_SHAPE = -8, "E_UNSUPPORTED_SHAPE", "the snapshot's dims are outside 1..=6 state x 1..=3 action";
+    E_UNSUPPORTED_SHAPE = -8, "E_UNSUPPORTED_SHAPE", "the snapshot's dims are not among the shapes this library was built with (the full build: 1..=6 state x 1..=3 action)";
     E_OVERLAP = -9, "E_OVERLAP", "an output overlaps another buffer of the call, or the storage overlaps the snapshot or key";
     E_TRUNCATED = -10, "E_TRUNCATED", "truncated snapshot";
     E_BAD_MAGIC = -11, "E_BAD_MAGIC", "bad magic (not a lawer snapshot)";
@@ -61,6 +61,11 @@ codes! {
     E_SIGNATURE = -34, "E_SIGNATURE", "signature does not verify: the snapshot was changed after signing";
     E_SCALE = -35, "E_SCALE", "fixed-point snapshot: a scale is out of the range its integer arithmetic allows";
     E_CODE_RANGE = -36, "E_CODE_RANGE", "fixed-point snapshot: a support point's code lies outside the grid";
+    E_UNSUPPORTED_KIND = -37, "E_UNSUPPORTED_KIND", "this library was built without the snapshot's kind (f32 or fixed point: cargo features f32, fixed-point)";
+    E_NO_VERIFIER = -38, "E_NO_VERIFIER", "this library was built without the signature verifier (cargo feature signature)";
+    E_SELFTEST_IDENTITY = -39, "E_SELFTEST_IDENTITY", "self-test: the loaded snapshot is not the one the golden vectors were made from";
+    E_SELFTEST_MISMATCH = -40, "E_SELFTEST_MISMATCH", "self-test: an output at a golden state is out of tolerance";
+    E_GOLDEN = -41, "E_GOLDEN", "self-test: the golden vectors are malformed (a NULL array, no states, or dims other than the policy's)";
 }
 
 /// What `lawer_error_message` says of a code no function returns.

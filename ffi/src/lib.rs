@@ -31,6 +31,7 @@ mod checks;
 pub mod codes;
 mod load;
 mod policy;
+pub mod selftest;
 mod storage;
 
 use checks::{aligned, disjoint, span};
@@ -83,8 +84,14 @@ pub unsafe extern "C" fn lawer_load_signed(
     len: usize,
     public_key: *const u8,
 ) -> i32 {
+    #[cfg(feature = "signature")]
     // SAFETY: the caller's guarantees are this function's.
-    unsafe { load::load(storage, storage_len, snapshot, len, Some(public_key)) }
+    return unsafe { load::load(storage, storage_len, snapshot, len, Some(public_key)) };
+    #[cfg(not(feature = "signature"))]
+    {
+        let _ = (storage, storage_len, snapshot, len, public_key);
+        E_NO_VERIFIER
+    }
 }
 
 /// Writes the loaded policy's state and action dims to `state_dim` and `action_dim`.
@@ -193,7 +200,7 @@ pub unsafe extern "C" fn lawer_evaluate(
             (!std.is_null()).then(|| core::slice::from_raw_parts_mut(std, action_len)),
         )
     };
-    match policy.evaluate(state, mean, std) {
+    match policy.get().evaluate(state, mean, std) {
         Ok(w) => {
             if !kernel_weight.is_null() {
                 // SAFETY: non-null, aligned, disjoint (checked), writable by the caller's
@@ -223,6 +230,168 @@ pub unsafe extern "C" fn lawer_unload(storage: *mut u8, storage_len: usize) -> i
         core::ptr::addr_of_mut!((*slot).check).write(0);
     }
     OK
+}
+
+/// The library's version, NUL-terminated (`LAWER_VERSION` in `lawer.h` is the header's).
+#[no_mangle]
+pub extern "C" fn lawer_version() -> *const u8 {
+    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr()
+}
+
+/// Writes what identifies the loaded policy to `info`: content digest, snapshot format, support
+/// points, cut-off, dims and kind.
+///
+/// # Safety
+/// `storage` as for [`lawer_evaluate`]; `info` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn lawer_info(
+    storage: *const u8,
+    storage_len: usize,
+    info: *mut selftest::lawer_info_t,
+) -> i32 {
+    // SAFETY: the caller's guarantees.
+    let l = match unsafe { loaded(storage, storage_len) } {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    if info.is_null() {
+        return E_NULL;
+    }
+    if let Err(code) = aligned(info).and(disjoint(&[span(info, 1)], &l.inputs)) {
+        return code;
+    }
+    // SAFETY: the storage as `lawer_load` left it (checked header, caller's guarantee).
+    let p = unsafe { l.policy() }.get();
+    let (m, cutoff) = p.size();
+    let (s, a) = p.shape();
+    let value = selftest::lawer_info_t {
+        content_digest: p.content_digest(),
+        format: u32::from(lawer_shared::snapshot::VERSION),
+        support_points: m as u32,
+        cutoff,
+        state_dim: s as u8,
+        action_dim: a as u8,
+        fixed_point: u8::from(p.fixed_point()),
+        reserved: 0,
+    };
+    // SAFETY: non-null, aligned, disjoint from the storage and the snapshot (checked);
+    // writable by the caller's guarantee.
+    unsafe { info.write(value) };
+    OK
+}
+
+/// Runs the golden self-test of the loaded policy against `golden` (the arrays of a `lawer
+/// golden` header): `LAWER_OK`, `LAWER_E_SELFTEST_IDENTITY` (another snapshot), or
+/// `LAWER_E_SELFTEST_MISMATCH` with the first state out of tolerance in `failed_index`
+/// (which may be NULL).
+///
+/// # Safety
+/// `storage` as for [`lawer_evaluate`]; `golden` NULL or a readable `lawer_golden_t` whose
+/// arrays are NULL or as long as its counts say; `failed_index` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn lawer_selftest(
+    storage: *const u8,
+    storage_len: usize,
+    golden: *const selftest::lawer_golden_t,
+    failed_index: *mut usize,
+) -> i32 {
+    // SAFETY: the caller's guarantees.
+    let l = match unsafe { loaded(storage, storage_len) } {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    if golden.is_null() {
+        return E_NULL;
+    }
+    if let Err(code) = aligned(golden).and(aligned(failed_index)) {
+        return code;
+    }
+    if !failed_index.is_null() {
+        if let Err(code) = disjoint(&[span(failed_index, 1)], &l.inputs) {
+            return code;
+        }
+    }
+    // SAFETY: non-null and aligned (checked); readable by the caller's guarantee.
+    let g = unsafe { &*golden };
+    // SAFETY: the storage as `lawer_load` left it.
+    let p = unsafe { l.policy() }.get();
+    // SAFETY: each array checked non-null and aligned with its length from the counts; the
+    // caller guarantees them readable for those lengths.
+    let flat = match unsafe { selftest_arrays(g, p.shape()) } {
+        Ok(f) => f,
+        Err(code) => return code,
+    };
+    match p.selftest(&flat) {
+        Ok(()) => OK,
+        Err((code, index)) => {
+            if !failed_index.is_null() {
+                // SAFETY: non-null, aligned, disjoint (checked), writable by the caller.
+                unsafe { failed_index.write(index) };
+            }
+            code
+        }
+    }
+}
+
+/// The arrays of `g` as slices, checked against the loaded `shape`.
+///
+/// # Safety
+/// `g`'s arrays must be NULL or readable for the lengths its counts give.
+unsafe fn selftest_arrays(
+    g: &selftest::lawer_golden_t,
+    shape: (usize, usize),
+) -> Result<selftest::Flat<'_>, i32> {
+    let (s, a) = shape;
+    if (g.state_dim, g.action_dim) != shape || g.count == 0 {
+        return Err(E_GOLDEN);
+    }
+    let n = g.count;
+    let lengths = [
+        n.checked_mul(s),
+        n.checked_mul(a),
+        n.checked_mul(a),
+        Some(n),
+        Some(a),
+        Some(3),
+    ];
+    let pointers = [
+        g.states,
+        g.mean,
+        g.std,
+        g.kernel_weight,
+        g.action_range,
+        g.tolerance,
+    ];
+    let mut slices: [&[f32]; 6] = [&[]; 6];
+    for ((p, len), out) in pointers.iter().zip(lengths).zip(slices.iter_mut()) {
+        let len = len.ok_or(E_GOLDEN)?;
+        if p.is_null() || g.digest.is_null() {
+            return Err(E_GOLDEN);
+        }
+        aligned(*p)?;
+        if p.addr().checked_add(len * 4).is_none() {
+            return Err(E_GOLDEN);
+        }
+        // SAFETY: non-null, aligned, not wrapping; readable for `len` floats by the caller's
+        // guarantee.
+        *out = unsafe { core::slice::from_raw_parts(*p, len) };
+    }
+    let [states, mean, std, kernel_weight, action_range, tol] = slices;
+    Ok(selftest::Flat {
+        // SAFETY: non-null (checked); 32 readable bytes by the caller's guarantee.
+        digest: unsafe { &*(g.digest as *const [u8; 32]) },
+        count: n,
+        states,
+        mean,
+        std,
+        kernel_weight,
+        action_range,
+        tolerance: lawer_runtime::selftest::Tolerance {
+            mean: tol[0],
+            std: tol[1],
+            kernel_weight: tol[2],
+        },
+    })
 }
 
 /// A NUL-terminated description of an error code; never NULL.

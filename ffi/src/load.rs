@@ -81,6 +81,7 @@ unsafe fn load_checked(
     let bytes: &'static [u8] = unsafe { core::slice::from_raw_parts(snapshot, len) };
     // Framed (CRC) once, verified once, decoded once.
     let frame = snapshot::frame(bytes).map_err(snapshot_code)?;
+    #[cfg(feature = "signature")]
     if let Some(key) = public_key {
         // SAFETY: non-null, outside the storage (checked); the caller guarantees 32
         // readable bytes.
@@ -94,7 +95,7 @@ unsafe fn load_checked(
         _ => return Err(E_DECODE),
     };
     let policy = AnyPolicy::load(frame, dims.0, dims.1)?;
-    let (s, a) = policy.shape();
+    let (s, a) = policy.get().shape();
     let shape = (s as u32) | (a as u32) << 8;
     let snapshot = snapshot.addr();
     Ok(Slot {

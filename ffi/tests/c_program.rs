@@ -112,14 +112,23 @@ fn a_c_program_flies_the_fixed_point_fixture_like_the_rust_runtime() {
     });
 }
 
-/// The codes `lawer.h` defines.
+/// The codes `lawer.h` defines that the full build (every feature) can return: without
+/// `E_UNSUPPORTED_KIND` and `E_NO_VERIFIER`, which only a library built without a kind or
+/// the verifier returns (the C firmware's minimal build exercises both: tests/firmware-c).
 fn header_codes() -> BTreeSet<i32> {
     let h = std::fs::read_to_string(manifest().join("include/lawer.h")).unwrap();
     h.lines()
         .filter_map(|l| l.strip_prefix("#define LAWER_"))
         .filter_map(|l| {
-            let v = l.split_whitespace().nth(1)?;
-            v.trim_matches(|c| c == '(' || c == ')').parse().ok()
+            let mut w = l.split_whitespace();
+            let name = w.next()?;
+            let full_build = name == "OK"
+                || (name.starts_with("E_")
+                    && !matches!(name, "E_UNSUPPORTED_KIND" | "E_NO_VERIFIER"));
+            let v = w.next()?;
+            full_build
+                .then(|| v.trim_matches(|c| c == '(' || c == ')').parse().ok())
+                .flatten()
         })
         .collect()
 }

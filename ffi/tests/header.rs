@@ -15,6 +15,10 @@ fn the_header_matches_the_rust_codes() {
         .filter_map(|l| {
             let mut w = l.split_whitespace();
             let name = w.next()?.to_string();
+            // The codes only: sizes and the version are checked below.
+            if !(name == "OK" || name.starts_with("E_")) {
+                return None;
+            }
             let v = w
                 .next()?
                 .trim_matches(|c| c == '(' || c == ')')
@@ -95,4 +99,93 @@ fn every_loader_error_has_a_named_code() {
     // Each error its own code (DimensionMismatch, which the shape-from-the-snapshot API never
     // meets, is reported as the unsupported shape it would be).
     assert_eq!(codes.len(), all.len());
+}
+
+/// The `#define LAWER_<name>` values of the header's 64-bit branch (the first definition).
+fn header_define(name: &str) -> String {
+    let h =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/include/lawer.h")).unwrap();
+    let prefix = format!("#define LAWER_{name} ");
+    h.lines()
+        .find_map(|l| l.strip_prefix(&prefix))
+        .unwrap_or_else(|| panic!("no LAWER_{name} in lawer.h"))
+        .trim()
+        .to_string()
+}
+
+#[test]
+fn the_storage_macros_and_the_version_match_the_library() {
+    assert_eq!(
+        std::mem::size_of::<usize>(),
+        8,
+        "the first branch is the 64-bit one"
+    );
+    assert_eq!(
+        header_define("STORAGE_SIZE").parse::<usize>().unwrap(),
+        lawer_ffi::lawer_storage_size()
+    );
+    assert_eq!(
+        header_define("STORAGE_ALIGN").parse::<usize>().unwrap(),
+        lawer_ffi::lawer_storage_align()
+    );
+    let version = unsafe { std::ffi::CStr::from_ptr(lawer_ffi::lawer_version().cast()) };
+    assert_eq!(
+        header_define("VERSION"),
+        format!("\"{}\"", version.to_str().unwrap())
+    );
+    assert_eq!(version.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
+}
+
+/// `lawer.h` compiles as strict C99, C11 and C++17 (`-pedantic -Werror`), its storage type
+/// included and of the stated size. The C++ check is skipped, with a note, where no C++ compiler is installed (CI
+/// installs one).
+#[test]
+fn the_header_compiles_as_c99_c11_and_cpp17() {
+    let dir = std::env::temp_dir().join(format!("lawer-header-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = dir.join("use.c");
+    std::fs::write(
+        &src,
+        "#include \"lawer.h\"\nstatic lawer_storage_t policy;\n\
+         typedef char storage_is_the_size[sizeof(lawer_storage_t) == LAWER_STORAGE_SIZE ? 1 : -1];\n\
+         int main(void) { lawer_info_t info; lawer_golden_t g; storage_is_the_size t; \
+         (void)info; (void)g; (void)t; \
+         return lawer_load(&policy, sizeof policy, (const uint8_t *)0, 0) == LAWER_OK; }\n",
+    )
+    .unwrap();
+    let include = concat!(env!("CARGO_MANIFEST_DIR"), "/include");
+    let compile = |compiler: &str, std: &str, lang: &str| {
+        std::process::Command::new(compiler)
+            .args([
+                std,
+                "-pedantic",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-fsyntax-only",
+                "-x",
+                lang,
+            ])
+            .arg("-I")
+            .arg(include)
+            .arg(&src)
+            .output()
+    };
+    for std in ["-std=c99", "-std=c11"] {
+        let out = compile("cc", std, "c").expect("a C compiler (cc)");
+        assert!(
+            out.status.success(),
+            "{std}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    match compile("c++", "-std=c++17", "c++") {
+        Ok(out) => assert!(
+            out.status.success(),
+            "C++17: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ),
+        Err(_) => println!("no C++ compiler (c++): the C++17 check is skipped"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -181,53 +181,83 @@ pub fn check_values<P: Evaluate<S, A>, const S: usize, const A: usize>(
     }
     let mut summary = Summary::default();
     for (index, (state, want)) in golden.states.iter().zip(golden.expected).enumerate() {
-        let got = policy
-            .evaluate(state)
-            .map_err(|_| SelftestError::Eval { index })?;
-        compare(golden, want, &got, index, &mut summary)?;
-        summary.states += 1;
+        let check = Check {
+            tolerance: &golden.tolerance,
+            action_range: &golden.action_range,
+        };
+        check.state(policy, index, state, want, &mut summary)?;
     }
     Ok(summary)
 }
 
-/// One state's outputs against the host's, the worst errors kept in `summary`.
-fn compare<const S: usize, const A: usize>(
-    golden: &Golden<'_, S, A>,
-    want: &Expected<A>,
-    got: &PolicyOutput<f32, A>,
-    index: usize,
-    summary: &mut Summary,
-) -> Result<(), SelftestError> {
-    let tol = &golden.tolerance;
-    let fail = |output, expected, found| SelftestError::Mismatch {
-        index,
-        output,
-        expected,
-        found,
-    };
-    for k in 0..A {
-        let range = golden.action_range[k].abs().max(f32::MIN_POSITIVE);
-        let e = (got.mean[k] - want.mean[k]).abs() / range;
-        if !within(e, tol.mean) {
-            return Err(fail(Output::Mean(k), want.mean[k], got.mean[k]));
-        }
-        summary.worst_mean = summary.worst_mean.max(e);
-        let e = (got.std[k] - want.std[k]).abs() / (want.std[k].abs() + tol.mean * range);
-        if !within(e, tol.std) {
-            return Err(fail(Output::Std(k), want.std[k], got.std[k]));
-        }
-        summary.worst_std = summary.worst_std.max(e);
+/// The comparison of one golden state, for golden vectors held otherwise than in a
+/// [`Golden`] (the C API's flat arrays).
+#[derive(Clone, Copy, Debug)]
+pub struct Check<'t, const A: usize> {
+    /// The tolerance.
+    pub tolerance: &'t Tolerance,
+    /// `high - low` per action component.
+    pub action_range: &'t [f32; A],
+}
+
+impl<const A: usize> Check<'_, A> {
+    /// Evaluates golden state `index` and compares it with `want`; the worst errors so far
+    /// are kept in `summary`, whose state count it increments.
+    pub fn state<P: Evaluate<S, A> + ?Sized, const S: usize>(
+        &self,
+        policy: &P,
+        index: usize,
+        state: &[f32; S],
+        want: &Expected<A>,
+        summary: &mut Summary,
+    ) -> Result<(), SelftestError> {
+        let got = policy
+            .evaluate(state)
+            .map_err(|_| SelftestError::Eval { index })?;
+        self.compare(want, &got, index, summary)?;
+        summary.states += 1;
+        Ok(())
     }
-    let e = (got.kernel_weight - want.kernel_weight).abs() / (want.kernel_weight.abs() + 1e-6);
-    if !within(e, tol.kernel_weight) {
-        return Err(fail(
-            Output::KernelWeight,
-            want.kernel_weight,
-            got.kernel_weight,
-        ));
+
+    /// One state's outputs against the host's, the worst errors kept in `summary`.
+    fn compare(
+        &self,
+        want: &Expected<A>,
+        got: &PolicyOutput<f32, A>,
+        index: usize,
+        summary: &mut Summary,
+    ) -> Result<(), SelftestError> {
+        let tol = self.tolerance;
+        let fail = |output, expected, found| SelftestError::Mismatch {
+            index,
+            output,
+            expected,
+            found,
+        };
+        for k in 0..A {
+            let range = self.action_range[k].abs().max(f32::MIN_POSITIVE);
+            let e = (got.mean[k] - want.mean[k]).abs() / range;
+            if !within(e, tol.mean) {
+                return Err(fail(Output::Mean(k), want.mean[k], got.mean[k]));
+            }
+            summary.worst_mean = summary.worst_mean.max(e);
+            let e = (got.std[k] - want.std[k]).abs() / (want.std[k].abs() + tol.mean * range);
+            if !within(e, tol.std) {
+                return Err(fail(Output::Std(k), want.std[k], got.std[k]));
+            }
+            summary.worst_std = summary.worst_std.max(e);
+        }
+        let e = (got.kernel_weight - want.kernel_weight).abs() / (want.kernel_weight.abs() + 1e-6);
+        if !within(e, tol.kernel_weight) {
+            return Err(fail(
+                Output::KernelWeight,
+                want.kernel_weight,
+                got.kernel_weight,
+            ));
+        }
+        summary.worst_kernel_weight = summary.worst_kernel_weight.max(e);
+        Ok(())
     }
-    summary.worst_kernel_weight = summary.worst_kernel_weight.max(e);
-    Ok(())
 }
 
 /// `e <= tol`, false for a NaN error.

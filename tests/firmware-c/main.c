@@ -3,10 +3,23 @@
  * simulated here in C (the same RK4 as lawer-shared's plant). Prints the return over
  * semihosting, and exits with success only if it matches fixtures/pendulum.return.txt (what
  * the host runtime and the Rust firmware print) within 1e-6 relative and the pendulum ends
- * upright. */
+ * upright.
+ *
+ * Built three ways by run.sh:
+ *   -DLAWER_GOLDEN: also runs the golden self-test (lawer_selftest) of golden.h, which `lawer
+ *     golden` wrote for the fixture, and prints lawer_info() and lawer_version();
+ *   -DLAWER_FULL_BUILD: the library has every feature: lawer_storage_size() and
+ *     lawer_storage_align() must equal LAWER_STORAGE_SIZE and LAWER_STORAGE_ALIGN (otherwise
+ *     at most);
+ *   -DLAWER_MINIMAL_CHECKS: the library is built with shape s2a1 and f32 only: a fixed-point
+ *     snapshot must be refused with LAWER_E_UNSUPPORTED_KIND and lawer_load_signed() with
+ *     LAWER_E_NO_VERIFIER. */
 #include <math.h>
 #include <stdint.h>
 #include "lawer.h"
+#ifdef LAWER_GOLDEN
+#include "golden.h"
+#endif
 
 extern const uint8_t snapshot_start[], snapshot_end[];
 extern const char expected_return[];
@@ -87,6 +100,49 @@ static void rk4(const double x[2], double u, double h, double out[2]) {
 }
 
 static _Alignas(16) uint8_t storage[2048];
+static lawer_storage_t second;
+
+#ifdef LAWER_MINIMAL_CHECKS
+extern const uint8_t fixed_point_start[], fixed_point_end[];
+#endif
+
+/* The checks of the build variants (see the top); 0 if they pass. */
+static int variant_checks(size_t size) {
+    size_t align = lawer_storage_align();
+#ifdef LAWER_FULL_BUILD
+    if (size != LAWER_STORAGE_SIZE || align != LAWER_STORAGE_ALIGN) { print("lawer-c-firmware: LAWER_STORAGE_SIZE/ALIGN differ from the functions\n"); return 1; }
+#else
+    if (size > LAWER_STORAGE_SIZE || align > LAWER_STORAGE_ALIGN) { print("lawer-c-firmware: storage larger than LAWER_STORAGE_SIZE/ALIGN\n"); return 1; }
+#endif
+    if (sizeof second < size) { print("lawer-c-firmware: lawer_storage_t too small\n"); return 1; }
+#ifdef LAWER_MINIMAL_CHECKS
+    static const uint8_t key[32] = {0};
+    int32_t rc = lawer_load(&second, sizeof second, fixed_point_start, (size_t)(fixed_point_end - fixed_point_start));
+    if (rc != LAWER_E_UNSUPPORTED_KIND) { print("lawer-c-firmware: fixed point not refused: "); print(lawer_error_message(rc)); print("\n"); return 1; }
+    rc = lawer_load_signed(&second, sizeof second, snapshot_start, (size_t)(snapshot_end - snapshot_start), key);
+    if (rc != LAWER_E_NO_VERIFIER) { print("lawer-c-firmware: signed load not refused: "); print(lawer_error_message(rc)); print("\n"); return 1; }
+    print("lawer-c-firmware: minimal library: fixed point and signed loads refused with their codes\n");
+#endif
+#ifdef LAWER_GOLDEN
+    lawer_info_t info;
+    if (lawer_info(storage, size, &info) != LAWER_OK) { print("lawer-c-firmware: info failed\n"); return 1; }
+    print("lawer-c-firmware: lawer ");
+    print(lawer_version());
+    print(", snapshot format ");
+    print_int((long)info.format);
+    print(", M = ");
+    print_int((long)info.support_points);
+    print("\n");
+    const lawer_golden_t golden = LAWER_GOLDEN_INIT;
+    size_t failed = 0;
+    int32_t st = lawer_selftest(storage, size, &golden, &failed);
+    if (st != LAWER_OK) { print("lawer-c-firmware: self-test FAIL at state "); print_int((long)failed); print(": "); print(lawer_error_message(st)); print("\n"); return 1; }
+    print("lawer-c-firmware: self-test of ");
+    print_int(LAWER_GOLDEN_COUNT);
+    print(" golden states passed\n");
+#endif
+    return 0;
+}
 
 int main(void) {
     size_t len = (size_t)(snapshot_end - snapshot_start);
@@ -96,6 +152,7 @@ int main(void) {
     if (rc != LAWER_OK) { print("lawer-c-firmware: load: "); print(lawer_error_message(rc)); print("\n"); return 1; }
     size_t sdim, adim;
     if (lawer_shape(storage, size, &sdim, &adim) != LAWER_OK || sdim != 2 || adim != 1) { print("lawer-c-firmware: not a 2x1 policy\n"); return 1; }
+    if (variant_checks(size) != 0) return 1;
     double x[2] = {wrap(PI), 0.0}, total = 0.0;
     int upright = 0;
     for (int step = 0; step < 150; step++) {

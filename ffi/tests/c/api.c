@@ -84,6 +84,33 @@ int main(int argc, char **argv) {
     if (s[0] != 0.5f || s[1] != -1.0f) { fprintf(stderr, "a refused call wrote the state\n"); return 1; }
     float nan_state[2] = {NAN, 0.0f};
     expect("NaN state", lawer_evaluate(storage, size, nan_state, 2, mean, sd, 1, &w), LAWER_E_STATE);
+    /* Identity and the golden self-test, on one state whose outputs this call computed. */
+    lawer_info_t info;
+    expect("info", lawer_info(storage, size, &info), LAWER_OK);
+    if (info.format != 2 || info.state_dim != 2 || info.action_dim != 1 || info.fixed_point != 0 ||
+        info.support_points == 0 || !(info.cutoff > 0.0f)) { fprintf(stderr, "info\n"); return 1; }
+    expect("info into NULL", lawer_info(storage, size, NULL), LAWER_E_NULL);
+    if (strcmp(lawer_version(), LAWER_VERSION) != 0) { fprintf(stderr, "version\n"); return 1; }
+    float g_mean[1], g_std[1], g_w[1], range[1] = {4.0f}, tol[3] = {2e-5f, 1e-4f, 1e-4f};
+    expect("evaluate for golden", lawer_evaluate(storage, size, s, 2, g_mean, g_std, 1, g_w), LAWER_OK);
+    lawer_golden_t golden = {info.content_digest, 1, 2, 1, s, g_mean, g_std, g_w, range, tol};
+    size_t failed = 99;
+    expect("self-test", lawer_selftest(storage, size, &golden, &failed), LAWER_OK);
+    g_mean[0] += 0.01f;
+    expect("self-test, a mean moved", lawer_selftest(storage, size, &golden, &failed), LAWER_E_SELFTEST_MISMATCH);
+    if (failed != 0) { fprintf(stderr, "failed index %zu\n", failed); return 1; }
+    g_mean[0] -= 0.01f;
+    uint8_t other[32];
+    memcpy(other, info.content_digest, 32);
+    other[5] ^= 1;
+    golden.digest = other;
+    expect("self-test of another snapshot", lawer_selftest(storage, size, &golden, NULL), LAWER_E_SELFTEST_IDENTITY);
+    golden.digest = info.content_digest;
+    golden.state_dim = 3;
+    expect("self-test, other dims", lawer_selftest(storage, size, &golden, NULL), LAWER_E_GOLDEN);
+    golden.state_dim = 2;
+    golden.std = NULL;
+    expect("self-test, a NULL array", lawer_selftest(storage, size, &golden, NULL), LAWER_E_GOLDEN);
     memcpy(copy, storage, size);
     expect("storage copied elsewhere", lawer_evaluate(copy, size, s, 2, mean, sd, 1, &w), LAWER_E_WRONG_STORAGE);
     expect("unload", lawer_unload(storage, size), LAWER_OK);

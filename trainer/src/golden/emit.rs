@@ -125,7 +125,11 @@ pub fn to_c(g: &GoldenSet, snapshot: &str) -> String {
          static const float lawer_golden_states[{}] = {{{}}};\n\
          static const float lawer_golden_mean[{}] = {{{}}};\n\
          static const float lawer_golden_std[{}] = {{{}}};\n\
-         static const float lawer_golden_kernel_weight[{n}] = {{{}}};\n#endif",
+         static const float lawer_golden_kernel_weight[{n}] = {{{}}};\n\
+         /* const lawer_golden_t g = LAWER_GOLDEN_INIT; (lawer.h) */\n\
+         #define LAWER_GOLDEN_INIT {{ lawer_golden_digest, LAWER_GOLDEN_COUNT, LAWER_GOLDEN_STATE_DIM, \
+         LAWER_GOLDEN_ACTION_DIM, lawer_golden_states, lawer_golden_mean, lawer_golden_std, \
+         lawer_golden_kernel_weight, lawer_golden_action_range, lawer_golden_tolerance }}\n#endif",
         hex(&g.digest),
         u8::from(g.fixed_point),
         digest.join(", "),
