@@ -22,6 +22,7 @@ use crate::PolicyOutput;
 
 /// How far a target's output may be from the host's, per golden state.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Tolerance {
     /// `|mean - expected|` at most this fraction of the action range, per component.
     pub mean: f32,
@@ -54,6 +55,7 @@ impl Tolerance {
 
 /// The host's output at one golden state.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Expected<const A: usize> {
     /// Mean action.
     pub mean: [f32; A],
@@ -82,6 +84,7 @@ pub struct Golden<'g, const S: usize, const A: usize> {
 
 /// What a passed self-test measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Summary {
     /// States checked.
     pub states: usize,
@@ -95,6 +98,7 @@ pub struct Summary {
 
 /// Which output of a golden state is out of tolerance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum Output {
     /// Action component `k` of the mean.
@@ -107,6 +111,7 @@ pub enum Output {
 
 /// Why a self-test failed.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum SelftestError {
     /// The loaded snapshot is not the one the golden vectors were made from.

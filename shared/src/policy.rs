@@ -50,6 +50,7 @@ pub struct PolicyParams<T, const S: usize, const A: usize> {
 
 /// What one policy evaluation returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct PolicyOutput<T, const A: usize> {
     /// The mean action `mu(s)`, clipped to the bounds.
     pub mean: [T; A],
@@ -62,6 +63,7 @@ pub struct PolicyOutput<T, const A: usize> {
 /// How an indexed evaluation went through the spatial index (the runtime's f32 and
 /// fixed-point evaluations both report it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Trace {
     /// Cells visited.
     pub cells: usize,
@@ -75,6 +77,7 @@ pub struct Trace {
 
 /// Why a state could not be evaluated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum EvalError {
     /// A state component is NaN or infinite.

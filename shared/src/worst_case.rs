@@ -29,6 +29,7 @@ pub const DEFAULT_BUDGET: u64 = 1 << 24;
 
 /// The most one evaluation can visit and read ([module docs](self)).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct WorstCase {
     /// Most cells visited by one evaluation: `near_cells + nearest_cells`.
     pub cells: u32,

@@ -5,6 +5,7 @@ use core::fmt;
 
 /// Everything that can be wrong with snapshot bytes, or with encoding one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum SnapshotError {
     /// Fewer bytes than the header or the length prefix promise.
