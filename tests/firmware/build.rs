@@ -1,13 +1,23 @@
-//! Puts memory.x on the linker search path and copies the snapshot the firmware flies into
+//! Puts the target's memory map (memory-mps2.x, memory-microbit.x) on the linker search path as memory.x and copies the snapshot the firmware flies into
 //! OUT_DIR: `fixtures/$LAWER_FIXTURE.lawer` and its `.return.txt` (default `pendulum`), and
 //! with feature `quantized` the fixed-point copy `fixtures/quantized/NAME.lawer` and its return.
 use std::path::PathBuf;
 
 fn main() {
     let out = PathBuf::from(std::env::var_os("OUT_DIR").unwrap());
-    std::fs::copy("memory.x", out.join("memory.x")).unwrap();
+    // The Cortex-M0 runs on QEMU's micro:bit (nRF51: 256 KiB flash, 16 KiB RAM); the others
+    // on the MPS2 boards. Copied as OUT_DIR/memory.x, which cortex-m-rt's link.x includes
+    // (no memory.x in the crate root: the linker would find that one first).
+    let target = std::env::var("TARGET").unwrap_or_default();
+    let memory = if target.starts_with("thumbv6m") {
+        "memory-microbit.x"
+    } else {
+        "memory-mps2.x"
+    };
+    std::fs::copy(memory, out.join("memory.x")).unwrap();
     println!("cargo:rustc-link-search={}", out.display());
-    println!("cargo:rerun-if-changed=memory.x");
+    println!("cargo:rerun-if-changed=memory-mps2.x");
+    println!("cargo:rerun-if-changed=memory-microbit.x");
     println!("cargo:rerun-if-env-changed=LAWER_FIXTURE");
     let name = std::env::var("LAWER_FIXTURE").unwrap_or_else(|_| "pendulum".into());
     for (from, to) in [

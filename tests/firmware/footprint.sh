@@ -9,6 +9,8 @@
 # firmware's worst-case sweep fails (a trace beyond the loader's worst case, a state above the
 # cost model, the largest evaluation above the documented bound, far from the data above twice
 # in it).
+# Fails too if a figure exceeds its stated budget (the fixture firmware's flash <= 65,536
+# bytes, RAM <= 4,096); CI then checks that docs/firmware.md is what this script wrote.
 # Run from anywhere: bash tests/firmware/footprint.sh
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -53,6 +55,10 @@ for f in pendulum budgets/pendulum-m1024; do
   LAWER_FIXTURE=$f fly "m3q-$(basename "$f")" "../../fixtures/quantized/$(basename "$f").lawer" \
     thumbv7m-none-eabi --features quantized
 done
+# The fixed-point fixture on a Cortex-M0 (ARMv6-M, no FPU, no 32x32->64 multiply): QEMU
+# microbit (nRF51, 256 KiB flash, 16 KiB RAM).
+LAWER_FIXTURE=pendulum fly m0q-pendulum ../../fixtures/quantized/pendulum.lawer thumbv6m-none-eabi \
+  --features quantized
 for pid in "${pids[@]}"; do wait "$pid" || true; done
 python3 - "$logs" ../../docs/firmware.md <<'PY'
 import re, sys, os
@@ -156,6 +162,10 @@ main = [
     ("RAM in all: static + stack", ram, "<= 4096"),
     ("heap", 0, "none: no allocator is linked"),
 ]
+# The stated budgets are checks, not table text: a figure over its target fails the script.
+for what, value, target in main:
+    if target.startswith("<= ") and value > int(target[3:]):
+        sys.exit(f"footprint: {what.strip()} is {value}, over its budget ({target})")
 text = ["# Firmware footprint and cost", "",
         "Measured by `bash tests/firmware/footprint.sh` (release build, `opt-level = 3`, LTO) on",
         f"QEMU `mps2-an386` (Cortex-M4F) with the pendulum fixture ({fx['support']} support points). The",
@@ -263,10 +273,22 @@ for n, m3, q in [("pendulum", "m3-pendulum", "m3q-pendulum"), ("pendulum-m1024",
     text.append(f"| {b['support']} | M3, f32 (soft float) | {b['instr']} | {b['flash']} | {b['static'] + b['stack']} | {b['snapshot']} | {b['ret']} |")
     text.append(f"| {c['support']} | M3, fixed point | {c['instr']} | {c['flash']} | {c['static'] + c['stack']} | {c['snapshot']} | {c['ret']} |")
     text.append(f"| | soft f32 / fixed point on the M3 | {ratio:.1f}x | | | | {100 * (float(c['ret']) - float(b['ret'])) / abs(float(b['ret'])):+.3f}% |")
-text += ["", "Raw firmware output (fixed point, fixture):", "", "```", fixed("m3q-pendulum")["log"], "```", ""]
+m0, m3q = fixed("m0q-pendulum"), fixed("m3q-pendulum")
+text += ["", "## Fixed point on a Cortex-M0 (`--target thumbv6m-none-eabi --features quantized`)", "",
+         "The same fixed-point firmware built for ARMv6-M and flown on QEMU `microbit` (nRF51,",
+         "Cortex-M0: no FPU, no 32x32->64 multiply, which the integer kernel arithmetic then calls",
+         "in software; 256 KiB flash, 16 KiB RAM), the fixture's fixed-point copy:", "",
+         "| M | core | instructions per evaluation | flash bytes | RAM bytes | snapshot bytes | return |",
+         "| ---: | --- | ---: | ---: | ---: | ---: | ---: |",
+         f"| {m3q['support']} | M3, fixed point | {m3q['instr']} | {m3q['flash']} | {m3q['static'] + m3q['stack']} | {m3q['snapshot']} | {m3q['ret']} |",
+         f"| {m0['support']} | M0, fixed point | {m0['instr']} | {m0['flash']} | {m0['static'] + m0['stack']} | {m0['snapshot']} | {m0['ret']} |",
+         f"| | M0 / M3 | {m0['instr'] / m3q['instr']:.1f}x | | | | |", "",
+         f"The M0 returns what the host returns on the same snapshot ({m0['host_ppb']} ppb).", ""]
+text += ["", "Raw firmware output (fixed point, fixture, M3):", "", "```", m3q["log"], "```", ""]
 runs = [("M4F, f32 (FPU)", rows[n]) for n in names] + [("M4F, f32 (FPU), signed", sg)]
 runs += [("M3, f32 (soft float)", figures(n)) for n in ["m3-pendulum", "m3-pendulum-m1024"]]
 runs += [("M3, fixed point", fixed(n)) for n in ["m3q-pendulum", "m3q-pendulum-m1024"]]
+runs += [("M0, fixed point", m0)]
 kinds = {}
 for _, r in runs:
     w = r["worst"]
@@ -320,7 +342,9 @@ text += ["", f"The worst case figures are {'exact' if exact else 'NOT all exact 
          "below it), separately over the in-data states and over the far ones, where every point",
          "read is weighted and so costs the most. Envelopes (I0, Ic, Ip), in data / far: M4F f32",
          "(1238, 201, 141) / (2092, 142, 192); M3 soft float (18955, 1435, 4635) / (20996, 332,",
-         "5947); M3 fixed point (13346, 160, 196) / (12124, 99, 262). The constants dominate both",
+         "5947); M3 fixed point (13346, 160, 196) / (12124, 99, 262). The M0's constants were not",
+         "fitted: they are the M3 fixed point's times 2.5 (its evaluation takes 2.2x the M3's",
+         "instructions on the fixture). The fitted constants dominate both",
          "envelopes of their kind, each rounded up generously: Ip at least 1.3x the larger",
          "envelope's, Ic at least 1.2x, I0 at least 1.5x (I0 also covers the cells the near search",
          "tests without visiting them, the regression solve, the catch, and the timing's own SysTick",

@@ -53,7 +53,12 @@ static SYSTICK_WRAPS: AtomicU32 = AtomicU32::new(0);
 
 #[exception]
 fn SysTick() {
-    SYSTICK_WRAPS.fetch_add(1, Ordering::Relaxed);
+    // Load and store, not fetch_add: ARMv6-M (Cortex-M0) has no atomic read-modify-write,
+    // and only this handler writes the counter.
+    SYSTICK_WRAPS.store(
+        SYSTICK_WRAPS.load(Ordering::Relaxed).wrapping_add(1),
+        Ordering::Relaxed,
+    );
 }
 
 const RELOAD: u32 = 0x00FF_FFFF;

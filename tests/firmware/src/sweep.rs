@@ -35,7 +35,7 @@ impl Cost {
 /// Measured on the sweep at every M footprint.sh flies (the smallest linear envelope of each
 /// state's instructions over its traced cells and points, and of the far states' alone,
 /// where every point read is weighted), then rounded up generously.
-pub const COSTS: [Cost; 3] = [
+pub const COSTS: [Cost; 4] = [
     Cost {
         kind: "M4F, f32 (FPU)",
         base: 6_000,
@@ -54,13 +54,23 @@ pub const COSTS: [Cost; 3] = [
         per_cell: 250,
         per_point: 400,
     },
+    // Not fitted like the others: the M3's constants times 2.5, for ARMv6-M's 32x32->64
+    // multiplies in software (the fixture's evaluation takes 2.2x the M3's instructions).
+    Cost {
+        kind: "M0, fixed point",
+        base: 50_000,
+        per_cell: 625,
+        per_point: 1_000,
+    },
 ];
 /// The f32 policy's bound on this target: hardware float on thumbv7em-none-eabihf, soft
 /// float on thumbv7m-none-eabi.
 pub const F32: Cost = COSTS[if cfg!(target_abi = "eabihf") { 0 } else { 1 }];
 /// The fixed-point policy's bound (it flies on the M3).
+/// The fixed-point policy's bound: ARMv6-M (thumbv6m, which has no atomic
+/// read-modify-write, unlike ARMv7-M) or the M3.
 #[cfg(feature = "quantized")]
-pub const FIXED: Cost = COSTS[2];
+pub const FIXED: Cost = COSTS[if cfg!(target_has_atomic = "32") { 2 } else { 3 }];
 
 /// The swept states have at least this many lattice points (`n^S`, `n` per dim).
 const LATTICE: u32 = 10_000;

@@ -1,0 +1,6 @@
+/* QEMU microbit (nRF51822, Cortex-M0): 256 KiB flash at 0x0, 16 KiB RAM at 0x20000000. */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 256K
+  RAM   : ORIGIN = 0x20000000, LENGTH = 16K
+}
