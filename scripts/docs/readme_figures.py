@@ -39,6 +39,7 @@ if len(ratios) < 2:
 ratio_1024, change_1024 = ratios[1]
 m0q = row("| 512 | M0, fixed point", 2)
 m3q_512 = row("| 512 | M3, fixed point", 2)
+riscv = row("| 512 | RISC-V rv32imac, fixed point", 2)
 phrases = [
     f"{n(flash)} bytes of flash",
     f"{n(ram)} bytes of stack and statics",
@@ -46,7 +47,7 @@ phrases = [
     f"{n(m3q_1024)} instructions per evaluation on the emulated Cortex-M3 at M = 1024",
     f"{float(ratio_1024):.1f} times fewer than f32 in soft float",
     f"a return within {change_1024.lstrip('+-')}",
-    f"{n(m0q)} on the emulated Cortex-M0 at M = 512 ({n(m3q_512)} on the M3)",
+    f"{n(m0q)} on the emulated Cortex-M0 at M = 512 ({n(m3q_512)} on the M3, {n(riscv)} on RISC-V rv32imac)",
 ]
 missing = [p for p in phrases if p not in readme]
 for p in phrases:

@@ -59,6 +59,13 @@ done
 # microbit (nRF51, 256 KiB flash, 16 KiB RAM).
 LAWER_FIXTURE=pendulum fly m0q-pendulum ../../fixtures/quantized/pendulum.lawer thumbv6m-none-eabi \
   --features quantized
+# The same fixed-point fixture on RISC-V (rv32imac, no FPU): tests/firmware-riscv on QEMU virt.
+(cd ../firmware-riscv && cargo build --release -q)
+rv=../firmware-riscv/target/riscv32imac-unknown-none-elf/release/lawer-firmware-riscv
+readelf -S -W "$rv" >"$logs/riscv.sections"
+read -ra rvq <<<"$(sed -n 's/^runner = "\(.*\)"$/\1/p' ../firmware-riscv/.cargo/config.toml)"
+"${rvq[@]}" "$rv" >"$logs/riscv.log" 2>&1 &
+pids+=($!)
 for pid in "${pids[@]}"; do wait "$pid" || true; done
 python3 - "$logs" ../../docs/firmware.md <<'PY'
 import re, sys, os
@@ -274,7 +281,23 @@ for n, m3, q in [("pendulum", "m3-pendulum", "m3q-pendulum"), ("pendulum-m1024",
     text.append(f"| {c['support']} | M3, fixed point | {c['instr']} | {c['flash']} | {c['static'] + c['stack']} | {c['snapshot']} | {c['ret']} |")
     text.append(f"| | soft f32 / fixed point on the M3 | {ratio:.1f}x | | | | {100 * (float(c['ret']) - float(b['ret'])) / abs(float(b['ret'])):+.3f}% |")
 m0, m3q = fixed("m0q-pendulum"), fixed("m3q-pendulum")
-text += ["", "## Fixed point on a Cortex-M0 (`--target thumbv6m-none-eabi --features quantized`)", "",
+def riscv():
+    log = open(f"{logs}/riscv.log").read()
+    s = sections(f"{logs}/riscv.sections")
+    def num(pattern):
+        m = re.search(pattern, log)
+        if not m:
+            print(log); sys.exit(f"riscv: no match for {pattern!r}")
+        return m.group(1)
+    r = dict(log=log.strip(), ret=num(r"fixed-point return (\S+) \("), host_ppb=int(num(r"relative difference (\d+) ppb")),
+             instr=int(num(r"per policy evaluation (\d+)")), support=int(num(r"support points (\d+)")),
+             snapshot=int(num(r"snapshot (\d+) bytes")), flash=sum(s.get(k, 0) for k in [".text", ".rodata", ".data"]),
+             static=s.get(".data", 0) + s.get(".bss", 0))
+    if "PASS" not in log or r["host_ppb"] > 1e6:
+        print(log); sys.exit("riscv: the fixed-point flight leaves its tolerance")
+    return r
+rv = riscv()
+text += ["", "## Fixed point on a Cortex-M0 (`--target thumbv6m-none-eabi --features quantized`) and on RISC-V", "",
          "The same fixed-point firmware built for ARMv6-M and flown on QEMU `microbit` (nRF51,",
          "Cortex-M0: no FPU, no 32x32->64 multiply, which the integer kernel arithmetic then calls",
          "in software; 256 KiB flash, 16 KiB RAM), the fixture's fixed-point copy:", "",
@@ -282,8 +305,13 @@ text += ["", "## Fixed point on a Cortex-M0 (`--target thumbv6m-none-eabi --feat
          "| ---: | --- | ---: | ---: | ---: | ---: | ---: |",
          f"| {m3q['support']} | M3, fixed point | {m3q['instr']} | {m3q['flash']} | {m3q['static'] + m3q['stack']} | {m3q['snapshot']} | {m3q['ret']} |",
          f"| {m0['support']} | M0, fixed point | {m0['instr']} | {m0['flash']} | {m0['static'] + m0['stack']} | {m0['snapshot']} | {m0['ret']} |",
-         f"| | M0 / M3 | {m0['instr'] / m3q['instr']:.1f}x | | | | |", "",
-         f"The M0 returns what the host returns on the same snapshot ({m0['host_ppb']} ppb).", ""]
+         f"| | M0 / M3 | {m0['instr'] / m3q['instr']:.1f}x | | | | |",
+         f"| {rv['support']} | RISC-V rv32imac, fixed point | {rv['instr']} | {rv['flash']} | {rv['static']} static (stack not measured) | {rv['snapshot']} | {rv['ret']} |",
+         f"| | RISC-V / M3 | {rv['instr'] / m3q['instr']:.1f}x | | | | |", "",
+         f"The M0 and the RISC-V core return what the host returns on the same snapshot ({m0['host_ppb']} and {rv['host_ppb']} ppb).",
+         "The RISC-V firmware (`tests/firmware-riscv`, riscv-rt, QEMU `virt`, which has no flash: its",
+         "image is the flash column) counts instructions with `minstret` under `-icount shift=0`; it",
+         "has no worst-case sweep.", ""]
 text += ["", "Raw firmware output (fixed point, fixture, M3):", "", "```", m3q["log"], "```", ""]
 runs = [("M4F, f32 (FPU)", rows[n]) for n in names] + [("M4F, f32 (FPU), signed", sg)]
 runs += [("M3, f32 (soft float)", figures(n)) for n in ["m3-pendulum", "m3-pendulum-m1024"]]
