@@ -117,6 +117,7 @@ def train(
     evaluation_episodes: int = 0,
     export: str = "offline",
     per_cell: int = 4,
+    hold: int = 1,
     seed: int = 0,
     progress: bool = True,
 ) -> Tuple[Policy, dict]:
@@ -129,7 +130,9 @@ def train(
     ``spec.max_episode_steps``. ``bandwidth="auto"`` chooses the kernels by leave-one-out
     error on the first collection's data; ``"doubling"`` again whenever the history has
     doubled; S + A numbers give them. The history forgets locally, keeping ``per_cell``
-    transitions per cell of half a kernel width (``0`` keeps every one, up to 12,000). With ``evaluation_episodes`` each collection's policy is also flown
+    transitions per cell of half a kernel width (``0`` keeps every one, up to 12,000).
+    ``hold`` (beyond the paper) applies each exploring draw for that many steps: correlated
+    noise that reaches sparse goals per-step noise does not (docs/python.md). With ``evaluation_episodes`` each collection's policy is also flown
     exploration-free that many times (steps counted) and the best is returned, otherwise the
     last. Returns the policy and the report: learning curve, plant steps, seconds. Only
     ``algo="lawer"`` runs on an environment: the guard variants need resets to chosen states.
@@ -177,6 +180,7 @@ def train(
         evaluation_episodes=int(evaluation_episodes),
         offline_choice=export == "offline",
         per_cell=int(per_cell),
+        hold=int(hold),
         seed=int(seed),
         progress=bool(progress),
     )

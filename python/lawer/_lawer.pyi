@@ -65,6 +65,7 @@ def train(
     evaluation_episodes: int,
     offline_choice: bool,
     per_cell: int,
+    hold: int,
     seed: int,
     progress: bool,
 ) -> Tuple[Policy, str]: ...

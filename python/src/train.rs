@@ -148,10 +148,11 @@ impl DimsJob for TrainJob {
         let mut policy = out.policy.clone();
         let p = &out.problem;
         policy.settings = format!(
-            "train env collections={} episodes={} steps={} L={} tau={} {} gamma={} seed={}",
+            "train env collections={} episodes={} steps={} hold={} L={} tau={} {} gamma={} seed={}",
             self.params.collections,
             self.params.episodes,
             self.params.steps,
+            self.params.hold,
             self.params.iterations,
             self.params.lawer.tau,
             p.kernels_setting(),
@@ -181,6 +182,7 @@ impl TrainJob {
             "collections": self.params.collections,
             "episodes_per_collection": self.params.episodes,
             "steps_per_episode": self.params.steps,
+            "hold": self.params.hold,
             "iterations": self.params.iterations,
             "gamma": p.gamma,
             "seed": self.params.seed,
@@ -209,7 +211,7 @@ impl TrainJob {
 #[pyfunction]
 #[pyo3(signature = (env, *, state_dim, action_low, action_high, f32_actions, angle_dims,
     gamma, bandwidth, selection, collections, episodes, steps, iterations, tau, evaluation_episodes,
-    offline_choice, per_cell, seed, progress))]
+    offline_choice, per_cell, hold, seed, progress))]
 #[allow(clippy::too_many_arguments)]
 pub fn train(
     py: Python<'_>,
@@ -230,9 +232,15 @@ pub fn train(
     evaluation_episodes: usize,
     offline_choice: bool,
     per_cell: usize,
+    hold: usize,
     seed: u64,
     progress: bool,
 ) -> PyResult<(Policy, String)> {
+    if hold == 0 {
+        return Err(PyValueError::new_err(
+            "hold must be at least 1 (steps an exploring action is held)",
+        ));
+    }
     let a = action_low.len();
     check_args(
         state_dim,
@@ -276,6 +284,7 @@ pub fn train(
             select_kernels: kernel_selection(bandwidth.is_some(), &selection)?,
             evaluation_episodes,
             offline_choice,
+            hold,
             seed,
         },
         progress,

@@ -63,6 +63,31 @@ def test_per_cell_zero_keeps_every_transition():
     assert 0 < thinned["cycles"][-1]["transitions"] < thinned["plant"]["data"]
 
 
+def test_hold_repeats_each_exploring_draw_and_is_checked():
+    class Recording(Corridor):
+        def step(self, action):
+            self.calls.append(("action", float(action[0])))
+            return super().step(action)
+
+    env = Recording()
+    _, report = lawer.train(env, collections=1, episodes=2, steps=30, bandwidth=[20.0, 4.0],
+                            iterations=3, hold=5, seed=3, progress=False)
+    assert report["hold"] == 5
+    episode, actions = [], []
+    for c in env.calls:
+        if c[0] == "reset" and episode:
+            actions.append(episode)
+            episode = []
+        elif c[0] == "action":
+            episode.append(c[1])
+    actions.append(episode)
+    for ep in actions:
+        for t, a in enumerate(ep):
+            assert a == ep[t - t % 5], "each draw is held for 5 steps from the episode's start"
+    with pytest.raises(ValueError, match="hold"):
+        lawer.train(Corridor(), steps=30, hold=0)
+
+
 def test_the_same_seed_gives_the_same_policy():
     a, _ = lawer.train(Corridor(), collections=2, episodes=3, steps=30, bandwidth=[20.0, 4.0],
                        iterations=5, seed=4, progress=False)

@@ -61,6 +61,7 @@ def main() -> None:
     p.add_argument("--gamma", type=float, default=0.99)
     p.add_argument("--starts", type=int, default=100)
     p.add_argument("--bandwidth", default="auto", help="auto (chosen on the first collection), doubling, or S+A numbers")
+    p.add_argument("--hold", type=int, default=1, help="steps each exploring action is held (1: the paper's per-step noise)")
     p.add_argument("--json", default=None)
     args = p.parse_args()
     env = gym.make(args.env)
@@ -70,7 +71,7 @@ def main() -> None:
         t = time.perf_counter()
         policy, report = lawer.train(
             gym.make(args.env), collections=args.collections, episodes=args.episodes,
-            steps=args.steps, gamma=args.gamma, seed=seed, progress=False,
+            steps=args.steps, gamma=args.gamma, seed=seed, progress=False, hold=args.hold,
             bandwidth=args.bandwidth if args.bandwidth in ("auto", "doubling")
             else [float(x) for x in args.bandwidth.split(",")],
         )
@@ -94,7 +95,7 @@ def main() -> None:
     for r in rows:
         r["overhead_us_per_step"] = round(1e6 * (r["env_seconds"] / r["env_steps"] - bare), 1)
     print(f"\n{args.env}: {args.collections} collections x {args.episodes} episodes, gamma {args.gamma}, "
-          f"kernels {args.bandwidth}; "
+          f"kernels {args.bandwidth}, actions held {args.hold} steps; "
           f"bare env.step {1e6 * bare:.1f} us; mean return over {args.starts} held-out starts\n")
     print("| seed | env steps | train s | env s | overhead us/step | exported | best exploring | M | bytes | mean return |")
     print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")

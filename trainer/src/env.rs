@@ -90,6 +90,13 @@ pub struct EnvParams {
     /// ([`crate::offline::estimate`], no plant step) on the history of that collection is
     /// the highest; `false` exports the last collection's (the paper's loop).
     pub offline_choice: bool,
+    /// Steps each exploring action is held (1: a fresh draw every step, the paper's
+    /// exploration). Beyond the paper: a draw from eq. 15's Gaussian at the state where it is
+    /// made, applied for `hold` steps, is temporally correlated noise of the same marginal,
+    /// which crosses distances that per-step noise averages away (a sparse goal behind an
+    /// energy barrier). The transitions are the plant's whatever chose the action, so FQI
+    /// learns from them unchanged.
+    pub hold: usize,
     /// Seed of every random stream (the plant's resets included).
     pub seed: u64,
 }
@@ -314,8 +321,13 @@ impl<const S: usize, const A: usize> History<S, A> {
         for e in 0..params.episodes {
             let seed = episode_seed(params.seed, cycle, e, false);
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let (hold, mut t, mut held) = (params.hold.max(1), 0usize, None);
             let (ts, total) = ledger.episode(problem, seed, params.steps, true, |s| {
-                explorer.sample(s, &mut rng)
+                if t % hold == 0 || held.is_none() {
+                    held = Some(explorer.sample(s, &mut rng));
+                }
+                t += 1;
+                held.unwrap_or_else(|| explorer.mean(s))
             })?;
             sum += total;
             self.starts.extend(ts.first().map(|t| t.s));
@@ -450,6 +462,7 @@ mod tests {
             select_kernels: selection,
             evaluation_episodes: 0,
             offline_choice: true,
+            hold: 1,
             seed: 9,
         }
     }
@@ -498,6 +511,33 @@ mod tests {
         );
         assert!(out.data.len() <= 12 * 20, "episodes end at the truncation");
         assert!(out.cycles.iter().all(|c| c.offline_estimate.is_some()));
+    }
+
+    #[test]
+    fn held_exploration_repeats_each_draw_for_hold_steps() {
+        let run = |hold| {
+            let mut env = corridor();
+            let params = EnvParams {
+                hold,
+                collections: 1,
+                episodes: 1,
+                ..params(Selection::Given)
+            };
+            let out = train_env::<_, 1, 1, 2>(&mut env, &problem(), &params, |_| ()).unwrap();
+            out.data.transitions().map(|t| t.a[0]).collect::<Vec<_>>()
+        };
+        let (plain, held) = (run(1), run(4));
+        assert!(held.len() > 4 && plain.len() > 4);
+        for (t, a) in held.iter().enumerate() {
+            assert_eq!(
+                *a,
+                held[t - t % 4],
+                "step {t}: the draw of step {}",
+                t - t % 4
+            );
+        }
+        // Per-step draws differ within a block (clipped draws at a bound may repeat).
+        assert!(plain.chunks(4).any(|c| c.iter().any(|a| *a != c[0])));
     }
 
     #[test]
