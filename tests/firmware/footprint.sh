@@ -18,6 +18,14 @@ logs=$(mktemp -d)
 # The QEMU command line .cargo/config.toml gives `cargo run` for target $1.
 runner() { sed -n "/^\[target\.$1\]/,/^\[/s/^runner = \"\(.*\)\"$/\1/p" .cargo/config.toml; }
 pids=()
+# The images hold source paths (panic locations of the runtime and its dependencies), so their
+# size depends on where the checkout and the cargo registry are. Every build here remaps both
+# to fixed names, so that the figures (and docs/firmware.md) are the same in any checkout.
+# RUSTFLAGS replaces .cargo/config.toml's target rustflags, so the linker script comes too.
+root=$(cd ../.. && pwd)
+cargo_home=${CARGO_HOME:-$HOME/.cargo}
+remap="--remap-path-prefix=$root=/lawer --remap-path-prefix=$cargo_home=/cargo"
+export RUSTFLAGS="-C link-arg=-Tlink.x $remap"
 # fly NAME SNAPSHOT TARGET CARGO_ARGS...: builds the firmware without the sweep ($logs/NAME.elf,
 # .sections) and with it ($logs/NAME.sweep.elf, .sweep.sections) and flies each under QEMU
 # (.log, .sweep.log) in the background while the next one builds: its figures are counted in
@@ -60,7 +68,7 @@ done
 LAWER_FIXTURE=pendulum fly m0q-pendulum ../../fixtures/quantized/pendulum.lawer thumbv6m-none-eabi \
   --features quantized
 # The same fixed-point fixture on RISC-V (rv32imac, no FPU): tests/firmware-riscv on QEMU virt.
-(cd ../firmware-riscv && cargo build --release -q)
+(cd ../firmware-riscv && RUSTFLAGS="-C link-arg=-Tmemory.x -C link-arg=-Tlink.x $remap" cargo build --release -q)
 rv=../firmware-riscv/target/riscv32imac-unknown-none-elf/release/lawer-firmware-riscv
 readelf -S -W "$rv" >"$logs/riscv.sections"
 read -ra rvq <<<"$(sed -n 's/^runner = "\(.*\)"$/\1/p' ../firmware-riscv/.cargo/config.toml)"
