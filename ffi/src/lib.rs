@@ -317,7 +317,7 @@ pub unsafe extern "C" fn lawer_selftest(
     let p = unsafe { l.policy() }.get();
     // SAFETY: each array checked non-null and aligned with its length from the counts; the
     // caller guarantees them readable for those lengths.
-    let flat = match unsafe { selftest_arrays(g, p.shape()) } {
+    let flat = match unsafe { selftest::arrays(g, p.shape()) } {
         Ok(f) => f,
         Err(code) => return code,
     };
@@ -331,67 +331,6 @@ pub unsafe extern "C" fn lawer_selftest(
             code
         }
     }
-}
-
-/// The arrays of `g` as slices, checked against the loaded `shape`.
-///
-/// # Safety
-/// `g`'s arrays must be NULL or readable for the lengths its counts give.
-unsafe fn selftest_arrays(
-    g: &selftest::lawer_golden_t,
-    shape: (usize, usize),
-) -> Result<selftest::Flat<'_>, i32> {
-    let (s, a) = shape;
-    if (g.state_dim, g.action_dim) != shape || g.count == 0 {
-        return Err(E_GOLDEN);
-    }
-    let n = g.count;
-    let lengths = [
-        n.checked_mul(s),
-        n.checked_mul(a),
-        n.checked_mul(a),
-        Some(n),
-        Some(a),
-        Some(3),
-    ];
-    let pointers = [
-        g.states,
-        g.mean,
-        g.std,
-        g.kernel_weight,
-        g.action_range,
-        g.tolerance,
-    ];
-    let mut slices: [&[f32]; 6] = [&[]; 6];
-    for ((p, len), out) in pointers.iter().zip(lengths).zip(slices.iter_mut()) {
-        let len = len.ok_or(E_GOLDEN)?;
-        if p.is_null() || g.digest.is_null() {
-            return Err(E_GOLDEN);
-        }
-        aligned(*p)?;
-        if p.addr().checked_add(len * 4).is_none() {
-            return Err(E_GOLDEN);
-        }
-        // SAFETY: non-null, aligned, not wrapping; readable for `len` floats by the caller's
-        // guarantee.
-        *out = unsafe { core::slice::from_raw_parts(*p, len) };
-    }
-    let [states, mean, std, kernel_weight, action_range, tol] = slices;
-    Ok(selftest::Flat {
-        // SAFETY: non-null (checked); 32 readable bytes by the caller's guarantee.
-        digest: unsafe { &*(g.digest as *const [u8; 32]) },
-        count: n,
-        states,
-        mean,
-        std,
-        kernel_weight,
-        action_range,
-        tolerance: lawer_runtime::selftest::Tolerance {
-            mean: tol[0],
-            std: tol[1],
-            kernel_weight: tol[2],
-        },
-    })
 }
 
 /// A NUL-terminated description of an error code; never NULL.

@@ -1,7 +1,8 @@
 //! `lawer_selftest`: the runtime's golden self-test ([`lawer_runtime::selftest`]) over the
 //! flat arrays of a `lawer golden` C header, and `lawer_info`'s record.
 
-use crate::codes::{E_SELFTEST_IDENTITY, E_SELFTEST_MISMATCH, E_STATE};
+use crate::checks::aligned;
+use crate::codes::{E_GOLDEN, E_SELFTEST_IDENTITY, E_SELFTEST_MISMATCH, E_STATE};
 use lawer_runtime::controller::Evaluate;
 use lawer_runtime::selftest::{Check, Expected, SelftestError, Summary, Tolerance};
 
@@ -103,4 +104,62 @@ pub(crate) fn run<const S: usize, const A: usize>(
             })?;
     }
     Ok(())
+}
+
+/// The arrays of `g` as slices, checked against the loaded `shape`.
+///
+/// # Safety
+/// `g`'s arrays must be NULL or readable for the lengths its counts give.
+pub(crate) unsafe fn arrays(g: &lawer_golden_t, shape: (usize, usize)) -> Result<Flat<'_>, i32> {
+    let (s, a) = shape;
+    if (g.state_dim, g.action_dim) != shape || g.count == 0 {
+        return Err(E_GOLDEN);
+    }
+    let n = g.count;
+    let lengths = [
+        n.checked_mul(s),
+        n.checked_mul(a),
+        n.checked_mul(a),
+        Some(n),
+        Some(a),
+        Some(3),
+    ];
+    let pointers = [
+        g.states,
+        g.mean,
+        g.std,
+        g.kernel_weight,
+        g.action_range,
+        g.tolerance,
+    ];
+    let mut slices: [&[f32]; 6] = [&[]; 6];
+    for ((p, len), out) in pointers.iter().zip(lengths).zip(slices.iter_mut()) {
+        let len = len.ok_or(E_GOLDEN)?;
+        if p.is_null() || g.digest.is_null() {
+            return Err(E_GOLDEN);
+        }
+        aligned(*p)?;
+        if p.addr().checked_add(len * 4).is_none() {
+            return Err(E_GOLDEN);
+        }
+        // SAFETY: non-null, aligned, not wrapping; readable for `len` floats by the caller's
+        // guarantee.
+        *out = unsafe { core::slice::from_raw_parts(*p, len) };
+    }
+    let [states, mean, std, kernel_weight, action_range, tol] = slices;
+    Ok(Flat {
+        // SAFETY: non-null (checked); 32 readable bytes by the caller's guarantee.
+        digest: unsafe { &*(g.digest as *const [u8; 32]) },
+        count: n,
+        states,
+        mean,
+        std,
+        kernel_weight,
+        action_range,
+        tolerance: lawer_runtime::selftest::Tolerance {
+            mean: tol[0],
+            std: tol[1],
+            kernel_weight: tol[2],
+        },
+    })
 }

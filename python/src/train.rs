@@ -250,22 +250,7 @@ pub fn train(
         bandwidth.as_deref(),
     )?;
     check_args_counts(collections, episodes, steps, iterations)?;
-    let defaults = LawerParams::default();
-    let lawer = LawerParams {
-        tau: tau.unwrap_or(defaults.tau),
-        ..defaults
-    };
-    lawer
-        .check()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    // `per_cell = 0` keeps every transition (up to the history cap), as for `lawer fit`.
-    let forgetting = Forgetting {
-        per_cell: if per_cell == 0 { usize::MAX } else { per_cell },
-        ..Forgetting::default()
-    };
-    forgetting
-        .check()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let (lawer, forgetting) = learner_settings(tau, per_cell)?;
     let job = TrainJob {
         env,
         f32_actions,
@@ -299,6 +284,27 @@ pub fn train(
         })
     })?;
     Ok((Policy::from_snapshot(bytes)?, report.to_string()))
+}
+
+/// The regressor settings (`tau`, else the default) and the forgetting rule (`per_cell = 0`
+/// keeps every transition up to the history cap, as for `lawer fit`), each checked.
+fn learner_settings(tau: Option<f64>, per_cell: usize) -> PyResult<(LawerParams, Forgetting)> {
+    let defaults = LawerParams::default();
+    let lawer = LawerParams {
+        tau: tau.unwrap_or(defaults.tau),
+        ..defaults
+    };
+    lawer
+        .check()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let forgetting = Forgetting {
+        per_cell: if per_cell == 0 { usize::MAX } else { per_cell },
+        ..Forgetting::default()
+    };
+    forgetting
+        .check()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((lawer, forgetting))
 }
 
 /// `train`'s problem arguments, checked as `lawer fit` checks a custom problem's.
