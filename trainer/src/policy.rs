@@ -86,6 +86,25 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
         out
     }
 
+    /// Eq. 15 at `s` over the support points `cut` counts (as the runtime's indexed
+    /// evaluation counts them, in `f64` with `libm`'s exponential), then the catch where it
+    /// applies: the host's reference for golden vectors ([`crate::golden`]).
+    pub fn evaluate_within(
+        &self,
+        s: &[f64; S],
+        cut: &lawer_shared::policy::Cutoff<f64>,
+    ) -> PolicyOutput<f64, A> {
+        let mut sums = lawer_shared::policy::WeightedSums::new();
+        for p in &self.support {
+            sums.add::<lawer_shared::exp::LibmExp>(&self.params.kernel, p, s, cut);
+        }
+        let mut out = self.params.finish(&sums);
+        if let Some(law) = &self.catch {
+            law.apply(&self.params, s, &mut out);
+        }
+        out
+    }
+
     /// Eq. 15 alone at `s`.
     fn eq15(&self, s: &[f64; S]) -> PolicyOutput<f64, A> {
         self.params

@@ -2,7 +2,7 @@
 //! C `lawer_selftest`): states, and the host's outputs at them.
 //!
 //! For an `f32` snapshot the outputs are the trainer's `f64` evaluation of eq. 15
-//! ([`lawer_shared::policy::PolicyParams::finish`] over [`WeightedSums`] in `f64`) with the
+//! ([`LawerPolicy::evaluate_within`], `f64`) with the
 //! snapshot's values and its cut-off, the catch applied where it has one: the runtime's
 //! arithmetic is what is measured. For a fixed-point snapshot they are the host's run of the
 //! same integer code ([`lawer_runtime::QuantizedPolicy`]): a target must reproduce it.
@@ -16,8 +16,7 @@
 use crate::policy::LawerPolicy;
 use lawer_runtime::selftest::Tolerance;
 use lawer_runtime::QuantizedPolicy;
-use lawer_shared::exp::LibmExp;
-use lawer_shared::policy::{Cutoff, PolicyOutput, WeightedSums, RELATIVE_LOG_CUTOFF};
+use lawer_shared::policy::{Cutoff, PolicyOutput, RELATIVE_LOG_CUTOFF};
 use lawer_shared::snapshot::{self, SnapshotError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -163,15 +162,7 @@ pub fn evaluate_cut<const S: usize, const A: usize>(
         distance2: cut,
         relative_log: f64::from(RELATIVE_LOG_CUTOFF),
     };
-    let mut sums = WeightedSums::new();
-    for p in &policy.support {
-        sums.add::<LibmExp>(&policy.params.kernel, p, s, &cutoff);
-    }
-    let mut out = policy.params.finish(&sums);
-    if let Some(law) = &policy.catch {
-        law.apply(&policy.params, s, &mut out);
-    }
-    out
+    policy.evaluate_within(s, &cutoff)
 }
 
 fn fixed_point<const S: usize, const A: usize>(
