@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Golden self-tests on QEMU of a snapshot no built-in task made: a `lawer fit` 4x2 custom policy
-# (scripts/golden/point_mass.py: a point mass on a plane, random actions), compacted to 512
-# support points, and its fixed-point copy. `lawer golden` writes 256 states for each; the
-# self-test firmware (src/bin/selftest.rs) must PASS with the f32 snapshot on the Cortex-M4F
+# and its fixed-point copy (scripts/golden/custom_4x2.sh makes them and 256 golden states each
+# with `lawer golden`); the self-test firmware (src/bin/selftest.rs) must PASS with the f32 snapshot on the Cortex-M4F
 # (mps2-an386) and with the fixed-point one on the Cortex-M3 (mps2-an385), and must FAIL with
 # each snapshot after one support action was moved by 1e-3 of its range (the golden vectors of
 # the original). Usage: bash tests/firmware/selftest.sh [LAWER_BIN] (default: target/debug/lawer,
@@ -10,21 +9,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 cd "$root"
-lawer="${1:-$root/target/debug/lawer}"
-[ -x "$lawer" ] || cargo build -q -p lawer-trainer --bin lawer
-cargo build -q -p lawer-trainer --example move_support
-move="$root/target/debug/examples/move_support"
-[ -x "$move" ] || move="$(dirname "$lawer")/examples/move_support"
 work=$(mktemp -d)
-python3 scripts/golden/point_mass.py "$work/log.csv" --episodes 30 --steps 50
-"$lawer" fit --data "$work/log.csv" --state-dims 4 --action-bounds=-1:1,-1:1 \
-  --state x,y,vx,vy --action fx,fy --iterations 20 --no-estimate --out "$work/fit" >/dev/null
-"$lawer" compact "$work/fit/policy.lawer" --budget 512 --out "$work/f32.lawer" >/dev/null
-"$lawer" compact "$work/f32.lawer" --budget 512 --quantize --out "$work/fixed.lawer" >/dev/null
-"$move" "$work/f32.lawer" "$work/f32-moved.lawer" 100 1 1e-3
-"$lawer" compact "$work/f32-moved.lawer" --budget 512 --quantize --out "$work/fixed-moved.lawer" >/dev/null
-"$lawer" golden "$work/f32.lawer" --states 256 --out "$work/golden-f32"
-"$lawer" golden "$work/fixed.lawer" --states 256 --out "$work/golden-fixed"
+bash scripts/golden/custom_4x2.sh "$work" "${1:-$root/target/debug/lawer}"
 # The C header of the vectors compiles as strict C99 (and C++17 where a C++ compiler is).
 printf '#include "golden.h"\nint main(void) { return (int)lawer_golden_states[0] + lawer_golden_digest[0] + (int)lawer_golden_mean[0] + (int)lawer_golden_std[0] + (int)lawer_golden_kernel_weight[0] + (int)lawer_golden_tolerance[0] + (int)lawer_golden_action_range[0]; }\n' >"$work/golden.c"
 for g in golden-f32 golden-fixed; do
