@@ -71,7 +71,7 @@
  *   snapshot may back several storages at once: it is only read.
  *
  * MEMORY
- *   Storage: lawer_storage_size() bytes (484 on thumbv7em-none-eabihf in this version, 640
+ *   Storage: lawer_storage_size() bytes (652 on thumbv7em-none-eabihf in this version, 832
  *   on x86-64) aligned to lawer_storage_align() (4 there, 8 on 64-bit hosts); only its first
  *   lawer_storage_size() bytes are used. The snapshot needs no alignment; the state, mean,
  *   std and kernel_weight pointers need float alignment, state_dim and action_dim size_t
@@ -141,10 +141,10 @@ extern "C" {
  *     lawer_load(&policy, sizeof policy, snapshot, snapshot_len);
  * Checked against the functions by ffi's tests (64-bit host) and the C firmware (32-bit). */
 #if UINTPTR_MAX > 0xFFFFFFFFu
-#define LAWER_STORAGE_SIZE 640
+#define LAWER_STORAGE_SIZE 832
 #define LAWER_STORAGE_ALIGN 8
 #else
-#define LAWER_STORAGE_SIZE 484
+#define LAWER_STORAGE_SIZE 652
 #define LAWER_STORAGE_ALIGN 4
 #endif
 /* LAWER_STORAGE_SIZE bytes aligned as the storage needs (its widest member is a pointer). */

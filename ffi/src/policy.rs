@@ -33,7 +33,7 @@ impl<const S: usize, const A: usize> Kind<S, A> {
                 .map_err(snapshot_code);
             #[cfg(not(feature = "fixed-point"))]
             {
-                lawer_shared::quant::decode(frame.payload).map_err(snapshot_code)?;
+                lawer_shared::quant::decode_frame(&frame).map_err(snapshot_code)?;
                 Err(E_UNSUPPORTED_KIND)
             }
         } else {
@@ -146,7 +146,7 @@ macro_rules! shapes {
                     // A shape without code here: the snapshot's own errors come first.
                     _ => {
                         if frame.quantized {
-                            lawer_shared::quant::decode(frame.payload).map_err(snapshot_code)?;
+                            lawer_shared::quant::decode_frame(&frame).map_err(snapshot_code)?;
                         } else {
                             snapshot::decode_frame(&frame).map_err(snapshot_code)?;
                         }

@@ -3,6 +3,7 @@
 //! support point ([`lawer_shared::quant::eval`]; docs/firmware.md, "Fixed point").
 
 use crate::policy::Trace;
+use lawer_shared::catch::CatchLaw;
 use lawer_shared::policy::{EvalError, PolicyOutput, PolicyParams};
 use lawer_shared::quant::eval::{self, Geometry};
 use lawer_shared::quant::{self, QuantPayload};
@@ -20,6 +21,7 @@ pub struct QuantizedPolicy<'a, const S: usize, const A: usize> {
     task: TaskId,
     params: PolicyParams<f32, S, A>,
     geometry: Geometry<S>,
+    catch: Option<CatchLaw<f32, S, A>>,
     flags: u16,
 }
 
@@ -37,12 +39,13 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
         }
         let raw = frame.payload;
         let flags = frame.content_flags();
-        let payload = quant::decode(raw)?;
+        let payload = quant::decode_frame(&frame)?;
         Ok(QuantizedPolicy {
             task: TaskId::from_code(payload.task)
                 .ok_or(SnapshotError::UnknownTask(payload.task))?,
             params: payload.params::<f32, S, A>()?,
             geometry: payload.geometry::<S>()?,
+            catch: payload.catch_law::<f32, S, A>()?,
             raw,
             flags,
             payload,
@@ -67,6 +70,13 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
     /// The policy's parameters (kernel, ridge, bounds, `sigma_init`, `alpha_0`).
     pub fn params(&self) -> &PolicyParams<f32, S, A> {
         &self.params
+    }
+
+    /// The catch (`lawer-guard-catch`), if the snapshot has one: the `f32` feedback that
+    /// replaces the fixed-point eq. 15 mean inside its box, exactly as [`crate::Policy`]
+    /// applies it.
+    pub fn catch(&self) -> Option<&CatchLaw<f32, S, A>> {
+        self.catch.as_ref()
     }
 
     /// The decoded payload (scales, codes, the cell table).
@@ -102,7 +112,9 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
     /// Evaluates eq. 15 at `state` in fixed point over the support points within the kernel
     /// cut-off: mean action (within bounds), its std and the total kernel weight. Far from
     /// the data the nearest non-empty cells answer (their weighted mean action) and the
-    /// kernel weight, about 0, says so. NaN or infinite state components give an error.
+    /// kernel weight, about 0, says so. Inside the box of the snapshot's catch, if it has
+    /// one, the mean is the catch's feedback ([`lawer_shared::catch`], in `f32`: `S A`
+    /// multiply-adds). NaN or infinite state components give an error.
     pub fn evaluate(&self, state: &[f32; S]) -> Result<PolicyOutput<f32, A>, EvalError> {
         self.evaluate_traced(state).map(|(out, _)| out)
     }
@@ -112,6 +124,10 @@ impl<'a, const S: usize, const A: usize> QuantizedPolicy<'a, S, A> {
         &self,
         state: &[f32; S],
     ) -> Result<(PolicyOutput<f32, A>, Trace), EvalError> {
-        eval::evaluate(&self.payload, &self.params, &self.geometry, state)
+        let (mut out, trace) = eval::evaluate(&self.payload, &self.params, &self.geometry, state)?;
+        if let Some(law) = &self.catch {
+            law.apply(&self.params, state, &mut out);
+        }
+        Ok((out, trace))
     }
 }

@@ -60,8 +60,8 @@ fn framing_errors_are_distinct() {
     bad[mid] ^= 0x10;
     assert!(matches!(load(&bad), Err(SnapshotError::BadCrc { .. })));
     // Header flags this build does not know (bits 0, signed, 1, fixed point, 2, catch, and
-    // 3, the catch's gate, are defined; 1 and 2 together are not, nor 3 without 2).
-    for flags in [16u16, 0x8000, 7, 6, 8, 9] {
+    // 3, the catch's gate, are defined; 3 without 2 is not).
+    for flags in [16u16, 0x8000, 8, 9, 10, 11] {
         let mut bad = good.clone();
         bad[6..8].copy_from_slice(&flags.to_le_bytes());
         assert_eq!(
@@ -489,13 +489,21 @@ fn a_bad_catch_is_refused_and_never_dropped() {
         snapshot::decode(frame.payload),
         Err(SnapshotError::TrailingBytes { .. })
     ));
-    // A catch with a quantized payload is not a format.
+    // A catch with a fixed-point payload is a format (tests/tests/catch_fixed_point.rs), but
+    // not this f32 body under that flag: the f32 loader refuses it by name, the fixed-point
+    // one as undecodable.
     let mut both = good.clone();
     both[6..8].copy_from_slice(&(FLAG_CATCH | FLAG_QUANTIZED).to_le_bytes());
-    assert!(matches!(
-        snapshot::frame(&both),
-        Err(SnapshotError::UnsupportedFlags(_))
-    ));
+    let body = both.len() - snapshot::HEADER_LEN - snapshot::TRAILER_LEN;
+    snapshot::seal(&mut both, body, FLAG_CATCH | FLAG_QUANTIZED).unwrap();
+    assert_eq!(
+        Policy::<2, 1>::load(&both).unwrap_err(),
+        SnapshotError::Quantized
+    );
+    assert_eq!(
+        lawer_runtime::QuantizedPolicy::<2, 1>::load(&both).unwrap_err(),
+        SnapshotError::Decode
+    );
     // Wrong lengths, non-positive radii and NaN gains each say which field.
     let zero = CatchArrays {
         radius: f32s(&[0.0, 1.0]),

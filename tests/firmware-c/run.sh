@@ -12,7 +12,11 @@
 #            --features s2a1,f32` (one shape, f32, no verifier), nothing but the flight: its
 #            flash (text + data, the snapshot included) must be at most 80,000 bytes;
 #   checks   the minimal library with the self-test, and a fixed-point snapshot and a signed
-#            load refused with LAWER_E_UNSUPPORTED_KIND and LAWER_E_NO_VERIFIER.
+#            load refused with LAWER_E_UNSUPPORTED_KIND and LAWER_E_NO_VERIFIER;
+#   catch, catch-fixed   the full library flying the catch fixture (fixtures/pendulum-catch.lawer,
+#            a balancing feedback at the upright) and its fixed-point copy, each self-tested
+#            against its own golden vectors first; the f32 one's return must be the Rust
+#            firmware's on the same snapshot within 1e-6.
 # Prints each one's size; writes target/firmware-c/sizes.txt. Run from anywhere:
 # bash tests/firmware-c/run.sh [LAWER_BIN]
 set -euo pipefail
@@ -34,7 +38,7 @@ firmware() {
   arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 \
     -std=c11 -O2 -Wall -Wextra -Werror -ffp-contract=off -ffunction-sections -fdata-sections \
     -nostartfiles --specs=nosys.specs -Wl,--gc-sections -Wl,--no-warn-execstack -T "$here/link.ld" \
-    -I ffi/include -I "$out/golden" -Wa,-I,fixtures "$@" \
+    -I ffi/include -I "${golden:-$out/golden}" -Wa,-I,fixtures "$@" \
     "$here/startup.c" "$here/main.c" "$here/snapshot.S" "$out/$name.a" -lm \
     -o "$out/$name.elf"
 }
@@ -67,3 +71,15 @@ echo "minimal C firmware: $minimal_flash bytes of flash (the snapshot's $snapsho
 rust=$(cd tests/firmware && cargo run --release -q 2>&1 | sed -n 's/^lawer-firmware: return \(\S*\) .*/\1/p')
 c=$(sed -n 's/^lawer-c-firmware: .* return \(\S*\) .*/\1/p' "$out/full.txt")
 python3 -c "import sys; r, c = float('$rust'), float('$c'); d = abs(r - c) / abs(r); print(f'C firmware {c}, Rust firmware {r}, relative difference {d:.1e}'); sys.exit(0 if d <= 1e-6 else 1)"
+# The catch on target: the catch fixture and its fixed-point copy through the full library.
+for variant in catch:pendulum-catch catch-fixed:quantized/pendulum-catch; do
+  name=${variant%%:*} snap=${variant#*:}
+  "$lawer" golden "fixtures/$snap.lawer" --states 256 --out "$out/golden-$name" >/dev/null
+  cp "$out/full.a" "$out/$name.a"
+  golden="$out/golden-$name" firmware "$name" -DLAWER_GOLDEN -DLAWER_FULL_BUILD \
+    "-DLAWER_SNAPSHOT_FILE=\"$snap.lawer\"" "-DLAWER_RETURN_FILE=\"$snap.return.txt\""
+  fly "$name"
+done
+rust=$(cd tests/firmware && LAWER_FIXTURE=pendulum-catch cargo run --release -q 2>&1 | sed -n 's/^lawer-firmware: return \(\S*\) .*/\1/p')
+c=$(sed -n 's/^lawer-c-firmware: .* return \(\S*\) .*/\1/p' "$out/catch.txt")
+python3 -c "import sys; r, c = float('$rust'), float('$c'); d = abs(r - c) / abs(r); print(f'catch: C firmware {c}, Rust firmware {r}, relative difference {d:.1e}'); sys.exit(0 if d <= 1e-6 else 1)"

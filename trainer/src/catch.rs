@@ -409,6 +409,13 @@ mod tests {
         let got = back.catch.expect("the law survives the snapshot");
         assert!((got.gain[0][0] - law.gain[0][0]).abs() <= 1e-6 * law.gain[0][0].abs());
         assert!((back.mean(&[0.05, -0.1])[0] - caught.mean(&[0.05, -0.1])[0]).abs() < 1e-3);
-        assert!(caught.to_quantized_snapshot().is_err());
+        // The fixed-point snapshot carries the same f32 law, gate included.
+        for policy in [&caught, &gated] {
+            let q = policy.to_quantized_snapshot().unwrap();
+            let q = lawer_runtime::QuantizedPolicy::<2, 1>::load(&q).unwrap();
+            let f = policy.to_snapshot();
+            let f = lawer_runtime::Policy::<2, 1>::load(&f).unwrap();
+            assert_eq!(q.catch(), f.catch());
+        }
     }
 }

@@ -179,3 +179,113 @@ pub fn quantized_golden(snapshot: &[u8], states: &[[f64; 2]]) -> Result<serde_js
         "kernel_weight": outs.iter().map(|o| o.kernel_weight).collect::<Vec<_>>(),
     }))
 }
+
+/// The catch fixture (`pendulum-catch.lawer` and its fixed-point copy): the pendulum
+/// fixture with a balancing catch at the upright, for flying the catch on target.
+pub struct CatchFixture {
+    /// The `f32` snapshot with the catch.
+    pub snapshot: Vec<u8>,
+    /// The runtime's return flying it.
+    pub runtime_return: f64,
+    /// Steps of that episode on which the catch replaced eq. 15's mean.
+    pub catch_steps: usize,
+    /// The fixed-point copy (the same catch, `f32`, after the fixed-point payload).
+    pub quantized: Vec<u8>,
+    /// The runtime's return flying the fixed-point copy.
+    pub quantized_return: f64,
+    /// Steps of that episode on which the catch acted.
+    pub quantized_catch_steps: usize,
+    /// The return of the snapshot without the catch.
+    pub without_catch: f64,
+    /// The laws the probes gave, of which the fixture carries one.
+    pub laws: usize,
+}
+
+/// Seed of the catch fixture's probes.
+pub const CATCH_FIXTURE_SEED: u64 = 5;
+
+/// The catch fixture made from the `f32` pendulum fixture: [`crate::catch::probe`]s of the
+/// simulated pendulum at the upright, [`crate::catch::laws`], and of those the law whose
+/// snapshot returns most from the fixed start (as `lawer-guard-catch` chooses, on that one
+/// start: a fixture for the target, not a learning result). Fails if no law is accepted or
+/// the chosen one never acts in the episode (a fixture that does not exercise the catch).
+pub fn catch(f32_snapshot: &[u8]) -> Result<CatchFixture, String> {
+    let task = Pendulum::STANDARD;
+    let err = |e: FlightError| e.to_string();
+    let mut policy = LawerPolicy::<2, 1>::from_snapshot(f32_snapshot).map_err(|e| e.to_string())?;
+    let kernel = policy.params.kernel;
+    let centre = task.set_point().ok_or("the pendulum has no set point")?;
+    let probes = crate::catch::probe(&task, &kernel, &centre, CATCH_FIXTURE_SEED, 0);
+    let scale = crate::lq::ActionScale::of(&task.action_low(), &task.action_high());
+    let laws = crate::catch::laws(&probes, &kernel, &scale, task.gamma(), &centre)
+        .map_err(|e| format!("no catch law: {e:?}"))?;
+    let without_catch = fly(f32_snapshot, &task, None, None)
+        .map_err(err)?
+        .total_return;
+    let mut best: Option<(f64, Vec<u8>)> = None;
+    for law in &laws {
+        policy.catch = Some(*law);
+        let bytes = policy.to_snapshot();
+        let ret = fly(&bytes, &task, None, None).map_err(err)?.total_return;
+        if best.as_ref().is_none_or(|(r, _)| ret > *r) {
+            best = Some((ret, bytes));
+        }
+    }
+    let (runtime_return, snapshot) = best.ok_or("no catch law")?;
+    let chosen = LawerPolicy::<2, 1>::from_snapshot(&snapshot).map_err(|e| e.to_string())?;
+    let quantized = chosen.to_quantized_snapshot()?;
+    let quantized_return = fly(&quantized, &task, None, None)
+        .map_err(err)?
+        .total_return;
+    let f32_policy = lawer_runtime::Policy::<2, 1>::load(&snapshot).map_err(|e| e.to_string())?;
+    let q_policy =
+        lawer_runtime::QuantizedPolicy::<2, 1>::load(&quantized).map_err(|e| e.to_string())?;
+    let (catch_steps, quantized_catch_steps) = (
+        steps_caught(&task, &f32_policy)?,
+        steps_caught(&task, &q_policy)?,
+    );
+    if catch_steps == 0 || quantized_catch_steps == 0 {
+        return Err("the chosen catch never acts from the fixed start".into());
+    }
+    Ok(CatchFixture {
+        snapshot,
+        runtime_return,
+        catch_steps,
+        quantized,
+        quantized_return,
+        quantized_catch_steps,
+        without_catch,
+        laws: laws.len(),
+    })
+}
+
+/// Steps of the fixed-start episode flown by `policy` on which its catch acts.
+fn steps_caught<P: CatchCarrier>(task: &Pendulum, policy: &P) -> Result<usize, String> {
+    let mut s = task.fixed_start();
+    let mut acted = 0;
+    for _ in 0..task.episode_steps() {
+        let x = s.map(|v| v as f32);
+        acted += usize::from(policy.catch_acts(&x));
+        let out = policy.evaluate(&x).map_err(|e| e.to_string())?;
+        s = task.step(&s, &[f64::from(out.mean[0])]).next;
+    }
+    Ok(acted)
+}
+
+/// A runtime policy that may carry a catch: `f32` or fixed point.
+trait CatchCarrier: lawer_runtime::controller::Evaluate<2, 1> {
+    /// Whether the catch replaces the mean at `s`.
+    fn catch_acts(&self, s: &[f32; 2]) -> bool;
+}
+
+impl CatchCarrier for lawer_runtime::Policy<'_, 2, 1> {
+    fn catch_acts(&self, s: &[f32; 2]) -> bool {
+        self.catch().is_some_and(|c| c.acts(self.params(), s))
+    }
+}
+
+impl CatchCarrier for lawer_runtime::QuantizedPolicy<'_, 2, 1> {
+    fn catch_acts(&self, s: &[f32; 2]) -> bool {
+        self.catch().is_some_and(|c| c.acts(self.params(), s))
+    }
+}

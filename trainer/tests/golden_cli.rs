@@ -110,3 +110,62 @@ fn golden_refuses_bad_input_with_status_2_and_writes_nothing() {
     }
     assert!(!out.exists(), "nothing written on bad input");
 }
+
+/// The checked-in catch fixtures are what `lawer fixtures --catch-only` makes from the
+/// pendulum fixture, and `lawer golden` of each draws a quarter of its states in the catch's
+/// box, so the self-test checks the feedback too.
+#[test]
+fn catch_fixtures_are_reproducible_and_their_golden_states_reach_the_box() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures");
+    let d = tmpdir("catch-fixture");
+    std::fs::copy(root.join("pendulum.lawer"), d.join("pendulum.lawer")).unwrap();
+    let out = lawer(&["fixtures", "--catch-only", "--dir", d.to_str().unwrap()]);
+    assert!(out.status.success(), "{out:?}");
+    for name in [
+        "pendulum-catch.lawer",
+        "pendulum-catch.return.txt",
+        "quantized/pendulum-catch.lawer",
+        "quantized/pendulum-catch.return.txt",
+    ] {
+        assert_eq!(
+            std::fs::read(d.join(name)).unwrap(),
+            std::fs::read(root.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    for name in ["pendulum-catch.lawer", "quantized/pendulum-catch.lawer"] {
+        let g = d.join(format!("golden-{}", name.replace('/', "-")));
+        let snap = root.join(name);
+        let out = lawer(&[
+            "golden",
+            snap.to_str().unwrap(),
+            "--states",
+            "256",
+            "--out",
+            g.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{out:?}");
+        let v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(g.join("golden.json")).unwrap()).unwrap();
+        let bytes = std::fs::read(&snap).unwrap();
+        let q = lawer_runtime::QuantizedPolicy::<2, 1>::load(&bytes);
+        let p = lawer_runtime::Policy::<2, 1>::load(&bytes);
+        let in_box = v["states"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|s| {
+                let s = [s[0].as_f64().unwrap() as f32, s[1].as_f64().unwrap() as f32];
+                match (&q, &p) {
+                    (Ok(q), _) => q.catch().unwrap().applies(&s),
+                    (_, Ok(p)) => p.catch().unwrap().applies(&s),
+                    _ => panic!("{name} loads as neither kind"),
+                }
+            })
+            .count();
+        assert!(
+            (40..=90).contains(&in_box),
+            "{name}: {in_box} of 256 golden states in the box"
+        );
+    }
+}

@@ -33,10 +33,12 @@ mod geometry;
 mod sums;
 mod validate;
 
-use crate::snapshot::{F32s, Identity, U32s};
+use crate::catch::CatchLaw;
+use crate::real::Real;
+use crate::snapshot::{CatchSection, F32s, Identity, SnapshotError, U32s};
 use serde::{Deserialize, Serialize};
 
-pub use validate::{decode, parse, MAX_CUTOFF, MAX_LOG_WEIGHT_STEP, MAX_POINTS};
+pub use validate::{decode, decode_frame, parse, MAX_CUTOFF, MAX_LOG_WEIGHT_STEP, MAX_POINTS};
 
 /// A little-endian `u16` array borrowed from the snapshot bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -125,6 +127,12 @@ pub struct QuantPayload<'a> {
     /// Where the snapshot comes from.
     #[serde(borrow)]
     pub identity: Identity<'a>,
+    /// The catch, if the snapshot has one: not part of the postcard value but the value
+    /// after it ([`crate::snapshot::FLAG_CATCH`]), `f32` as in an `f32` snapshot. The
+    /// runtime applies it to the fixed-point eq. 15 output with the same code
+    /// ([`crate::catch::CatchLaw::apply`]).
+    #[serde(skip)]
+    pub catch: Option<CatchSection<'a>>,
 }
 
 impl QuantPayload<'_> {
@@ -146,6 +154,17 @@ impl QuantPayload<'_> {
             .unwrap_or(usize::MAX)
     }
 
+    /// The catch as a typed law, if the snapshot has one.
+    pub fn catch_law<T: Real, const S: usize, const A: usize>(
+        &self,
+    ) -> Result<Option<CatchLaw<T, S, A>>, SnapshotError> {
+        crate::snapshot::expect_dims::<S, A>(self.state_dim, self.action_dim)?;
+        crate::snapshot::catch_law(
+            self.catch.as_ref(),
+            crate::snapshot::angles(self.angle_mask),
+        )
+    }
+
     /// The record positions of cell `cell`'s points (empty for a cell outside the table).
     #[inline]
     pub fn cell_points(&self, cell: usize) -> core::ops::Range<usize> {
@@ -158,15 +177,20 @@ impl QuantPayload<'_> {
 }
 
 /// Encodes `payload` into `out` as a framed, unsigned fixed-point snapshot (header flag
-/// [`crate::snapshot::FLAG_QUANTIZED`]); returns the number of bytes written.
-pub fn encode(
-    payload: &QuantPayload<'_>,
-    out: &mut [u8],
-) -> Result<usize, crate::snapshot::SnapshotError> {
-    crate::snapshot::encode_framed(payload, out, crate::snapshot::FLAG_QUANTIZED)
+/// [`crate::snapshot::FLAG_QUANTIZED`], and the catch's flags when it has one); returns the
+/// number of bytes written.
+pub fn encode(payload: &QuantPayload<'_>, out: &mut [u8]) -> Result<usize, SnapshotError> {
+    use crate::snapshot::{catch_flags, encode_framed, FLAG_QUANTIZED};
+    match &payload.catch {
+        None => encode_framed(payload, out, FLAG_QUANTIZED),
+        Some(c) => encode_framed(&(payload, c), out, FLAG_QUANTIZED | catch_flags(c)),
+    }
 }
 
 /// The exact size [`encode`] needs for `payload`.
 pub fn encoded_len(payload: &QuantPayload<'_>) -> usize {
-    crate::snapshot::framed_len(payload)
+    match &payload.catch {
+        None => crate::snapshot::framed_len(payload),
+        Some(c) => crate::snapshot::framed_len(&(payload, c)),
+    }
 }

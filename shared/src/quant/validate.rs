@@ -7,7 +7,7 @@ use crate::grid::MAX_CELLS;
 use crate::kernel::Kernel;
 use crate::policy::PolicyParams;
 use crate::real::Real;
-use crate::snapshot::{self, F32s, SnapshotError, U32s, MAX_IDENTITY_LEN};
+use crate::snapshot::{self, CatchSection, F32s, Frame, SnapshotError, U32s, MAX_IDENTITY_LEN};
 
 /// The largest kernel cut-off `d^2` a fixed-point snapshot may have: `d^2` in Q24 and the
 /// log weights minus it then fit 31 bits.
@@ -18,17 +18,40 @@ pub const MAX_POINTS: usize = 65_535;
 /// The largest Q24 log weight per code: `|code * step| <= 2^30`.
 pub const MAX_LOG_WEIGHT_STEP: u32 = 1 << 15;
 
-/// Parses a framed fixed-point snapshot (the frame's checks, then [`decode`]); `NotQuantized`
-/// for an `f32` one.
+/// Parses a framed fixed-point snapshot (the frame's checks, then [`decode_frame`]);
+/// `NotQuantized` for an `f32` one.
 pub fn parse(bytes: &[u8]) -> Result<QuantPayload<'_>, SnapshotError> {
-    let f = snapshot::frame(bytes)?;
+    decode_frame(&snapshot::frame(bytes)?)
+}
+
+/// Decodes and validates the body of a checked fixed-point [`Frame`]: its payload, and the
+/// catch that follows it where the frame's flag says so ([`decode`] alone rejects a body
+/// with a catch as trailing bytes, so a catch is never silently dropped). `NotQuantized` for
+/// an `f32` frame.
+pub fn decode_frame<'a>(f: &Frame<'a>) -> Result<QuantPayload<'a>, SnapshotError> {
     if !f.quantized {
         return Err(SnapshotError::NotQuantized);
     }
-    decode(f.payload)
+    if !f.catch {
+        return decode(f.payload);
+    }
+    let (mut p, rest) = postcard::take_from_bytes::<QuantPayload<'_>>(f.payload)
+        .map_err(|_| SnapshotError::Decode)?;
+    let (catch, rest) =
+        postcard::take_from_bytes::<CatchSection<'_>>(rest).map_err(|_| SnapshotError::Decode)?;
+    if !rest.is_empty() {
+        return Err(SnapshotError::TrailingBytes { extra: rest.len() });
+    }
+    validate(&p)?;
+    snapshot::validate_catch(&catch, p.state_dim as usize, p.action_dim as usize)?;
+    p.catch = Some(CatchSection {
+        unsaturated: f.unsaturated,
+        ..catch
+    });
+    Ok(p)
 }
 
-/// Decodes and validates the payload bytes of a fixed-point snapshot.
+/// Decodes and validates the payload bytes of a fixed-point snapshot without a catch.
 pub fn decode(payload: &[u8]) -> Result<QuantPayload<'_>, SnapshotError> {
     let (p, rest) = postcard::take_from_bytes::<QuantPayload<'_>>(payload)
         .map_err(|_| SnapshotError::Decode)?;

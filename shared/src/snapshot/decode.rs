@@ -2,7 +2,7 @@
 //! the one place where the wire arrays become [`PolicyParams`], [`SupportPoint`]s and the
 //! [`Grid`].
 
-use super::{F32s, Payload, SnapshotError};
+use super::{CatchSection, F32s, Payload, SnapshotError};
 use crate::catch::CatchLaw;
 use crate::grid::Grid;
 use crate::kernel::Kernel;
@@ -60,6 +60,30 @@ pub(crate) fn angles<const S: usize>(mask: u16) -> [bool; S] {
     core::array::from_fn(|k| k < 16 && (mask >> k) & 1 == 1)
 }
 
+/// A catch section as a typed law, with the payload's angle components (either payload kind).
+pub(crate) fn catch_law<T: Real, const S: usize, const A: usize>(
+    c: Option<&CatchSection<'_>>,
+    angle: [bool; S],
+) -> Result<Option<CatchLaw<T, S, A>>, SnapshotError> {
+    let Some(c) = c else {
+        return Ok(None);
+    };
+    let mut gain = [[T::zero(); S]; A];
+    for (k, row) in gain.iter_mut().enumerate() {
+        for (m, g) in row.iter_mut().enumerate() {
+            *g = value(&c.gain, k * S + m)?;
+        }
+    }
+    Ok(Some(CatchLaw {
+        centre: array(&c.centre)?,
+        radius: array(&c.radius)?,
+        gain,
+        offset: array(&c.offset)?,
+        angle,
+        unsaturated: c.unsaturated,
+    }))
+}
+
 impl<'a> Payload<'a> {
     /// The dims `(S, A)` this payload must have, checked.
     pub fn check_dims<const S: usize, const A: usize>(&self) -> Result<(), SnapshotError> {
@@ -91,23 +115,7 @@ impl<'a> Payload<'a> {
         &self,
     ) -> Result<Option<CatchLaw<T, S, A>>, SnapshotError> {
         self.check_dims::<S, A>()?;
-        let Some(c) = &self.catch else {
-            return Ok(None);
-        };
-        let mut gain = [[T::zero(); S]; A];
-        for (k, row) in gain.iter_mut().enumerate() {
-            for (m, g) in row.iter_mut().enumerate() {
-                *g = value(&c.gain, k * S + m)?;
-            }
-        }
-        Ok(Some(CatchLaw {
-            centre: array(&c.centre)?,
-            radius: array(&c.radius)?,
-            gain,
-            offset: array(&c.offset)?,
-            angle: self.angles(),
-            unsaturated: c.unsaturated,
-        }))
+        catch_law(self.catch.as_ref(), self.angles())
     }
 
     /// The grid of the spatial index.

@@ -60,10 +60,9 @@ pub fn frame(bytes: &[u8]) -> Result<Frame<'_>, SnapshotError> {
         return Err(SnapshotError::UnknownVersion(version));
     }
     let flags = u16::from_le_bytes([header[6], header[7]]);
-    let both = FLAG_QUANTIZED | FLAG_CATCH;
     let known = FLAG_SIGNED | FLAG_QUANTIZED | FLAG_CATCH | FLAG_CATCH_UNSATURATED;
     let gate_alone = flags & (FLAG_CATCH | FLAG_CATCH_UNSATURATED) == FLAG_CATCH_UNSATURATED;
-    if flags & !known != 0 || flags & both == both || gate_alone {
+    if flags & !known != 0 || gate_alone {
         return Err(SnapshotError::UnsupportedFlags(flags));
     }
     let signed = flags & FLAG_SIGNED != 0;

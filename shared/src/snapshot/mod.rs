@@ -8,12 +8,13 @@
 //! 6       2     flags, u16 little-endian: bit 0 (FLAG_SIGNED) a signature trailer follows;
 //!               bit 1 (FLAG_QUANTIZED) the payload is a fixed-point policy
 //!               ([`crate::quant::QuantPayload`], its own layout) instead of [`Payload`];
-//!               bit 2 (FLAG_CATCH) a postcard [`CatchSection`] follows the [`Payload`]
-//!               in the body (not with FLAG_QUANTIZED); bit 3 (FLAG_CATCH_UNSATURATED,
+//!               bit 2 (FLAG_CATCH) a postcard [`CatchSection`] follows the payload
+//!               ([`Payload`] or, with FLAG_QUANTIZED, the fixed-point one: the catch's
+//!               values stay `f32` either way); bit 3 (FLAG_CATCH_UNSATURATED,
 //!               only with FLAG_CATCH) the catch acts only where its feedback is within
 //!               the action bounds; every other bit 0
 //! 8       4     payload length P, u32 little-endian (at most MAX_SNAPSHOT_LEN in all)
-//! 12      P     postcard-encoded [`Payload`] (then [`CatchSection`] with FLAG_CATCH)
+//! 12      P     postcard-encoded payload (then [`CatchSection`] with FLAG_CATCH)
 //! 12+P    4     CRC-32 (ISO-HDLC) of bytes 0 .. 12+P, u32 little-endian
 //! signed snapshots only (FLAG_SIGNED):
 //! 16+P    32    the signer's Ed25519 public key
@@ -48,12 +49,12 @@ mod frame;
 mod payload;
 mod validate;
 
-pub(crate) use decode::{angles, array, expect_dims};
+pub(crate) use decode::{angles, array, catch_law, expect_dims};
 pub use error::SnapshotError;
 pub use frame::{content_digest, frame, seal, Frame, SignatureTrailer};
 pub use payload::{CatchSection, F32s, Identity, Index, Payload, U32s};
-pub(crate) use validate::check_shape;
 pub use validate::MAX_IDENTITY_LEN;
+pub(crate) use validate::{check_shape, validate_catch};
 
 /// The four magic bytes at the start of every snapshot.
 pub const MAGIC: [u8; 4] = *b"LAWR";
@@ -97,7 +98,7 @@ pub fn encode(payload: &Payload<'_>, out: &mut [u8]) -> Result<usize, SnapshotEr
 }
 
 /// The header flags of a body with `catch`.
-fn catch_flags(catch: &CatchSection<'_>) -> u16 {
+pub(crate) fn catch_flags(catch: &CatchSection<'_>) -> u16 {
     if catch.unsaturated {
         FLAG_CATCH | FLAG_CATCH_UNSATURATED
     } else {

@@ -1,6 +1,7 @@
 //! Structural validation of a decoded payload: after [`validate`] every read the policy makes
 //! is in bounds and every point is where the index says it is.
 
+use super::CatchSection;
 use super::{F32s, Payload, SnapshotError, MAX_DIM};
 use crate::grid::{Grid, MAX_CELLS};
 
@@ -117,15 +118,26 @@ pub(super) fn validate(p: &Payload<'_>) -> Result<(), SnapshotError> {
         return Err(SnapshotError::IdentityTooLong);
     }
     if let Some(c) = &p.catch {
-        check_len("catch centre", &c.centre, s)?;
-        check_len("catch radius", &c.radius, s)?;
-        check_len("catch gain", &c.gain, a * s)?;
-        check_len("catch offset", &c.offset, a)?;
-        for x in c.radius.iter() {
-            positive("catch radius", x)?;
-        }
+        validate_catch(c, s, a)?;
     }
     validate_index(p, &padded_grid(p)?)
+}
+
+/// The catch of an `S`-state, `A`-action policy, checked (either payload kind): lengths,
+/// every value finite, every half width positive.
+pub(crate) fn validate_catch(
+    c: &CatchSection<'_>,
+    s: usize,
+    a: usize,
+) -> Result<(), SnapshotError> {
+    check_len("catch centre", &c.centre, s)?;
+    check_len("catch radius", &c.radius, s)?;
+    check_len("catch gain", &c.gain, a * s)?;
+    check_len("catch offset", &c.offset, a)?;
+    for x in c.radius.iter() {
+        positive("catch radius", x)?;
+    }
+    Ok(())
 }
 
 /// The payload's grid padded to [`MAX_DIM`] dims (one cell each beyond `S`), so one

@@ -17,6 +17,10 @@ pub struct FixturesArgs {
     /// DIR/budgets/pendulum-m1024.lawer (seconds, not minutes).
     #[arg(long)]
     pub quantized_only: bool,
+    /// Rewrite only the catch fixture (DIR/pendulum-catch.lawer and
+    /// DIR/quantized/pendulum-catch.lawer) from the existing DIR/pendulum.lawer.
+    #[arg(long)]
+    pub catch_only: bool,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -66,6 +70,43 @@ fn write_quantized(dir: &std::path::Path) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Writes the catch fixture ([`crate::fixtures::catch`]) made from DIR/pendulum.lawer:
+/// DIR/pendulum-catch.lawer, its fixed-point copy DIR/quantized/pendulum-catch.lawer, and the
+/// runtime's return on each (`.return.txt`).
+fn write_catch(dir: &std::path::Path) -> Result<(), CliError> {
+    let bytes = super::plumbing::read_snapshot(&dir.join("pendulum.lawer"))?;
+    let c = crate::fixtures::catch(&bytes).map_err(CliError::other)?;
+    create_dir(&dir.join("quantized"))?;
+    for (path, snapshot, ret, acted) in [
+        (
+            dir.join("pendulum-catch"),
+            &c.snapshot,
+            c.runtime_return,
+            c.catch_steps,
+        ),
+        (
+            dir.join("quantized/pendulum-catch"),
+            &c.quantized,
+            c.quantized_return,
+            c.quantized_catch_steps,
+        ),
+    ] {
+        write_atomic(&path.with_extension("lawer"), snapshot)?;
+        write_atomic(
+            &path.with_extension("return.txt"),
+            format!("{ret:.9}\n").as_bytes(),
+        )?;
+        say!(
+            "{}: {} bytes, return {ret:.3} (the f32 fixture without the catch {:.3}); the catch acts on {acted} of 150 steps ({} laws offered)",
+            path.with_extension("lawer").display(),
+            snapshot.len(),
+            c.without_catch,
+            c.laws
+        );
+    }
+    Ok(())
+}
+
 /// Writes DIR/signed/ from `snapshot` ([`crate::fixtures::signed`]).
 fn write_signed(dir: &std::path::Path, snapshot: &[u8]) -> Result<(), CliError> {
     let signed = dir.join("signed");
@@ -91,6 +132,9 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
     if args.quantized_only {
         return write_quantized(dir);
     }
+    if args.catch_only {
+        return write_catch(dir);
+    }
     let f = crate::fixtures::pendulum().map_err(|e| CliError::other(e.to_string()))?;
     write_atomic(&dir.join("pendulum.lawer"), &f.snapshot)?;
     write_json(&dir.join("pendulum.golden.json"), &f.golden)?;
@@ -110,6 +154,7 @@ pub fn run(args: FixturesArgs) -> Result<(), CliError> {
         )?;
     }
     write_quantized(dir)?;
+    write_catch(dir)?;
     if args.json {
         let summary = json!({
             "fixture": dir.join("pendulum.lawer").display().to_string(),

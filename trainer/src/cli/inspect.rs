@@ -4,6 +4,7 @@ use super::plumbing::{read_snapshot, CliError};
 use super::stdout::printable;
 use crate::tasks::{dispatch_dims, DimsJob};
 use lawer_runtime::{Policy, WorstCase};
+use lawer_shared::catch::CatchLaw;
 use lawer_shared::snapshot;
 use lawer_shared::worst_case::DEFAULT_BUDGET;
 use lawer_shared::TaskId;
@@ -83,15 +84,7 @@ impl DimsJob for InspectJob<'_> {
             .and_then(|f| f.signature)
             .map(|t| crate::signing::to_hex(t.public_key));
         let worst = rt.worst_case(DEFAULT_BUDGET);
-        let catch = rt.catch().map(|c| {
-            json!({
-                "centre": c.centre.to_vec(),
-                "radius": c.radius.to_vec(),
-                "gain": c.gain.iter().map(|row| row.to_vec()).collect::<Vec<_>>(),
-                "offset": c.offset.to_vec(),
-                "unsaturated": c.unsaturated,
-            })
-        });
+        let catch = catch_json(rt.catch());
         let summary = json!({
             "task": self.task.name(),
             "state_dim": S,
@@ -168,6 +161,38 @@ pub(crate) fn worst_case_json(w: &WorstCase) -> serde_json::Value {
 }
 
 /// The worst case as one line of text.
+/// The `catch` of `lawer inspect --json` (null without one), either payload kind.
+pub(crate) fn catch_json<const S: usize, const A: usize>(
+    c: Option<&CatchLaw<f32, S, A>>,
+) -> serde_json::Value {
+    c.map_or(serde_json::Value::Null, |c| {
+        json!({
+            "centre": c.centre.to_vec(),
+            "radius": c.radius.to_vec(),
+            "gain": c.gain.iter().map(|row| row.to_vec()).collect::<Vec<_>>(),
+            "offset": c.offset.to_vec(),
+            "unsaturated": c.unsaturated,
+        })
+    })
+}
+
+/// The catch line of the text summary, if the snapshot has one.
+pub(crate) fn catch_text(v: &serde_json::Value) -> Option<String> {
+    let c = &v["catch"];
+    if c.is_null() {
+        return None;
+    }
+    let gate = if c["unsaturated"].as_bool() == Some(true) {
+        " and the feedback is within the action bounds"
+    } else {
+        ""
+    };
+    Some(format!(
+        "catch: mean = clip(offset - gain (s - centre)) where |s - centre| <= radius{gate}; centre {}, radius {}, gain {}, offset {}",
+        c["centre"], c["radius"], c["gain"], c["offset"]
+    ))
+}
+
 pub(crate) fn worst_case_text(v: &serde_json::Value) -> String {
     let w = &v["worst_case"];
     format!(
@@ -226,19 +251,8 @@ fn print_text(v: &serde_json::Value) {
         "content digest (SHA-256 of the content flags and the payload): {}",
         v["content_digest"].as_str().unwrap_or("")
     );
-    if !v["catch"].is_null() {
-        let gate = if v["catch"]["unsaturated"].as_bool() == Some(true) {
-            " and the feedback is within the action bounds"
-        } else {
-            ""
-        };
-        say!(
-            "catch: mean = clip(offset - gain (s - centre)) where |s - centre| <= radius{gate}; centre {}, radius {}, gain {}, offset {}",
-            v["catch"]["centre"],
-            v["catch"]["radius"],
-            v["catch"]["gain"],
-            v["catch"]["offset"]
-        );
+    if let Some(line) = catch_text(v) {
+        say!("{line}");
     }
     match v["claimed_signer"].as_str() {
         Some(k) => say!(

@@ -27,7 +27,7 @@ pub fn run(bytes: &[u8], name: &str, as_json: bool) -> Result<(), CliError> {
 pub fn summary(bytes: &[u8], name: &str) -> Result<serde_json::Value, CliError> {
     let p = quant::parse(bytes).map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let (s, a) = (p.state_dim as usize, p.action_dim as usize);
-    let (ram, worst) = dispatch_dims(s, a, Loaded { bytes })
+    let (ram, worst, catch) = dispatch_dims(s, a, Loaded { bytes })
         .map_err(|_| {
             CliError::input(format!(
                 "{name}: {s} state and {a} action dims are not supported by this build"
@@ -71,6 +71,7 @@ pub fn summary(bytes: &[u8], name: &str) -> Result<serde_json::Value, CliError> 
         "claimed_signer": frame.signature.map(|t| crate::signing::to_hex(t.public_key)),
         "signature_verified": false,
         "worst_case": super::inspect::worst_case_json(&worst),
+        "catch": catch,
     });
     Ok(summary)
 }
@@ -94,6 +95,9 @@ fn print_text(summary: &serde_json::Value, p: &quant::QuantPayload<'_>, len: usi
     );
     say!("scales: {}", summary["scales"]);
     say!("{}", super::inspect::worst_case_text(summary));
+    if let Some(line) = super::inspect::catch_text(summary) {
+        say!("{line}");
+    }
     say!(
         "identity: {} ({})",
         printable(p.identity.trainer),
@@ -117,12 +121,13 @@ struct Loaded<'b> {
 }
 
 impl DimsJob for Loaded<'_> {
-    type Output = Result<(usize, WorstCase), SnapshotError>;
+    type Output = Result<(usize, WorstCase, serde_json::Value), SnapshotError>;
     fn run<const S: usize, const A: usize, const SA: usize>(self) -> Self::Output {
         let q = QuantizedPolicy::<S, A>::load(self.bytes)?;
         Ok((
             QuantizedPolicy::<S, A>::ram_bytes(),
             q.worst_case(DEFAULT_BUDGET),
+            super::inspect::catch_json(q.catch()),
         ))
     }
 }

@@ -103,7 +103,7 @@ fn check_task(bytes: &[u8], args: &RunArgs) -> Result<(), CliError> {
 fn snapshot_task(bytes: &[u8]) -> Result<(u8, usize, usize), SnapshotError> {
     let frame = snapshot::frame(bytes)?;
     let (task, s, a) = if frame.quantized {
-        let p = quant::decode(frame.payload)?;
+        let p = quant::decode_frame(&frame)?;
         (p.task, p.state_dim, p.action_dim)
     } else {
         let p = snapshot::decode_frame(&frame)?;

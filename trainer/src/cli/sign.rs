@@ -118,7 +118,7 @@ pub fn run_verify(args: VerifyArgs) -> Result<(), CliError> {
 fn check_payload(bytes: &[u8]) -> Result<(), snapshot::SnapshotError> {
     let frame = snapshot::frame(bytes)?;
     if frame.quantized {
-        lawer_shared::quant::decode(frame.payload).map(|_| ())
+        lawer_shared::quant::decode_frame(&frame).map(|_| ())
     } else {
         snapshot::decode_frame(&frame).map(|_| ())
     }

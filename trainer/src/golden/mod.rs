@@ -24,6 +24,8 @@ use rand_chacha::ChaCha8Rng;
 /// How close to the cut-off (relative) a support point's scaled distance may be at a golden
 /// state.
 pub const EDGE: f64 = 1e-3;
+/// With a catch, one drawn golden state in this many is drawn in its box.
+pub const CATCH_SHARE: usize = 4;
 
 /// Golden vectors of one snapshot.
 #[derive(Clone, Debug, PartialEq)]
@@ -113,6 +115,9 @@ fn float<const S: usize, const A: usize>(
     let support: Vec<[f64; S]> = policy.support.iter().map(|p| p.state).collect();
     let widths = policy.params.kernel.scale.map(|x| 1.0 / x);
     let checkable = |s: &[f64; S]| {
+        if near_catch_edge(&policy, s) {
+            return false;
+        }
         let mut within = false;
         for p in &support {
             let d2 = policy
@@ -134,7 +139,8 @@ fn float<const S: usize, const A: usize>(
             out.kernel_weight as f32,
         )
     };
-    let (chosen, dropped) = choose(states, &support, &widths, checkable)?;
+    let catch_box = policy.catch.as_ref().map(|c| (c.centre, c.radius));
+    let (chosen, dropped) = choose(states, &support, &widths, catch_box, checkable)?;
     let (lo, hi) = (policy.params.action_low, policy.params.action_high);
     Ok(GoldenSet {
         digest: runtime.content_digest(),
@@ -149,6 +155,31 @@ fn float<const S: usize, const A: usize>(
             .collect(),
         dropped,
     })
+}
+
+/// Whether `s` is within [`EDGE`] (relative) of a decision of the policy's catch: a face of
+/// its box or, for a gated law, an action bound of its feedback. There the `f64` host and an
+/// `f32` target may decide differently, and a golden state would test the rounding.
+fn near_catch_edge<const S: usize, const A: usize>(
+    policy: &LawerPolicy<S, A>,
+    s: &[f64; S],
+) -> bool {
+    let Some(law) = &policy.catch else {
+        return false;
+    };
+    let d = law.deviation(s);
+    let face = d
+        .iter()
+        .zip(&law.radius)
+        .any(|(d, r)| (d.abs() - r).abs() <= EDGE * r);
+    let (lo, hi) = (policy.params.action_low, policy.params.action_high);
+    let a = law.action(s);
+    let bound = law.unsaturated
+        && (0..A).any(|k| {
+            let range = hi[k] - lo[k];
+            (a[k] - lo[k]).abs() <= EDGE * range || (a[k] - hi[k]).abs() <= EDGE * range
+        });
+    face || bound
 }
 
 /// Eq. 15 in `f64` over the support points within squared scaled distance `cut`, as the
@@ -194,7 +225,10 @@ fn fixed_point<const S: usize, const A: usize>(
             .evaluate_traced(&state)
             .is_ok_and(|(_, trace)| !trace.nearest)
     };
-    let (chosen, dropped) = choose(states, &support, &widths, checkable)?;
+    let catch_box = policy
+        .catch()
+        .map(|c| (c.centre.map(f64::from), c.radius.map(f64::from)));
+    let (chosen, dropped) = choose(states, &support, &widths, catch_box, checkable)?;
     let mut outputs = Vec::with_capacity(chosen.len());
     for s in &chosen {
         let out = policy
@@ -223,12 +257,16 @@ fn to_vecs<const A: usize>(o: ([f32; A], [f32; A], f32)) -> Output {
 }
 
 /// The golden states: drawn near `support` (within `widths` per dim) until `n` are
-/// checkable, or the given ones that are (and how many were not). States are rounded to
-/// `f32` first: what the target is given.
+/// checkable, or the given ones that are (and how many were not). With a catch (its box's
+/// centre and half widths), one drawn state in [`CATCH_SHARE`] is uniform in its box, so the
+/// self-test checks the feedback too (the box is small against the data: drawn near the
+/// support alone, 1 of the pendulum catch fixture's 256 states fell in it). States are
+/// rounded to `f32` first: what the target is given.
 fn choose<const S: usize>(
     states: &States,
     support: &[[f64; S]],
     widths: &[f64; S],
+    catch_box: Option<([f64; S], [f64; S])>,
     checkable: impl Fn(&[f64; S]) -> bool,
 ) -> Result<(Vec<[f64; S]>, usize), GoldenError> {
     let as_f32 = |s: [f64; S]| s.map(|x| f64::from(x as f32));
@@ -259,9 +297,12 @@ fn choose<const S: usize>(
             let mut tries = 0usize;
             while out.len() < *n && !support.is_empty() && tries < 100 * n.max(&1) {
                 tries += 1;
-                let p = support[rng.gen_range(0..support.len())];
+                let (p, w) = match catch_box {
+                    Some((c, r)) if tries.is_multiple_of(CATCH_SHARE) => (c, r),
+                    _ => (support[rng.gen_range(0..support.len())], *widths),
+                };
                 let s = as_f32(std::array::from_fn(|k| {
-                    p[k] + widths[k] * rng.gen_range(-1.0..1.0)
+                    p[k] + w[k] * rng.gen_range(-1.0..1.0)
                 }));
                 if checkable(&s) {
                     out.push(s);

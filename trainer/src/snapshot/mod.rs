@@ -35,6 +35,42 @@ fn le_u32(values: impl IntoIterator<Item = u32>) -> Vec<u8> {
     values.into_iter().flat_map(u32::to_le_bytes).collect()
 }
 
+/// The catch's values as the snapshot stores them (`f32`, little-endian), for either payload
+/// kind.
+pub(super) struct CatchBytes {
+    centre: Vec<u8>,
+    radius: Vec<u8>,
+    gain: Vec<u8>,
+    offset: Vec<u8>,
+    unsaturated: bool,
+}
+
+impl CatchBytes {
+    /// The section borrowing these bytes.
+    pub(super) fn section(&self) -> CatchSection<'_> {
+        CatchSection {
+            centre: F32s(&self.centre),
+            radius: F32s(&self.radius),
+            gain: F32s(&self.gain),
+            offset: F32s(&self.offset),
+            unsaturated: self.unsaturated,
+        }
+    }
+}
+
+impl<const S: usize, const A: usize> LawerPolicy<S, A> {
+    /// The policy's catch, if it has one, as snapshot bytes.
+    pub(super) fn catch_bytes(&self) -> Option<CatchBytes> {
+        self.catch.as_ref().map(|law| CatchBytes {
+            centre: le_f32(law.centre),
+            radius: le_f32(law.radius),
+            gain: le_f32(law.gain.iter().flatten().copied()),
+            offset: le_f32(law.offset),
+            unsaturated: law.unsaturated,
+        })
+    }
+}
+
 impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     /// The snapshot bytes of this policy (format 2, values rounded to `f32`, support points
     /// sorted by the cells of a grid for the default cut-off). Panics where
@@ -80,15 +116,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
         let count = le_u32(grid.count);
         let starts = le_u32(cell_start);
         let mask = angle_mask(&kernel.angle);
-        let catch = self.catch.as_ref().map(|law| {
-            (
-                le_f32(law.centre),
-                le_f32(law.radius),
-                le_f32(law.gain.iter().flatten().copied()),
-                le_f32(law.offset),
-                law.unsaturated,
-            )
-        });
+        let catch = self.catch_bytes();
         let payload = Payload {
             task: self.task.code(),
             state_dim: S as u8,
@@ -112,15 +140,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
                 trainer: TRAINER,
                 settings: clip(&self.settings, snapshot::MAX_IDENTITY_LEN),
             },
-            catch: catch
-                .as_ref()
-                .map(|(c, r, g, b, unsaturated)| CatchSection {
-                    centre: F32s(c),
-                    radius: F32s(r),
-                    gain: F32s(g),
-                    offset: F32s(b),
-                    unsaturated: *unsaturated,
-                }),
+            catch: catch.as_ref().map(CatchBytes::section),
         };
         let len = snapshot::encoded_len(&payload);
         if len > snapshot::MAX_SNAPSHOT_LEN {

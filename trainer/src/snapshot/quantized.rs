@@ -20,13 +20,10 @@ const CODE_MAX: f64 = 32_767.0;
 
 impl<const S: usize, const A: usize> LawerPolicy<S, A> {
     /// The fixed-point snapshot of this policy, or why it cannot be one (too many support
-    /// points, log weights spread too far, a scale out of the format's range).
+    /// points, log weights spread too far, a scale out of the format's range). A catch
+    /// travels as it is (`f32` values after the payload): the runtime applies it to the
+    /// fixed-point mean with the `f32` code.
     pub fn to_quantized_snapshot(&self) -> Result<Vec<u8>, String> {
-        if self.catch.is_some() {
-            return Err("the fixed-point format has no catch (lawer-guard-catch); \
-                        export this policy in f32"
-                .to_string());
-        }
         let kernel = &self.params.kernel;
         let scale: [f32; S] = std::array::from_fn(|k| kernel.scale[k] as f32);
         let states: Vec<[f32; S]> = self
@@ -45,6 +42,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
         let (count_b, per_cell_b) = (le_u32(grid.count), le_u32(per_cell));
         let (a_off_b, a_step_b, r_step_b) =
             (le_f32(sc.a_offset), le_f32(sc.a_step), le_f32(sc.r_step));
+        let catch = self.catch_bytes();
         let mut payload = QuantPayload {
             task: self.task.code(),
             state_dim: S as u8,
@@ -72,6 +70,7 @@ impl<const S: usize, const A: usize> LawerPolicy<S, A> {
                 trainer: TRAINER,
                 settings: clip(&self.settings, snapshot::MAX_IDENTITY_LEN),
             },
+            catch: catch.as_ref().map(|c| c.section()),
         };
         let geo = payload.geometry::<S>().map_err(|e| e.to_string())?;
         // Codes by the loader's function; the cell of a point is its codes over per_cell.
