@@ -4,7 +4,10 @@ flash is every allocated section that is loaded from flash (.boot2, .vector_tabl
 .rodata, .data's initial values), static RAM .data + .bss + .uninit. The same count as
 tests/firmware/footprint.sh, for the board integrations that only build.
 
-Usage: elf_size.py ELF LABEL"""
+With --check DOC NAME it also fails unless the table row of DOC that starts with
+"| `NAME` |" states these three figures (docs/boards.md: figures that cannot drift).
+
+Usage: elf_size.py ELF LABEL [--check DOC NAME]"""
 import re
 import subprocess
 import sys
@@ -31,6 +34,14 @@ def main():
     flash = sum(s.get(k, 0) for k in FLASH)
     ram = sum(s.get(k, 0) for k in RAM)
     print(f"{label}: {flash} bytes of flash (.text {s['.text']}), {ram} bytes of static RAM")
+    if len(sys.argv) == 6 and sys.argv[3] == "--check":
+        doc, name = sys.argv[4:6]
+        rows = [l for l in open(doc) if l.startswith(f"| `{name}` |")]
+        figures = [f"{flash:,}", f"{s['.text']:,}", f"{ram:,}"]
+        cells = [c.strip() for c in rows[0].split("|")] if rows else []
+        missing = [f for f in figures if f not in cells]
+        if missing:
+            sys.exit(f"{doc}: the row of {name} does not state {', '.join(missing)} (measured: flash {figures[0]}, .text {figures[1]}, static RAM {figures[2]}): update it")
 
 
 if __name__ == "__main__":

@@ -68,10 +68,12 @@ done
 LAWER_FIXTURE=pendulum fly m0q-pendulum ../../fixtures/quantized/pendulum.lawer thumbv6m-none-eabi \
   --features quantized
 # The catch fixture (the fixture with a balancing feedback at the upright, `lawer fixtures
-# --catch-only`): f32 on the M4F, its fixed-point copy (the same f32 catch) on the M3.
+# --catch-only`): f32 on the M4F, its fixed-point copy (the same f32 catch) on the M3 and the M0.
 LAWER_FIXTURE=pendulum-catch fly catch ../../fixtures/pendulum-catch.lawer thumbv7em-none-eabihf
 LAWER_FIXTURE=pendulum-catch fly m3q-catch ../../fixtures/quantized/pendulum-catch.lawer \
   thumbv7m-none-eabi --features quantized
+LAWER_FIXTURE=pendulum-catch fly m0q-catch ../../fixtures/quantized/pendulum-catch.lawer \
+  thumbv6m-none-eabi --features quantized
 # The same fixed-point fixture on RISC-V (rv32imac, no FPU): tests/firmware-riscv on QEMU virt.
 (cd ../firmware-riscv && RUSTFLAGS="-C link-arg=-Tmemory.x -C link-arg=-Tlink.x $remap" cargo build --release -q)
 rv=../firmware-riscv/target/riscv32imac-unknown-none-elf/release/lawer-firmware-riscv
@@ -325,7 +327,7 @@ text += ["", "## Fixed point on a Cortex-M0 (`--target thumbv6m-none-eabi --feat
          "The RISC-V firmware (`tests/firmware-riscv`, riscv-rt, QEMU `virt`, which has no flash: its",
          "image is the flash column) counts instructions with `minstret` under `-icount shift=0`; it",
          "has no worst-case sweep.", ""]
-ca, cq = figures("catch"), fixed("m3q-catch")
+ca, cq, c0 = figures("catch"), fixed("m3q-catch"), fixed("m0q-catch")
 if not ca["upright"]:
     print(ca["log"]); sys.exit("the catch fixture does not end upright")
 text += ["", "## The catch on target", "",
@@ -343,13 +345,14 @@ text += ["", "## The catch on target", "",
          "| snapshot | core, evaluation | instructions per evaluation | fixture without the catch | flash bytes | RAM bytes | return | host |",
          "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
          f"| pendulum-catch | M4F, f32 (FPU) | {ca['instr']} | {fx['instr']} | {ca['flash']} | {ca['static'] + ca['stack']} | {ca['ret']} | {ca['host']} ({ca['host_ppb']} ppb) |",
-         f"| quantized/pendulum-catch | M3, fixed point | {cq['instr']} | {m3q['instr']} | {cq['flash']} | {cq['static'] + cq['stack']} | {cq['ret']} | {cq['host_ppb']} ppb from the host |", ""]
+         f"| quantized/pendulum-catch | M3, fixed point | {cq['instr']} | {m3q['instr']} | {cq['flash']} | {cq['static'] + cq['stack']} | {cq['ret']} | {cq['host_ppb']} ppb from the host |",
+         f"| quantized/pendulum-catch | M0, fixed point | {c0['instr']} | {m0['instr']} | {c0['flash']} | {c0['static'] + c0['stack']} | {c0['ret']} | {c0['host_ppb']} ppb from the host |", ""]
 text += ["", "Raw firmware output (fixed point, fixture, M3):", "", "```", m3q["log"], "```", ""]
 runs = [("M4F, f32 (FPU)", rows[n]) for n in names] + [("M4F, f32 (FPU), signed", sg)]
 runs += [("M3, f32 (soft float)", figures(n)) for n in ["m3-pendulum", "m3-pendulum-m1024"]]
 runs += [("M3, fixed point", fixed(n)) for n in ["m3q-pendulum", "m3q-pendulum-m1024"]]
 runs += [("M0, fixed point", m0)]
-runs += [("M4F, f32 (FPU), catch", ca), ("M3, fixed point, catch", cq)]
+runs += [("M4F, f32 (FPU), catch", ca), ("M3, fixed point, catch", cq), ("M0, fixed point, catch", c0)]
 kinds = {}
 for _, r in runs:
     w = r["worst"]

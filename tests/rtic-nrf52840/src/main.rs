@@ -32,6 +32,19 @@ static SNAPSHOT: &[u8] = include_bytes!(env!("LAWER_BOARD_SNAPSHOT"));
 /// The host's return on it.
 static HOST_RETURN: &str = include_str!(env!("LAWER_BOARD_RETURN"));
 
+/// `APPROTECT.DISABLE` (POWER block, 0x4000_0558): on nRF52840 build code Fxx (revision 3)
+/// the debug port is locked at every reset unless the firmware writes `SwDisable` here (and
+/// UICR.APPROTECT holds `HwDisabled`, docs/boards.md); on older revisions the register does
+/// nothing. Without it, `probe-rs run` loses the defmt log after the first reset.
+const APPROTECT_DISABLE: *mut u32 = 0x4000_0558 as *mut u32;
+/// `SwDisable`.
+const SW_DISABLE: u32 = 0x5A;
+
+fn keep_debug_port_open() {
+    // SAFETY: a documented write-only register of the nRF52840, written once at start.
+    unsafe { core::ptr::write_volatile(APPROTECT_DISABLE, SW_DISABLE) };
+}
+
 #[rtic::app(device = nrf52840_pac, dispatchers = [SWI0_EGU0])]
 mod app {
     use super::*;
@@ -46,6 +59,12 @@ mod app {
 
     #[init]
     fn init(cx: init::Context) -> (Shared, Local) {
+        keep_debug_port_open();
+        // The 32 MHz crystal: TIMER0's 20 Hz and the DWT's 64 MHz then have its tolerance
+        // (tens of ppm), not the internal RC oscillator's.
+        let clock = &cx.device.CLOCK;
+        clock.tasks_hfclkstart.write(|w| unsafe { w.bits(1) });
+        while clock.events_hfclkstarted.read().bits() == 0 {}
         let mut core = cx.core;
         core.DCB.enable_trace();
         core.DWT.enable_cycle_counter();

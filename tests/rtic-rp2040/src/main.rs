@@ -62,6 +62,10 @@ mod app {
 
     #[init]
     fn init(cx: init::Context) -> (Shared, Local) {
+        // SAFETY: before anything takes a critical section. rp2040-hal's critical sections
+        // take hardware spinlock 31, which survives a soft or debugger reset: one held at the
+        // reset would deadlock the first log or spawn (rp2040-hal's `sio` docs).
+        unsafe { hal::sio::spinlock_reset() };
         let mut device: pac::Peripherals = cx.device;
         let mut watchdog = hal::Watchdog::new(device.WATCHDOG);
         // The core at 125 MHz; the watchdog's tick drives the TIMER at 1 MHz.
