@@ -45,6 +45,7 @@ def fit(
     per_cell: Union[int, str] = 4,
     seed: int = 0,
     estimate: bool = True,
+    choose: str = "fitted",
     name: str = "arrays",
     return_report: bool = False,
 ) -> Union[Policy, Tuple[Policy, dict]]:
@@ -56,8 +57,10 @@ def fit(
     with those d3rlpy/Minari names (Minari's ``terminations`` too). ``bandwidth`` is
     ``"auto"`` (leave-one-out choice) or the ``S + A`` kernel diagonals; ``iterations``
     defaults to 100, ``gamma`` to 0.99, ``per_cell`` to 4 (``0`` keeps everything,
-    ``"auto"`` thins only over the memory budget). Bad arrays raise ``ValueError`` with the
-    command's message. With ``return_report`` the ``report.json`` dict comes too.
+    ``"auto"`` thins only over the memory budget). ``choose="offline"`` exports the eq. 15
+    candidate that the data's model rates best (``lawer fit --choose offline``). Bad arrays
+    raise ``ValueError`` with the command's message. With ``return_report`` the
+    ``report.json`` dict comes too.
     """
     if isinstance(observations, Mapping):
         given = dict(observations)
@@ -98,6 +101,7 @@ def fit(
     argv += ["--per-cell", str(per_cell), "--seed", str(int(seed))]
     if not estimate:
         argv.append("--no-estimate")
+    argv += ["--choose", str(choose)]
     policy, report = _lawer.fit(arrays, argv)
     return (policy, json.loads(report)) if return_report else policy
 

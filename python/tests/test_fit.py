@@ -32,6 +32,24 @@ def test_fit_from_arrays_gives_the_cli_bytes(tmp_path, lawer_bin):
     assert report["transitions"] == len(log["rewards"])
 
 
+def test_choose_offline_is_the_cli_s_choice(tmp_path, lawer_bin):
+    log = damped_log()
+    np.savez(tmp_path / "log.npz", **log)
+    out = tmp_path / "cli"
+    done = run_cli(
+        lawer_bin, "fit", "--data", tmp_path / "log.npz", "--state-dims", 2,
+        "--action-bounds=-2:2", "--bandwidth", "4,4,1", "--iterations", 15, "--choose", "offline",
+        "--out", out, "--json",
+    )
+    assert done.returncode == 0, done.stderr
+    policy, report = lawer.fit(**log, **ARGS, choose="offline", return_report=True)
+    assert policy.to_bytes() == (out / "policy.lawer").read_bytes()
+    assert report["offline_choice"] == json.loads(done.stdout)["offline_choice"]
+    assert "choose=offline" in policy.info()["identity"]["settings"]
+    with pytest.raises(ValueError, match="choose"):
+        lawer.fit(**log, **ARGS, choose="best")
+
+
 def test_a_policy_saved_in_python_loads_in_inspect_and_back(tmp_path, lawer_bin):
     policy = lawer.fit(**damped_log(), **ARGS)
     path = tmp_path / "p.lawer"

@@ -182,3 +182,72 @@ fn run_flies_a_snapshot_from_a_file_of_starts_or_from_random_ones() {
         );
     }
 }
+
+/// `lawer fit` of the foreign `expert` log (20 noisy swing-ups from the bottom) as a custom
+/// system at thinning seed `seed`, `--choose CHOOSE`: the report and the built-in pendulum's
+/// return from the bottom (the log's only start), flown by the runtime.
+fn expert_fit(dir: &Path, choose: &str, seed: &str) -> (Value, f64) {
+    let out = dir.join(format!("fit-{choose}-{seed}"));
+    let data = dir.join("expert.csv");
+    let fit = json(&lawer(&[
+        "fit",
+        "--data",
+        data.to_str().unwrap(),
+        "--state-dims",
+        "2",
+        "--angle-dims",
+        "0",
+        "--action-bounds=-5:5",
+        "--state",
+        "theta,omega",
+        "--action",
+        "u",
+        "--seed",
+        seed,
+        "--choose",
+        choose,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    let snapshot = out.join("policy.lawer");
+    let flown = json(&lawer(&[
+        "run",
+        snapshot.to_str().unwrap(),
+        "--task",
+        "pendulum",
+        "--any-task",
+        "--json",
+    ]));
+    (fit, flown["return"].as_f64().unwrap())
+}
+
+#[test]
+fn choosing_the_export_offline_recovers_the_expert_s_swing_up() {
+    let dir = tmpdir("foreign-expert");
+    foreign(&dir, "expert", "1");
+    // Seed 1 of docs/batch.md's table: the FQI run's own policy spins past the top.
+    let (fitted, plain) = expert_fit(&dir, "fitted", "1");
+    assert!(
+        fitted["offline_choice"].is_null(),
+        "{}",
+        fitted["offline_choice"]
+    );
+    let (chosen, offline) = expert_fit(&dir, "offline", "1");
+    let c = &chosen["offline_choice"];
+    assert_eq!(c["exported"], true, "{c}");
+    let (kappa, beta) = (c["kappa"].as_f64().unwrap(), c["beta"].as_f64().unwrap());
+    assert!((kappa, beta) != (1.0, 1.0), "{c}");
+    // The confirmation: the estimate's own model rates the export above the FQI run's policy,
+    // and the report's estimate is the exported policy's.
+    let (before, after) = (
+        c["confirmation"][0].as_f64().unwrap(),
+        c["confirmation"][1].as_f64().unwrap(),
+    );
+    assert!(after > before, "{c}");
+    assert_eq!(fitted["offline_estimate"]["value"].as_f64(), Some(before));
+    assert_eq!(chosen["offline_estimate"]["value"].as_f64(), Some(after));
+    // On the plant: the expert itself returns about -184 from the bottom.
+    assert!(plain < -300.0, "the FQI run's policy returns {plain}");
+    assert!(offline > -200.0, "the chosen policy returns {offline}");
+}

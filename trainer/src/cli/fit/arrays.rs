@@ -48,6 +48,7 @@ pub fn fit_arrays(args: &FitArgs, arrays: Vec<crate::npz::Array>) -> Result<Fitt
         state_columns: Vec::new(),
         action_columns: Vec::new(),
         estimate: EstimateRule::of(args),
+        choice: EstimateRule::for_choice(args),
         thinning: Thin::of(args),
     };
     let custom = custom_fit(args, job)?;

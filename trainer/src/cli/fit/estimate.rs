@@ -4,13 +4,16 @@
 
 use super::{FitArgs, FitJob};
 use crate::cli::progress;
+use crate::guard::{narrowed, sharpened_mean, with_residuals, GREEDINESS, RESOLUTION};
 use crate::history::Transition;
 use crate::offline::episodes::Episodes;
 use crate::offline::estimate::{self, Estimate};
 use crate::offline::model::DataModel;
+use crate::offline::rollout;
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// The longest horizon estimated when the data's episodes are longer (a log of one long run
@@ -50,6 +53,16 @@ impl EstimateRule {
         })
     }
 
+    /// The rule `--choose offline` scores the candidates by (with or without
+    /// `--no-estimate`); `None` with `--choose fitted`.
+    pub(super) fn for_choice(args: &FitArgs) -> Option<Self> {
+        (args.choose == super::Choose::Offline).then_some(EstimateRule {
+            horizon: args.horizon,
+            replicates: 0,
+            seed: args.seed,
+        })
+    }
+
     /// The rollout estimate of `policy`'s mean action on `data` with `problem`'s kernels, from the starts of
     /// `episodes`; `None` where the data hold no episode start.
     pub(super) fn estimate<const S: usize, const A: usize, const SA: usize>(
@@ -83,7 +96,118 @@ impl EstimateRule {
     }
 }
 
+/// The starts a candidate is scored from when the export is chosen offline (evenly spaced
+/// through the estimate's starts).
+pub const CHOICE_STARTS: usize = 20;
+
+/// What `--choose offline` decided.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub(super) struct OfflineChoice {
+    /// The best-scored candidate's greediness and kernel multipliers.
+    pub kappa: f64,
+    /// See `kappa`.
+    pub beta: f64,
+    /// The FQI run's policy's and the candidate's returns in the estimate's model (from
+    /// all of its starts), where the candidate is not the FQI run's policy itself.
+    pub confirmation: Option<(f64, f64)>,
+    /// Whether the candidate is exported (it scored best and the confirmation agreed).
+    pub exported: bool,
+}
+
+impl EstimateRule {
+    /// `--choose offline`: among lawer-safe's candidates of `fitted` (greediness `kappa` in
+    /// [`GREEDINESS`], kernel multiplier `beta` in [`RESOLUTION`]: eq. 15 of the same fit),
+    /// the one with the highest mean return in the data's pessimistic model (lawer-safe's:
+    /// where the data's kernel mass is below one datum, the rest of the episode scores the
+    /// data's worst reward) from [`CHOICE_STARTS`] of the data's starts; exported only if the
+    /// estimate's own model (answering down to any datum, from all of the estimate's starts,
+    /// most of them unseen by the choice) also rates it above `fitted`. Otherwise, and where
+    /// the data hold no start, `fitted`.
+    pub(super) fn choose<const S: usize, const A: usize, const SA: usize>(
+        &self,
+        config: &LawerParams,
+        problem: &Problem<S, A>,
+        data: &[Transition<S, A>],
+        episodes: &Episodes<S>,
+        fitted: LawerPolicy<S, A>,
+    ) -> (LawerPolicy<S, A>, OfflineChoice) {
+        let horizon = self
+            .horizon
+            .unwrap_or_else(|| episodes.median_length().min(MAX_HORIZON));
+        let all = estimate_starts(episodes);
+        let k = all.len().min(CHOICE_STARTS);
+        let few: Vec<[f64; S]> = (0..k).map(|i| all[i * all.len() / k]).collect();
+        let mut choice = OfflineChoice {
+            kappa: 1.0,
+            beta: 1.0,
+            confirmation: None,
+            exported: false,
+        };
+        if few.is_empty() || horizon == 0 || data.is_empty() {
+            return (fitted, choice);
+        }
+        let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
+        let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
+        let model = DataModel::new(data, &points, (&sk, &ak), config.ridge_q, config.cutoff);
+        let mean_return =
+            |model: &DataModel<'_, S, A>, p: &LawerPolicy<S, A>, starts: &[[f64; S]]| {
+                let values: Vec<f64> = starts
+                    .par_iter()
+                    .map(|&s| rollout::<S, A, SA>(model, &|x| p.mean(x), s, horizon, None).value)
+                    .collect();
+                values.iter().sum::<f64>() / values.len() as f64
+            };
+        let grid: Vec<(f64, f64)> = RESOLUTION
+            .iter()
+            .flat_map(|&beta| GREEDINESS.iter().map(move |&kappa| (kappa, beta)))
+            .collect();
+        let candidate = |(kappa, beta): (f64, f64)| narrowed(sharpened_mean(&fitted, kappa), beta);
+        let scores: Vec<f64> = grid
+            .iter()
+            .map(|&g| mean_return(&model, &candidate(g), &few))
+            .collect();
+        // The first best on a tie: grid[0] is (1, 1), the FQI run's policy.
+        let best = (0..scores.len()).fold(0, |b, i| if scores[i] > scores[b] { i } else { b });
+        (choice.kappa, choice.beta) = grid[best];
+        if best == 0 {
+            choice.exported = true;
+            return (fitted, choice);
+        }
+        let plain = model.with_min_support(0.0);
+        let best = candidate(grid[best]);
+        let confirmation = (
+            mean_return(&plain, &fitted, &all),
+            mean_return(&plain, &best, &all),
+        );
+        choice.confirmation = Some(confirmation);
+        choice.exported = confirmation.1 > confirmation.0;
+        if choice.exported {
+            (with_residuals(best), choice)
+        } else {
+            (fitted, choice)
+        }
+    }
+}
+
 impl FitJob {
+    /// The policy exported from the FQI run's `fitted` (`--choose`), and what
+    /// `--choose offline` decided.
+    pub(super) fn export<const S: usize, const A: usize, const SA: usize>(
+        &self,
+        problem: &Problem<S, A>,
+        data: &[Transition<S, A>],
+        episodes: &Episodes<S>,
+        fitted: LawerPolicy<S, A>,
+    ) -> (LawerPolicy<S, A>, Option<OfflineChoice>) {
+        match self.choice {
+            Some(rule) => {
+                let (p, c) = rule.choose::<S, A, SA>(&self.config, problem, data, episodes, fitted);
+                (p, Some(c))
+            }
+            None => (fitted, None),
+        }
+    }
+
     /// The offline estimate of `policy` (with a spinner meanwhile) and its seconds; `None`
     /// with `--no-estimate` or where the data hold no episode start.
     pub(super) fn offline_estimate<const S: usize, const A: usize, const SA: usize>(

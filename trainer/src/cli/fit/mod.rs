@@ -111,12 +111,30 @@ pub struct FitArgs {
     /// Skip the offline estimate of the fitted policy's return.
     #[arg(long)]
     pub no_estimate: bool,
+    /// Which eq. 15 policy is exported: `fitted`, the FQI run's (the paper's), or `offline`,
+    /// the one of lawer-safe's candidates (greediness and kernel multipliers of the same
+    /// fit) that returns most in the data's pessimistic model from 20 of the data's episode
+    /// starts, if the offline estimate's model also rates it above the FQI run's policy: no
+    /// plant, no refit (docs/batch.md).
+    #[arg(long, value_enum, default_value_t = Choose::Fitted)]
+    pub choose: Choose,
     /// Only read and validate the file; fit nothing.
     #[arg(long)]
     pub check: bool,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `lawer fit --choose`: which eq. 15 policy of the fit is exported.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Choose {
+    /// The FQI run's policy (the paper's).
+    #[default]
+    Fitted,
+    /// The candidate with the highest return in the data's pessimistic model, confirmed by
+    /// the offline estimate's model.
+    Offline,
 }
 
 /// Runs `lawer fit`.
@@ -156,6 +174,7 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         state_columns: args.state.clone(),
         action_columns: args.action.clone(),
         estimate: EstimateRule::of(&args),
+        choice: EstimateRule::for_choice(&args),
         thinning: Thin::of(&args),
     };
     let json = args.json;
@@ -198,6 +217,8 @@ struct FitJob {
     action_columns: Vec<String>,
     thinning: Thin,
     estimate: Option<EstimateRule>,
+    /// `--choose offline`: the rule the export is chosen by.
+    choice: Option<EstimateRule>,
 }
 
 /// What a built-in task's plant reports of a fitted policy and its written snapshot: the f64
@@ -267,7 +288,9 @@ impl FitJob {
             }
             None => self.choose_kernels::<S, A, SA>(&mut problem, batch.transitions, iterations)?,
         };
-        let mut policy = self.fqi::<S, A, SA>(&problem, &transitions, iterations);
+        let fitted = self.fqi::<S, A, SA>(&problem, &transitions, iterations);
+        let (mut policy, chosen) =
+            self.export::<S, A, SA>(&problem, &transitions, &episodes, fitted);
         policy.settings = self.settings(n, &digest, iterations, &problem);
         let seconds = start.elapsed().as_secs_f64();
         let bytes = snapshot_bytes(&policy, "the fitted policy")?;
@@ -290,6 +313,7 @@ impl FitJob {
             "action_dim": A,
             "iterations": iterations,
             "tau": self.config.tau,
+            "offline_choice": chosen,
             "gamma": problem.gamma,
             "bandwidth": bandwidth_report,
             "return": returns.as_ref().map(|r| r.fixed),
@@ -336,8 +360,12 @@ impl FitJob {
         problem: &Problem<S, A>,
     ) -> String {
         let thinning = self.thinning.setting();
+        let choice = match self.choice {
+            Some(_) => " choose=offline",
+            None => "",
+        };
         format!(
-            "fit data=sha256:{} transitions={n} {thinning} task={} tau={} L={iterations} {} gamma={}",
+            "fit data=sha256:{} transitions={n} {thinning} task={} tau={}{choice} L={iterations} {} gamma={}",
             crate::signing::to_hex(&digest[..8]),
             problem.id.name(),
             self.config.tau,
