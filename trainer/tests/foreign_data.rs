@@ -183,12 +183,15 @@ fn run_flies_a_snapshot_from_a_file_of_starts_or_from_random_ones() {
     }
 }
 
-/// `lawer fit` of the foreign `expert` log (20 noisy swing-ups from the bottom) as a custom
-/// system at thinning seed `seed`, `--choose CHOOSE`: the report and the built-in pendulum's
-/// return from the bottom (the log's only start), flown by the runtime.
-fn expert_fit(dir: &Path, choose: &str, seed: &str) -> (Value, f64) {
-    let out = dir.join(format!("fit-{choose}-{seed}"));
-    let data = dir.join("expert.csv");
+/// `lawer fit` of the foreign log `name` in `dir` as a custom system at thinning seed `seed`,
+/// `--choose CHOOSE`: the report and the built-in pendulum's mean return from the log's own
+/// starts, flown by the runtime.
+fn foreign_fit(dir: &Path, name: &str, choose: &str, seed: &str) -> (Value, f64) {
+    let out = dir.join(format!("fit-{name}-{choose}-{seed}"));
+    let (data, starts) = (
+        dir.join(format!("{name}.csv")),
+        dir.join(format!("{name}.starts.csv")),
+    );
     let fit = json(&lawer(&[
         "fit",
         "--data",
@@ -217,37 +220,58 @@ fn expert_fit(dir: &Path, choose: &str, seed: &str) -> (Value, f64) {
         "--task",
         "pendulum",
         "--any-task",
+        "--starts",
+        starts.to_str().unwrap(),
         "--json",
     ]));
-    (fit, flown["return"].as_f64().unwrap())
+    (fit, flown["mean_return"].as_f64().unwrap())
+}
+
+/// `offline_choice`'s two confirming ratings.
+fn ratings(c: &Value) -> (f64, f64) {
+    let r = |k: usize| c["confirmation"][k].as_f64().unwrap();
+    (r(0), r(1))
 }
 
 #[test]
-fn choosing_the_export_offline_recovers_the_expert_s_swing_up() {
-    let dir = tmpdir("foreign-expert");
+fn choosing_the_export_offline_gains_where_the_data_answer_and_abstains_where_not() {
+    let dir = tmpdir("foreign-choice");
+    foreign(&dir, "mediocre", "0.5");
     foreign(&dir, "expert", "1");
-    // Seed 1 of docs/batch.md's table: the FQI run's own policy spins past the top.
-    let (fitted, plain) = expert_fit(&dir, "fitted", "1");
+    // Narrow noise around a mediocre controller (30 episodes): a candidate of the same fit
+    // is rated better by both models, on steps the data answer, and flies better.
+    let (fitted, plain) = foreign_fit(&dir, "mediocre", "fitted", "0");
     assert!(
         fitted["offline_choice"].is_null(),
         "{}",
         fitted["offline_choice"]
     );
-    let (chosen, offline) = expert_fit(&dir, "offline", "1");
+    let (chosen, offline) = foreign_fit(&dir, "mediocre", "offline", "0");
     let c = &chosen["offline_choice"];
     assert_eq!(c["exported"], true, "{c}");
-    let (kappa, beta) = (c["kappa"].as_f64().unwrap(), c["beta"].as_f64().unwrap());
-    assert!((kappa, beta) != (1.0, 1.0), "{c}");
-    // The confirmation: the estimate's own model rates the export above the FQI run's policy,
-    // and the report's estimate is the exported policy's.
-    let (before, after) = (
-        c["confirmation"][0].as_f64().unwrap(),
-        c["confirmation"][1].as_f64().unwrap(),
+    assert!(
+        (c["kappa"].as_f64(), c["beta"].as_f64()) != (Some(1.0), Some(1.0)),
+        "{c}"
     );
-    assert!(after > before, "{c}");
+    let (before, after) = ratings(c);
+    assert!(
+        after > before && c["unanswered"].as_f64().unwrap() <= 0.5,
+        "{c}"
+    );
+    // The report's estimate is the exported policy's, from the same model and starts.
     assert_eq!(fitted["offline_estimate"]["value"].as_f64(), Some(before));
     assert_eq!(chosen["offline_estimate"]["value"].as_f64(), Some(after));
-    // On the plant: the expert itself returns about -184 from the bottom.
-    assert!(plain < -300.0, "the FQI run's policy returns {plain}");
-    assert!(offline > -200.0, "the chosen policy returns {offline}");
+    assert!(
+        offline > plain + 5.0,
+        "plant: chosen {offline}, fitted {plain}"
+    );
+    // 20 expert swing-ups: the best-scored candidate's rating is mostly the worst reward
+    // filled in where the model found no datum, so it is not exported, however it rates.
+    let (fitted, plain) = foreign_fit(&dir, "expert", "fitted", "1");
+    let (chosen, offline) = foreign_fit(&dir, "expert", "offline", "1");
+    let c = &chosen["offline_choice"];
+    assert!(c["unanswered"].as_f64().unwrap() > 0.5, "{c}");
+    assert_eq!(c["exported"], false, "{c}");
+    assert_eq!(offline, plain, "the FQI run's policy, flown the same");
+    assert_eq!(fitted["offline_estimate"], chosen["offline_estimate"]);
 }

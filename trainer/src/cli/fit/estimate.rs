@@ -110,9 +110,17 @@ pub(super) struct OfflineChoice {
     /// The FQI run's policy's and the candidate's returns in the estimate's model (from
     /// all of its starts), where the candidate is not the FQI run's policy itself.
     pub confirmation: Option<(f64, f64)>,
+    /// The fraction of the candidate's confirming steps where the estimate's model found
+    /// no datum (scored at the data's worst reward).
+    pub unanswered: Option<f64>,
     /// Whether the candidate is exported (it scored best and the confirmation agreed).
     pub exported: bool,
 }
+
+/// The largest fraction of a candidate's confirming steps that may be unanswered: a rating
+/// that is mostly the worst reward filled in says little about the policy (a review found a
+/// candidate exported on a rating 69% filler, which lost 43 from the bottom).
+pub const MAX_UNANSWERED: f64 = 0.5;
 
 impl EstimateRule {
     /// `--choose offline`: among lawer-safe's candidates of `fitted` (greediness `kappa` in
@@ -121,8 +129,9 @@ impl EstimateRule {
     /// where the data's kernel mass is below one datum, the rest of the episode scores the
     /// data's worst reward) from [`CHOICE_STARTS`] of the data's starts; exported only if the
     /// estimate's own model (answering down to any datum, from all of the estimate's starts,
-    /// most of them unseen by the choice) also rates it above `fitted`. Otherwise, and where
-    /// the data hold no start, `fitted`.
+    /// most of them unseen by the choice) also rates it above `fitted` and answers at least
+    /// half of its steps ([`MAX_UNANSWERED`]). Otherwise, and where the data hold no start,
+    /// `fitted`.
     pub(super) fn choose<const S: usize, const A: usize, const SA: usize>(
         &self,
         config: &LawerParams,
@@ -141,6 +150,7 @@ impl EstimateRule {
             kappa: 1.0,
             beta: 1.0,
             confirmation: None,
+            unanswered: None,
             exported: false,
         };
         if few.is_empty() || horizon == 0 || data.is_empty() {
@@ -175,12 +185,13 @@ impl EstimateRule {
         }
         let plain = model.with_min_support(0.0);
         let best = candidate(grid[best]);
-        let confirmation = (
-            mean_return(&plain, &fitted, &all),
-            mean_return(&plain, &best, &all),
-        );
-        choice.confirmation = Some(confirmation);
-        choice.exported = confirmation.1 > confirmation.0;
+        let rate = |p: &LawerPolicy<S, A>| {
+            estimate::by_rollouts::<S, A, SA>(&plain, &|x| p.mean(x), &all, horizon, 0, self.seed)
+        };
+        let (before, after) = (rate(&fitted), rate(&best));
+        choice.confirmation = Some((before.value, after.value));
+        choice.unanswered = Some(after.unanswered_fraction);
+        choice.exported = after.value > before.value && after.unanswered_fraction <= MAX_UNANSWERED;
         if choice.exported {
             (with_residuals(best), choice)
         } else {
