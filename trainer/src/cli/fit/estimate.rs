@@ -9,11 +9,9 @@ use crate::history::Transition;
 use crate::offline::episodes::Episodes;
 use crate::offline::estimate::{self, Estimate};
 use crate::offline::model::DataModel;
-use crate::offline::rollout;
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// The longest horizon estimated when the data's episodes are longer (a log of one long run
@@ -27,8 +25,12 @@ pub const MAX_STARTS: usize = 100;
 
 /// The starts the estimate flies from: at most [`MAX_STARTS`] of the log's, evenly spaced.
 pub(super) fn estimate_starts<const S: usize>(episodes: &Episodes<S>) -> Vec<[f64; S]> {
-    let all = &episodes.starts;
-    let k = all.len().min(MAX_STARTS);
+    evenly(&episodes.starts, MAX_STARTS)
+}
+
+/// At most `k` of `all`, evenly spaced, the first among them.
+fn evenly<const S: usize>(all: &[[f64; S]], k: usize) -> Vec<[f64; S]> {
+    let k = all.len().min(k);
     (0..k).map(|i| all[i * all.len() / k]).collect()
 }
 
@@ -144,8 +146,7 @@ impl EstimateRule {
             .horizon
             .unwrap_or_else(|| episodes.median_length().min(MAX_HORIZON));
         let all = estimate_starts(episodes);
-        let k = all.len().min(CHOICE_STARTS);
-        let few: Vec<[f64; S]> = (0..k).map(|i| all[i * all.len() / k]).collect();
+        let few = evenly(&all, CHOICE_STARTS);
         let mut choice = OfflineChoice {
             kappa: 1.0,
             beta: 1.0,
@@ -159,14 +160,10 @@ impl EstimateRule {
         let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
         let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
         let model = DataModel::new(data, &points, (&sk, &ak), config.ridge_q, config.cutoff);
-        let mean_return =
-            |model: &DataModel<'_, S, A>, p: &LawerPolicy<S, A>, starts: &[[f64; S]]| {
-                let values: Vec<f64> = starts
-                    .par_iter()
-                    .map(|&s| rollout::<S, A, SA>(model, &|x| p.mean(x), s, horizon, None).value)
-                    .collect();
-                values.iter().sum::<f64>() / values.len() as f64
-            };
+        // A policy's rating: its estimate without replicates (the mean return) in `model`.
+        let rate = |model: &DataModel<'_, S, A>, p: &LawerPolicy<S, A>, starts: &[[f64; S]]| {
+            estimate::by_rollouts::<S, A, SA>(model, &|x| p.mean(x), starts, horizon, 0, self.seed)
+        };
         let grid: Vec<(f64, f64)> = RESOLUTION
             .iter()
             .flat_map(|&beta| GREEDINESS.iter().map(move |&kappa| (kappa, beta)))
@@ -174,7 +171,7 @@ impl EstimateRule {
         let candidate = |(kappa, beta): (f64, f64)| narrowed(sharpened_mean(&fitted, kappa), beta);
         let scores: Vec<f64> = grid
             .iter()
-            .map(|&g| mean_return(&model, &candidate(g), &few))
+            .map(|&g| rate(&model, &candidate(g), &few).value)
             .collect();
         // The first best on a tie: grid[0] is (1, 1), the FQI run's policy.
         let best = (0..scores.len()).fold(0, |b, i| if scores[i] > scores[b] { i } else { b });
@@ -185,10 +182,7 @@ impl EstimateRule {
         }
         let plain = model.with_min_support(0.0);
         let best = candidate(grid[best]);
-        let rate = |p: &LawerPolicy<S, A>| {
-            estimate::by_rollouts::<S, A, SA>(&plain, &|x| p.mean(x), &all, horizon, 0, self.seed)
-        };
-        let (before, after) = (rate(&fitted), rate(&best));
+        let (before, after) = (rate(&plain, &fitted, &all), rate(&plain, &best, &all));
         choice.confirmation = Some((before.value, after.value));
         choice.unanswered = Some(after.unanswered_fraction);
         choice.exported = after.value > before.value && after.unanswered_fraction <= MAX_UNANSWERED;
