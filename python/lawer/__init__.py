@@ -132,7 +132,9 @@ def train(
     ``steps`` steps; ``terminated`` ends the Bellman backup, ``truncated`` does not), then
     FQI by AWR refits the policy on the history. ``steps`` defaults to the environment's
     ``spec.max_episode_steps``. ``bandwidth="auto"`` chooses the kernels by leave-one-out
-    error on the first collection's data; ``"doubling"`` again whenever the history has
+    error on the first collection's data and narrows them as the data grow, at a local linear
+    regression's rate (each ``D`` times ``(N / N_1)^(2 / (S + A + 4))``); ``"first"`` keeps
+    the first choice as it is; ``"doubling"`` chooses again whenever the history has
     doubled; S + A numbers give them. The history forgets locally, keeping ``per_cell``
     transitions per cell of half a kernel width (``0`` keeps every one, up to 12,000).
     ``hold`` (beyond the paper) applies each exploring draw for that many steps: correlated
@@ -161,8 +163,10 @@ def train(
         if steps is None:
             raise ValueError("give steps: the environment has no spec.max_episode_steps")
     if isinstance(bandwidth, str):
-        if bandwidth not in ("auto", "doubling"):
-            raise ValueError(f"bandwidth must be 'auto', 'doubling' or S + A numbers, got {bandwidth!r}")
+        if bandwidth not in ("auto", "first", "doubling"):
+            raise ValueError(
+                f"bandwidth must be 'auto', 'first', 'doubling' or S + A numbers, got {bandwidth!r}"
+            )
         widths = None
     else:
         widths = [float(x) for x in bandwidth]
@@ -175,7 +179,9 @@ def train(
         angle_dims=[int(k) for k in angle_dims],
         gamma=float(gamma),
         bandwidth=widths,
-        selection="doubling" if bandwidth == "doubling" else "first",
+        selection={"auto": "first-scaled", "first": "first", "doubling": "doubling"}.get(
+            bandwidth if isinstance(bandwidth, str) else "", "first"
+        ),
         collections=int(collections),
         episodes=int(episodes),
         steps=int(steps),

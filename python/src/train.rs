@@ -370,9 +370,10 @@ fn kernel_selection(given: bool, selection: &str) -> PyResult<Selection> {
     match (given, selection) {
         (true, _) => Ok(Selection::Given),
         (false, "first") => Ok(Selection::First),
+        (false, "first-scaled") => Ok(Selection::FirstScaled),
         (false, "doubling") => Ok(Selection::Doubling),
         (false, other) => Err(PyValueError::new_err(format!(
-            "kernel selection must be 'first' or 'doubling', got {other:?}"
+            "kernel selection must be 'first', 'first-scaled' or 'doubling', got {other:?}"
         ))),
     }
 }

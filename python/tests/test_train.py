@@ -124,3 +124,19 @@ def test_pendulum_v1_swings_up_from_gymnasiums_random_starts():
     idle = mean_return(lambda obs: np.zeros(1, dtype=np.float32))
     learnt = mean_return(policy.act)
     assert learnt > idle + 300, (learnt, idle)
+
+
+def test_auto_kernels_narrow_as_the_data_grow():
+    """`bandwidth="auto"` is the first collection's choice narrowed at the local linear rate,
+    `D * (N / N_1)^(2 / (S + A + 4))`; `"first"` keeps it; a misspelt mode raises."""
+    run = lambda bw: lawer.train(Corridor(), collections=3, episodes=3, steps=30, bandwidth=bw,
+                                 iterations=5, per_cell=0, seed=4, progress=False)[1]
+    first, auto = run("first"), run("auto")
+    assert (first["bandwidth"]["selection"], auto["bandwidth"]["selection"]) == ("first", "first-scaled")
+    assert first["cycles"][0]["transitions"] == auto["cycles"][0]["transitions"]
+    scale = (auto["plant"]["data"] / auto["cycles"][0]["transitions"]) ** (2 / 6)
+    assert scale > 1.1
+    for key in ("state", "action"):
+        np.testing.assert_allclose(auto["bandwidth"][key], np.array(first["bandwidth"][key]) * scale, rtol=1e-9)
+    with pytest.raises(ValueError, match="bandwidth must be"):
+        lawer.train(Corridor(), collections=1, episodes=1, steps=5, bandwidth="frist", progress=False)

@@ -3,11 +3,13 @@
 over 100 seeded random starts that no training episode used (docs/python.md).
 
     python scripts/python/gym_bench.py Pendulum-v1 --seeds 0,1,2,3,4
-    python scripts/python/gym_bench.py MountainCarContinuous-v0 --collections 10 --episodes 5
+    python scripts/python/gym_bench.py MountainCarContinuous-v0 --hold 10
+    python scripts/python/gym_bench.py Pendulum-v1 --seeds 300,301 --starts 50 --eval-base 10000 --bandwidth first
 
 Prints one line per seed and a Markdown table; `--json FILE` writes the figures. The
-evaluation starts are reset(seed=1_000_000 + k), k < --starts; training resets use seeds the
-trainer derives from --seeds (mixed 64-bit values), so no evaluation start is a training one.
+evaluation starts are reset(seed=EVAL_BASE + k), k < --starts (EVAL_BASE 1_000_000 unless
+--eval-base says); training resets use seeds the trainer derives from --seeds (mixed 64-bit
+values), so no evaluation start is a training one.
 """
 
 import argparse
@@ -21,10 +23,10 @@ import numpy as np
 import lawer
 
 
-def mean_return(env, act, starts: int) -> float:
+def mean_return(env, act, starts: int, base: int = 1_000_000) -> float:
     total = 0.0
     for k in range(starts):
-        obs, _ = env.reset(seed=1_000_000 + k)
+        obs, _ = env.reset(seed=base + k)
         while True:
             obs, r, terminated, truncated, _ = env.step(act(obs))
             total += r
@@ -60,7 +62,9 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=None)
     p.add_argument("--gamma", type=float, default=0.99)
     p.add_argument("--starts", type=int, default=100)
-    p.add_argument("--bandwidth", default="auto", help="auto (chosen on the first collection), doubling, or S+A numbers")
+    p.add_argument("--eval-base", type=int, default=1_000_000,
+                   help="evaluation starts are reset(seed=EVAL_BASE + k); 10000 for the tuning seeds of docs/python.md")
+    p.add_argument("--bandwidth", default="auto", help="auto (chosen on the first collection, narrowed as the data grow), first (not narrowed), doubling, or S+A numbers")
     p.add_argument("--hold", type=int, default=1, help="steps each exploring action is held (1: the paper's per-step noise)")
     p.add_argument("--json", default=None)
     args = p.parse_args()
@@ -72,14 +76,14 @@ def main() -> None:
         policy, report = lawer.train(
             gym.make(args.env), collections=args.collections, episodes=args.episodes,
             steps=args.steps, gamma=args.gamma, seed=seed, progress=False, hold=args.hold,
-            bandwidth=args.bandwidth if args.bandwidth in ("auto", "doubling")
+            bandwidth=args.bandwidth if args.bandwidth in ("auto", "first", "doubling")
             else [float(x) for x in args.bandwidth.split(",")],
         )
         seconds = time.perf_counter() - t
         steps = report["plant_steps"]
         bare = min(bare, bare_step_seconds(env))
         overhead = report["environment_seconds"] / steps - bare
-        ret = mean_return(gym.make(args.env), policy.act, args.starts)
+        ret = mean_return(gym.make(args.env), policy.act, args.starts, args.eval_base)
         row = dict(seed=seed, env_steps=steps, resets=report["plant"]["resets"],
                    train_seconds=round(seconds, 1),
                    env_seconds=round(report["environment_seconds"], 2),
@@ -94,17 +98,20 @@ def main() -> None:
     bare = min(bare, bare_step_seconds(env))
     for r in rows:
         r["overhead_us_per_step"] = round(1e6 * (r["env_seconds"] / r["env_steps"] - bare), 1)
+    rets = [r["mean_return"] for r in rows]
     print(f"\n{args.env}: {args.collections} collections x {args.episodes} episodes, gamma {args.gamma}, "
           f"kernels {args.bandwidth}, actions held {args.hold} steps; "
-          f"bare env.step {1e6 * bare:.1f} us; mean return over {args.starts} held-out starts\n")
+          f"bare env.step {1e6 * bare:.1f} us; mean return over {args.starts} held-out starts from seed {args.eval_base}\n")
     print("| seed | env steps | train s | env s | overhead us/step | exported | best exploring | M | bytes | mean return |")
     print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for r in rows:
         print(f"| {r['seed']} | {r['env_steps']} | {r['train_seconds']} | {r['env_seconds']} | "
               f"{r['overhead_us_per_step']} | {r['exported_cycle']} | {r['best_exploring_return']} | {r['support_points']} | "
               f"{r['snapshot_bytes']} | {r['mean_return']} |")
-    rets = [r["mean_return"] for r in rows]
-    print(f"\nmedian {statistics.median(rets):.1f}, worst {min(rets):.1f}, mean {np.mean(rets):.1f}")
+    if args.env.startswith("Pendulum"):  # issue 39's bar, and a run that never swung up
+        print(f"\n{sum(x >= -170 for x in rets)} of {len(rets)} at or above -170, "
+              f"{sum(x < -300 for x in rets)} below -300")
+    print(f"median {statistics.median(rets):.1f}, worst {min(rets):.1f}, mean {np.mean(rets):.1f}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(dict(env=args.env, args=vars(args), bare_step_us=1e6 * bare, rows=rows), f, indent=2)

@@ -62,6 +62,14 @@ pub enum Selection {
     Given,
     /// Once, on the first collection's data (the initial policy's exploration).
     First,
+    /// Once, on the first collection's data, then narrowed as the data grow at the rate of
+    /// a local linear regression's best bandwidth: width `h ~ N^(-1 / (d + 4))` in the
+    /// kernel's `d = S + A` dims, so each `D` (an inverse squared width) is the chosen one
+    /// times `(N / N_1)^(2 / (S + A + 4))`, `N` the transitions collected so far and `N_1`
+    /// those of the first collection ([`rate_scale`]). A kernel chosen on the first,
+    /// random-action collection is the best one for that many data; ten times the data
+    /// resolve finer.
+    FirstScaled,
     /// On the first collection's data, and again on the history whenever it has doubled
     /// since the last choice: the kernels follow the data into the regions the policy
     /// reaches, at a logarithmic number of choices.
@@ -186,6 +194,8 @@ where
         data: Dataset::new(),
         starts: Vec::new(),
         chosen_at: 0,
+        collected: 0,
+        chosen: None,
     };
     let mut cycles = Vec::with_capacity(params.collections);
     let mut kept: Option<(LawerPolicy<S, A>, usize, f64)> = None;
@@ -242,12 +252,26 @@ where
     })
 }
 
+/// The factor by which [`Selection::FirstScaled`] multiplies every `D` chosen on
+/// `chosen_on` transitions once `collected` have been: `(collected / chosen_on)^(2 / (d + 4))`
+/// for a kernel over `d` dims (the asymptotically best bandwidth of local linear regression,
+/// `h ~ N^(-1 / (d + 4))`, Fan and Gijbels 1996, with `D ~ h^-2`). Never below 1.
+pub fn rate_scale(collected: usize, chosen_on: usize, d: usize) -> f64 {
+    if chosen_on == 0 || collected <= chosen_on {
+        return 1.0;
+    }
+    (collected as f64 / chosen_on as f64).powf(2.0 / (d as f64 + 4.0))
+}
+
 /// What the loop keeps between collections: the history, the episodes' start observations
-/// (where the offline estimate flies from) and the history's size at the last kernel choice.
+/// (where the offline estimate flies from), the history's size at the last kernel choice,
+/// the transitions collected so far and the kernels as last chosen.
 struct History<const S: usize, const A: usize> {
     data: Dataset<S, A>,
     starts: Vec<[f64; S]>,
     chosen_at: usize,
+    collected: usize,
+    chosen: Option<([f64; S], [f64; A])>,
 }
 
 impl<const S: usize, const A: usize> History<S, A> {
@@ -274,6 +298,7 @@ impl<const S: usize, const A: usize> History<S, A> {
                 held.unwrap_or_else(|| explorer.mean(s))
             })?;
             sum += total;
+            self.collected += ts.len();
             self.starts.extend(ts.first().map(|t| t.s));
             self.data.extend(ts);
         }
@@ -290,10 +315,17 @@ impl<const S: usize, const A: usize> History<S, A> {
     ) {
         let due = match params.select_kernels {
             Selection::Given => false,
-            Selection::First => cycle == 1,
+            Selection::First | Selection::FirstScaled => cycle == 1,
             Selection::Doubling => cycle == 1 || self.data.len() >= 2 * self.chosen_at,
         };
         if !due {
+            if let (Selection::FirstScaled, Some((state, action))) =
+                (params.select_kernels, self.chosen)
+            {
+                let c = rate_scale(self.collected, self.chosen_at, S + A);
+                problem.state_bandwidth = state.map(|d| d * c);
+                problem.action_bandwidth = action.map(|d| d * c);
+            }
             return;
         }
         self.chosen_at = self.data.len();
@@ -308,6 +340,7 @@ impl<const S: usize, const A: usize> History<S, A> {
         );
         problem.state_bandwidth = chosen.state;
         problem.action_bandwidth = chosen.action;
+        self.chosen = Some((chosen.state, chosen.action));
     }
 }
 
@@ -496,6 +529,38 @@ mod tests {
             a.problem.state_bandwidth,
             problem().state_bandwidth,
             "chosen from data"
+        );
+    }
+
+    #[test]
+    fn scaled_kernels_narrow_at_the_regression_rate_as_the_data_grow() {
+        assert_eq!(rate_scale(1000, 1000, 4), 1.0);
+        assert_eq!(rate_scale(500, 1000, 4), 1.0, "never wider than chosen");
+        assert!((rate_scale(10_000, 1000, 4) - 10f64.powf(0.25)).abs() < 1e-12);
+        let run = |selection| {
+            let mut env = corridor();
+            train_env::<_, 1, 1, 2>(&mut env, &problem(), &params(selection), |_| ()).unwrap()
+        };
+        let (first, scaled) = (run(Selection::First), run(Selection::FirstScaled));
+        assert_eq!(
+            first.cycles[0].transitions, scaled.cycles[0].transitions,
+            "the same first collection, so the same first choice"
+        );
+        // Nothing is forgotten here: the first collection's history is all it collected,
+        // and the plant's data steps are all the run collected.
+        let (n1, n) = (scaled.cycles[0].transitions, scaled.plant.data as usize);
+        let c = rate_scale(n, n1, 2);
+        assert!(c > 1.1, "three collections narrow the kernel: {c}");
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+        let (fs, ss) = (first.problem, scaled.problem);
+        assert!(
+            close(ss.state_bandwidth[0], fs.state_bandwidth[0] * c)
+                && close(ss.action_bandwidth[0], fs.action_bandwidth[0] * c),
+            "{:?} {:?} vs {:?} {:?} x {c}",
+            ss.state_bandwidth,
+            ss.action_bandwidth,
+            fs.state_bandwidth,
+            fs.action_bandwidth
         );
     }
 }
