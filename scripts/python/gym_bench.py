@@ -66,15 +66,18 @@ def main() -> None:
                    help="evaluation starts are reset(seed=EVAL_BASE + k); 10000 for the tuning seeds of docs/python.md")
     p.add_argument("--bandwidth", default="auto", help="auto (chosen on the first collection, narrowed as the data grow), first (not narrowed), doubling, or S+A numbers")
     p.add_argument("--hold", type=int, default=1, help="steps each exploring action is held (1: the paper's per-step noise)")
+    p.add_argument("--env-kwargs", default="{}", help='JSON keyword arguments of gym.make, e.g. \'{"g": 9.81}\'')
     p.add_argument("--json", default=None)
     args = p.parse_args()
-    env = gym.make(args.env)
+    kwargs = json.loads(args.env_kwargs)
+    make = lambda: gym.make(args.env, **kwargs)
+    env = make()
     bare = bare_step_seconds(env)
     rows = []
     for seed in [int(s) for s in args.seeds.split(",")]:
         t = time.perf_counter()
         policy, report = lawer.train(
-            gym.make(args.env), collections=args.collections, episodes=args.episodes,
+            make(), collections=args.collections, episodes=args.episodes,
             steps=args.steps, gamma=args.gamma, seed=seed, progress=False, hold=args.hold,
             bandwidth=args.bandwidth if args.bandwidth in ("auto", "first", "doubling")
             else [float(x) for x in args.bandwidth.split(",")],
@@ -83,7 +86,7 @@ def main() -> None:
         steps = report["plant_steps"]
         bare = min(bare, bare_step_seconds(env))
         overhead = report["environment_seconds"] / steps - bare
-        ret = mean_return(gym.make(args.env), policy.act, args.starts, args.eval_base)
+        ret = mean_return(make(), policy.act, args.starts, args.eval_base)
         row = dict(seed=seed, env_steps=steps, resets=report["plant"]["resets"],
                    train_seconds=round(seconds, 1),
                    env_seconds=round(report["environment_seconds"], 2),
