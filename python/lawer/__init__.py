@@ -106,6 +106,10 @@ def fit(
     return (policy, json.loads(report)) if return_report else policy
 
 
+# `bandwidth` modes of `train` and the kernel selection each names in the extension.
+_SELECTIONS = {"auto": "first-scaled", "first": "first", "doubling": "doubling"}
+
+
 def train(
     env: Any,
     *,
@@ -163,7 +167,7 @@ def train(
         if steps is None:
             raise ValueError("give steps: the environment has no spec.max_episode_steps")
     if isinstance(bandwidth, str):
-        if bandwidth not in ("auto", "first", "doubling"):
+        if bandwidth not in _SELECTIONS:
             raise ValueError(
                 f"bandwidth must be 'auto', 'first', 'doubling' or S + A numbers, got {bandwidth!r}"
             )
@@ -179,9 +183,7 @@ def train(
         angle_dims=[int(k) for k in angle_dims],
         gamma=float(gamma),
         bandwidth=widths,
-        selection={"auto": "first-scaled", "first": "first", "doubling": "doubling"}.get(
-            bandwidth if isinstance(bandwidth, str) else "", "first"
-        ),
+        selection=_SELECTIONS[bandwidth] if widths is None else "first",
         collections=int(collections),
         episodes=int(episodes),
         steps=int(steps),

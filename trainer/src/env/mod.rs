@@ -194,7 +194,6 @@ where
         data: Dataset::new(),
         starts: Vec::new(),
         chosen_at: 0,
-        collected: 0,
         chosen: None,
     };
     let mut cycles = Vec::with_capacity(params.collections);
@@ -203,7 +202,7 @@ where
         let t0 = Instant::now();
         let (before, plant_before) = (ledger.steps, ledger.seconds);
         let exploring = history.collect(&mut ledger, &problem, params, &explorer, cycle)?;
-        history.choose_kernels::<SA>(&mut problem, params, cycle);
+        history.choose_kernels::<SA>(&mut problem, params, cycle, ledger.steps.data as usize);
         history
             .data
             .forget(&problem.state_kernel(), &params.forgetting);
@@ -264,13 +263,12 @@ pub fn rate_scale(collected: usize, chosen_on: usize, d: usize) -> f64 {
 }
 
 /// What the loop keeps between collections: the history, the episodes' start observations
-/// (where the offline estimate flies from), the history's size at the last kernel choice,
-/// the transitions collected so far and the kernels as last chosen.
+/// (where the offline estimate flies from), the history's size at the last kernel choice
+/// and the kernels as last chosen.
 struct History<const S: usize, const A: usize> {
     data: Dataset<S, A>,
     starts: Vec<[f64; S]>,
     chosen_at: usize,
-    collected: usize,
     chosen: Option<([f64; S], [f64; A])>,
 }
 
@@ -298,7 +296,6 @@ impl<const S: usize, const A: usize> History<S, A> {
                 held.unwrap_or_else(|| explorer.mean(s))
             })?;
             sum += total;
-            self.collected += ts.len();
             self.starts.extend(ts.first().map(|t| t.s));
             self.data.extend(ts);
         }
@@ -306,12 +303,14 @@ impl<const S: usize, const A: usize> History<S, A> {
     }
 
     /// Sets `problem`'s kernels from the history when [`EnvParams::select_kernels`] says
-    /// this collection is due.
+    /// this collection is due (or narrows the first choice to `collected`, the plant's data
+    /// steps so far, for [`Selection::FirstScaled`]).
     fn choose_kernels<const SA: usize>(
         &mut self,
         problem: &mut Problem<S, A>,
         params: &EnvParams,
         cycle: usize,
+        collected: usize,
     ) {
         let due = match params.select_kernels {
             Selection::Given => false,
@@ -322,7 +321,7 @@ impl<const S: usize, const A: usize> History<S, A> {
             if let (Selection::FirstScaled, Some((state, action))) =
                 (params.select_kernels, self.chosen)
             {
-                let c = rate_scale(self.collected, self.chosen_at, S + A);
+                let c = rate_scale(collected, self.chosen_at, S + A);
                 problem.state_bandwidth = state.map(|d| d * c);
                 problem.action_bandwidth = action.map(|d| d * c);
             }
