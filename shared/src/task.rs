@@ -129,7 +129,8 @@ pub trait Task<const S: usize, const A: usize>: Sync {
     fn set_point(&self) -> Option<[f64; S]> {
         None
     }
-    /// Whether a state is one the task says to avoid (a puddle), for reports; none by default.
+    /// Whether a state is one the task says to avoid (a puddle): a trial that enters one is
+    /// no success, and `lawer-safe`'s offline scores fail an episode there. None by default.
     fn forbidden(&self, s: &[f64; S]) -> bool {
         let _ = s;
         false

@@ -10,8 +10,9 @@
 //! 2. **Offline scores** ([`crate::offline`]): each candidate's return over an episode from
 //!    the task's fixed start in the model of the history (eq. 13's smoother over the logged
 //!    state changes and rewards); where the model refuses (little data near `(s, pi(s))`),
-//!    every remaining step scores the history's worst reward. The held policy `pi*_{k-1}` is
-//!    scored again on the same, newer history.
+//!    or takes the episode into a state the task forbids ([`lawer_shared::Task::forbidden`],
+//!    a puddle), every remaining step scores the history's worst reward. The held policy
+//!    `pi*_{k-1}` is scored again on the same, newer history.
 //! 3. **Acceptance**: the best-scored candidate `c` replaces `pi*_{k-1}` only if it scores
 //!    higher, the lower confidence bound of the paired difference `J_b(c) - J_b(pi*_{k-1})`
 //!    over [`REPLICATES`] Poisson-bootstrap replicates `b` of the history (the [`LEVEL`]
@@ -32,7 +33,7 @@ use crate::guard::{
 };
 use crate::history::Transition;
 use crate::lq::ActionScale;
-use crate::offline::model::DataModel;
+use crate::offline::model::{DataModel, Forbidden};
 use crate::offline::{quantile, replicates, rollout, Controller};
 use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
@@ -45,7 +46,7 @@ pub use crate::guard::ROBUST_SLACK;
 
 /// The episodes a policy is judged on offline: from `start` (the task's fixed one), and from
 /// `others` for the robustness test, each `steps` long.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct Episodes<'a, const S: usize> {
     /// The fixed start.
     pub start: [f64; S],
@@ -53,6 +54,20 @@ pub struct Episodes<'a, const S: usize> {
     pub others: &'a [[f64; S]],
     /// Steps per episode.
     pub steps: usize,
+    /// The task's forbidden states, if it has any: an offline episode that enters one fails
+    /// there ([`DataModel::with_forbidden`]).
+    pub forbidden: Option<&'a Forbidden<'a, S>>,
+}
+
+impl<const S: usize> core::fmt::Debug for Episodes<'_, S> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Episodes")
+            .field("start", &self.start)
+            .field("others", &self.others)
+            .field("steps", &self.steps)
+            .field("forbidden", &self.forbidden.is_some())
+            .finish()
+    }
 }
 
 /// A candidate's place in the grid: base (0: the FQI run's policy, 1: its local LQR
@@ -138,7 +153,8 @@ impl<const S: usize, const A: usize> Safe<S, A> {
         let (start, steps) = (episodes.start, episodes.steps);
         let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
         let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
-        let model = DataModel::new(data, &points, (&sk, &ak), params.ridge_q, params.cutoff);
+        let model = DataModel::new(data, &points, (&sk, &ak), params.ridge_q, params.cutoff)
+            .with_forbidden(episodes.forbidden);
         let bases = self.bases(fitted, data);
         let laws = self.laws(fitted, data);
         let catches: Vec<Option<usize>> = std::iter::once(None)
@@ -403,6 +419,7 @@ mod tests {
             start: task.fixed_start(),
             others: &others,
             steps: task.episode_steps(),
+            forbidden: None,
         };
         let mut safe = Safe::default();
         assert!(safe.offer::<3>(&problem, &params, &fitted, &data, episode, 1));

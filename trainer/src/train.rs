@@ -221,10 +221,12 @@ impl<const S: usize, const A: usize> Selection<S, A> {
             return hold(plant, config, &mut self.guard, fitted, transitions, cycle);
         }
         let task = plant.task();
+        let forbidden = |s: &[f64; S]| task.forbidden(s);
         let episodes = Episodes {
             start: task.fixed_start(),
             others: &self.others,
             steps: task.episode_steps(),
+            forbidden: Some(&forbidden),
         };
         let seed = config.seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ cycle as u64;
         let accepted =

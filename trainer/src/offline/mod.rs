@@ -45,7 +45,8 @@ pub struct Rollout {
 }
 
 /// `policy`'s return over `steps` steps from `start` in `model` (`SA = S + A`), with the
-/// bootstrap `multiplicity` of the transitions if given ([`DataModel::predict`]).
+/// bootstrap `multiplicity` of the transitions if given ([`DataModel::predict`]). A step into
+/// a state the model forbids ([`DataModel::with_forbidden`]) ends it as a refusal does.
 pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     model: &DataModel<'_, S, A>,
     policy: &(impl Fn(&[f64; S]) -> [f64; A] + ?Sized),
@@ -58,6 +59,13 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     for t in 0..steps {
         let a = policy(&s);
         match model.predict::<SA>(&s, &a, multiplicity, &mut buf) {
+            Some(p) if model.forbids(&p.next) => {
+                return Rollout {
+                    value: value + p.reward + (steps - t - 1) as f64 * model.worst_reward(),
+                    supported: t + 1,
+                    low_support: low_support + usize::from(p.support < model::MIN_SUPPORT),
+                }
+            }
             Some(p) => {
                 value += p.reward;
                 s = p.next;
@@ -214,5 +222,38 @@ mod tests {
         assert!((mean - 1.0).abs() < 0.03, "{mean}");
         assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0], 0.25), 1.0);
         assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0], 0.5), 2.0);
+    }
+
+    #[test]
+    fn a_rollout_into_a_forbidden_state_fails_there() {
+        let data = logged();
+        let points: Vec<[f64; 1]> = data.iter().map(|t| t.s).collect();
+        let sk = Kernel::from_bandwidth(&[100.0], [false]);
+        let ak = Kernel::from_bandwidth(&[4.0], [false]);
+        // Below -0.55 is forbidden; the reward (-s) alone pays for going there.
+        let below = |s: &[f64; 1]| s[0] < -0.55;
+        let free = DataModel::new(&data, &points, (&sk, &ak), 1e-2, 1e-3);
+        let model =
+            DataModel::new(&data, &points, (&sk, &ak), 1e-2, 1e-3).with_forbidden(Some(&below));
+        let down = |_: &[f64; 1]| [-1.0];
+        let stay = |s: &[f64; 1]| [(-5.0 * s[0]).clamp(-1.0, 1.0)];
+        // Ten steps down from 0 reach -1 inside the data, earning about 0 + 0.1 + ... + 0.9.
+        let unconstrained = rollout::<1, 1, 2>(&free, &down, [0.0], 10, None);
+        assert_eq!(unconstrained.supported, 10);
+        assert!((unconstrained.value - 4.5).abs() < 0.2, "{unconstrained:?}");
+        let (d, h) = (
+            rollout::<1, 1, 2>(&model, &down, [0.0], 10, None),
+            rollout::<1, 1, 2>(&model, &stay, [0.0], 10, None),
+        );
+        // Down enters the forbidden states at its sixth step (s = -0.6) and fails there: the
+        // five steps before and that one earn about 1.5, the other four the worst reward, -1.
+        assert_eq!(d.supported, 6, "{d:?}");
+        assert!((d.value - (1.5 - 4.0)).abs() < 0.2, "{d:?}");
+        // Unconstrained, going down wins on return; the forbidden states reverse the ranking,
+        // and leave a rollout that never enters them as it was.
+        assert!(unconstrained.value > h.value && h.value > d.value);
+        assert_eq!(h.supported, 10);
+        let h_free = rollout::<1, 1, 2>(&free, &stay, [0.0], 10, None);
+        assert_eq!(h.value.to_bits(), h_free.value.to_bits());
     }
 }

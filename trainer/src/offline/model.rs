@@ -46,7 +46,12 @@ pub struct DataModel<'a, const S: usize, const A: usize> {
     cutoff: f64,
     worst_reward: f64,
     min_support: f64,
+    forbidden: Option<&'a Forbidden<'a, S>>,
 }
+
+/// The states a task says to avoid ([`lawer_shared::Task::forbidden`], a puddle): an offline
+/// rollout that enters one fails there ([`crate::offline::rollout`]).
+pub type Forbidden<'a, const S: usize> = dyn Fn(&[f64; S]) -> bool + Sync + 'a;
 
 impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
     /// The model of `data` (whose states are `points`, in order) with the Q-function's
@@ -67,7 +72,22 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
             cutoff,
             worst_reward: data.iter().map(|t| t.r).fold(f64::INFINITY, f64::min),
             min_support: MIN_SUPPORT,
+            forbidden: None,
         }
+    }
+
+    /// The same model with the task's forbidden states: a rollout that the model takes into
+    /// one ends there as a failure, every remaining step scored at the data's worst reward,
+    /// as where the model refuses. A constraint the return alone prices too cheaply (a puddle's
+    /// edge costs little) is then one an offline choice will not trade for return.
+    pub fn with_forbidden(mut self, forbidden: Option<&'a Forbidden<'a, S>>) -> Self {
+        self.forbidden = forbidden;
+        self
+    }
+
+    /// Whether `s` is a forbidden state of the model's task (never, without one).
+    pub fn forbids(&self, s: &[f64; S]) -> bool {
+        self.forbidden.is_some_and(|f| f(s))
     }
 
     /// The same model answering wherever the data's kernel mass reaches `min_support`
