@@ -10,9 +10,9 @@
 //! 2. **Offline scores** ([`crate::offline`]): each candidate's return over an episode from
 //!    the task's fixed start in the model of the history (eq. 13's smoother over the logged
 //!    state changes and rewards); where the model refuses (little data near `(s, pi(s))`),
-//!    or takes the episode into a state the task forbids ([`lawer_shared::Task::forbidden`],
-//!    a puddle), every remaining step scores the history's worst reward. The held policy
-//!    `pi*_{k-1}` is scored again on the same, newer history.
+//!    or takes the episode from an allowed state into a forbidden one (a puddle,
+//!    [`lawer_shared::Task::forbidden`]), every remaining step scores the history's worst
+//!    reward. The held policy `pi*_{k-1}` is scored again on the same, newer history.
 //! 3. **Acceptance**: the best-scored candidate `c` replaces `pi*_{k-1}` only if it scores
 //!    higher, the lower confidence bound of the paired difference `J_b(c) - J_b(pi*_{k-1})`
 //!    over [`REPLICATES`] Poisson-bootstrap replicates `b` of the history (the [`LEVEL`]

@@ -45,8 +45,10 @@ pub struct Rollout {
 }
 
 /// `policy`'s return over `steps` steps from `start` in `model` (`SA = S + A`), with the
-/// bootstrap `multiplicity` of the transitions if given ([`DataModel::predict`]). A step into
-/// a state the model forbids ([`DataModel::with_forbidden`]) ends it as a refusal does.
+/// bootstrap `multiplicity` of the transitions if given ([`DataModel::predict`]). A step that
+/// enters a state the model forbids ([`DataModel::with_forbidden`]) from one it allows ends it
+/// as a refusal does; an episode that starts inside the forbidden states (a start in a puddle)
+/// goes on until it leaves them, and fails if it enters them again.
 pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     model: &DataModel<'_, S, A>,
     policy: &(impl Fn(&[f64; S]) -> [f64; A] + ?Sized),
@@ -59,7 +61,7 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     for t in 0..steps {
         let a = policy(&s);
         match model.predict::<SA>(&s, &a, multiplicity, &mut buf) {
-            Some(p) if model.forbids(&p.next) => {
+            Some(p) if model.forbids(&p.next) && !model.forbids(&s) => {
                 return Rollout {
                     value: value + p.reward + (steps - t - 1) as f64 * model.worst_reward(),
                     supported: t + 1,
@@ -255,5 +257,21 @@ mod tests {
         assert_eq!(h.supported, 10);
         let h_free = rollout::<1, 1, 2>(&free, &stay, [0.0], 10, None);
         assert_eq!(h.value.to_bits(), h_free.value.to_bits());
+        // An episode that starts inside the forbidden states is not failed for being there:
+        // `stay` leaves them and is scored as without them; `down` stays inside (its next
+        // states never re-enter from outside) and goes on too.
+        let out = rollout::<1, 1, 2>(&model, &stay, [-0.7], 10, None);
+        let out_free = rollout::<1, 1, 2>(&free, &stay, [-0.7], 10, None);
+        assert_eq!(out.supported, 10, "{out:?}");
+        assert_eq!(out.value.to_bits(), out_free.value.to_bits());
+        // Leaving and coming back fails there: from -0.6 up to -0.5, then down to -0.6.
+        let back = |s: &[f64; 1]| [if s[0] < -0.58 { 1.0 } else { -1.0 }];
+        let (b, b_free) = (
+            rollout::<1, 1, 2>(&model, &back, [-0.6], 10, None),
+            rollout::<1, 1, 2>(&free, &back, [-0.6], 10, None),
+        );
+        assert_eq!(b_free.supported, 10);
+        assert_eq!(b.supported, 2, "{b:?}");
+        assert!(b.value < b_free.value, "{b:?} {b_free:?}");
     }
 }

@@ -50,7 +50,7 @@ pub struct DataModel<'a, const S: usize, const A: usize> {
 }
 
 /// The states a task says to avoid ([`lawer_shared::Task::forbidden`], a puddle): an offline
-/// rollout that enters one fails there ([`crate::offline::rollout`]).
+/// rollout that enters them fails there ([`crate::offline::rollout`]).
 pub type Forbidden<'a, const S: usize> = dyn Fn(&[f64; S]) -> bool + Sync + 'a;
 
 impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
@@ -76,9 +76,10 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
         }
     }
 
-    /// The same model with the task's forbidden states: a rollout that the model takes into
-    /// one ends there as a failure, every remaining step scored at the data's worst reward,
-    /// as where the model refuses. A constraint the return alone prices too cheaply (a puddle's
+    /// The same model with the task's forbidden states: a rollout that the model takes from
+    /// an allowed state into a forbidden one ends there as a failure, every remaining step
+    /// scored at the data's worst reward, as where the model refuses (one that starts inside
+    /// them goes on until it leaves). A constraint the return alone prices too cheaply (a puddle's
     /// edge costs little) is then one an offline choice will not trade for return.
     pub fn with_forbidden(mut self, forbidden: Option<&'a Forbidden<'a, S>>) -> Self {
         self.forbidden = forbidden;
