@@ -54,8 +54,8 @@ pub struct Episodes<'a, const S: usize> {
     pub others: &'a [[f64; S]],
     /// Steps per episode.
     pub steps: usize,
-    /// The task's forbidden states, if it has any: an offline episode that enters one fails
-    /// there ([`DataModel::with_forbidden`]).
+    /// The task's forbidden states, if it has any: an offline episode that enters one from an
+    /// allowed state fails there ([`DataModel::with_forbidden`]).
     pub forbidden: Option<&'a Forbidden<'a, S>>,
 }
 

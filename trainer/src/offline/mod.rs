@@ -258,12 +258,18 @@ mod tests {
         let h_free = rollout::<1, 1, 2>(&free, &stay, [0.0], 10, None);
         assert_eq!(h.value.to_bits(), h_free.value.to_bits());
         // An episode that starts inside the forbidden states is not failed for being there:
-        // `stay` leaves them and is scored as without them; `down` stays inside (its next
-        // states never re-enter from outside) and goes on too.
+        // `stay` leaves them and is scored as without them; `down` stays inside until the
+        // model refuses (below the data), as without them.
         let out = rollout::<1, 1, 2>(&model, &stay, [-0.7], 10, None);
         let out_free = rollout::<1, 1, 2>(&free, &stay, [-0.7], 10, None);
         assert_eq!(out.supported, 10, "{out:?}");
         assert_eq!(out.value.to_bits(), out_free.value.to_bits());
+        let (dn, dn_free) = (
+            rollout::<1, 1, 2>(&model, &down, [-0.7], 10, None),
+            rollout::<1, 1, 2>(&free, &down, [-0.7], 10, None),
+        );
+        assert_eq!(dn.supported, dn_free.supported, "{dn:?}");
+        assert_eq!(dn.value.to_bits(), dn_free.value.to_bits());
         // Leaving and coming back fails there: from -0.6 up to -0.5, then down to -0.6.
         let back = |s: &[f64; 1]| [if s[0] < -0.58 { 1.0 } else { -1.0 }];
         let (b, b_free) = (
