@@ -48,7 +48,7 @@ pub struct Rollout {
 /// bootstrap `multiplicity` of the transitions if given ([`DataModel::predict`]). A step that
 /// enters a state the model forbids ([`DataModel::with_forbidden`]) from one it allows ends it
 /// as a refusal does; an episode that starts inside the forbidden states (a start in a puddle)
-/// goes on until it leaves them, and fails if it enters them again.
+/// is not failed for being there, only if it enters them again after leaving.
 pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     model: &DataModel<'_, S, A>,
     policy: &(impl Fn(&[f64; S]) -> [f64; A] + ?Sized),

@@ -79,8 +79,8 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
     /// The same model with the task's forbidden states: a rollout that the model takes from
     /// an allowed state into a forbidden one ends there as a failure, every remaining step
     /// scored at the data's worst reward, as where the model refuses (one that starts inside
-    /// them is not failed for being there). A constraint the return alone prices too cheaply (a puddle's
-    /// edge costs little) is then one an offline choice will not trade for return.
+    /// them is not failed for being there). A constraint the return alone prices too cheaply
+    /// (a puddle's edge costs little) is then one an offline choice will not trade for return.
     pub fn with_forbidden(mut self, forbidden: Option<&'a Forbidden<'a, S>>) -> Self {
         self.forbidden = forbidden;
         self
