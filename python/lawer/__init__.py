@@ -45,7 +45,7 @@ def fit(
     per_cell: Union[int, str] = 4,
     seed: int = 0,
     estimate: bool = True,
-    choose: str = "fitted",
+    choose: str = "offline",
     name: str = "arrays",
     return_report: bool = False,
 ) -> Union[Policy, Tuple[Policy, dict]]:
@@ -57,8 +57,10 @@ def fit(
     with those d3rlpy/Minari names (Minari's ``terminations`` too). ``bandwidth`` is
     ``"auto"`` (leave-one-out choice) or the ``S + A`` kernel diagonals; ``iterations``
     defaults to 100, ``gamma`` to 0.99, ``per_cell`` to 4 (``0`` keeps everything,
-    ``"auto"`` thins only over the memory budget). ``choose="offline"`` exports the eq. 15
-    candidate that the data's model rates best (``lawer fit --choose offline``). Bad arrays
+    ``"auto"`` thins only over the memory budget). ``choose="offline"`` (the default, as
+    ``lawer fit``'s for a custom system) exports the eq. 15 candidate that the data's model
+    rates best, from cloning the logged actions to greedier than the fit, where a second
+    model confirms it; ``"fitted"`` the FQI run's policy (the paper's). Bad arrays
     raise ``ValueError`` with the command's message. With ``return_report`` the
     ``report.json`` dict comes too.
     """

@@ -19,8 +19,9 @@ fn json(out: &std::process::Output) -> Value {
     serde_json::from_slice(&out.stdout).expect("one JSON object")
 }
 
-/// Writes the foreign log `name` at `scale` of its episodes into `dir`.
-fn foreign(dir: &Path, name: &str, scale: &str) {
+/// Writes the foreign log `name` at `scale` of its episodes into `dir`; returns the
+/// behaviour's mean return on the generator's own plant, as the generator reports it.
+fn foreign(dir: &Path, name: &str, scale: &str) -> f64 {
     let script = format!(
         "{}/../scripts/foreign/pendulum.py",
         env!("CARGO_MANIFEST_DIR")
@@ -41,6 +42,12 @@ fn foreign(dir: &Path, name: &str, scale: &str) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    let said = String::from_utf8_lossy(&out.stdout);
+    let tail = said
+        .split("behaviour's mean return ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("the generator names the behaviour's return: {said}"));
+    tail.split_whitespace().next().unwrap().parse().unwrap()
 }
 
 #[test]
@@ -100,6 +107,14 @@ fn a_foreign_log_fits_and_its_offline_estimate_is_near_the_plant() {
         (value - truth).abs() < 0.15 * truth.abs(),
         "estimate {value} [{lo}, {hi}], plant {truth}"
     );
+    // The default export of a custom fit is chosen offline: here the confirmation rates the
+    // best-scored candidate below the FQI run's policy, which is exported, and the estimate
+    // is that policy's.
+    let c = &fit["offline_choice"];
+    assert_eq!(c["exported"], false, "{c}");
+    let (before, after) = ratings(c);
+    assert!(after <= before, "{c}");
+    assert_eq!(value, before);
     // Without the estimate, the report says so.
     let report: Value =
         serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
@@ -184,15 +199,15 @@ fn run_flies_a_snapshot_from_a_file_of_starts_or_from_random_ones() {
 }
 
 /// `lawer fit` of the foreign log `name` in `dir` as a custom system at thinning seed `seed`,
-/// `--choose CHOOSE`: the report and the built-in pendulum's mean return from the log's own
-/// starts, flown by the runtime.
-fn foreign_fit(dir: &Path, name: &str, choose: &str, seed: &str) -> (Value, f64) {
-    let out = dir.join(format!("fit-{name}-{choose}-{seed}"));
+/// `--choose CHOOSE` (`None`: the default): the report and the built-in pendulum's mean
+/// return from the log's own starts, flown by the runtime.
+fn foreign_fit(dir: &Path, name: &str, choose: Option<&str>, seed: &str) -> (Value, f64) {
+    let out = dir.join(format!("fit-{name}-{}-{seed}", choose.unwrap_or("default")));
     let (data, starts) = (
         dir.join(format!("{name}.csv")),
         dir.join(format!("{name}.starts.csv")),
     );
-    let fit = json(&lawer(&[
+    let mut args = vec![
         "fit",
         "--data",
         data.to_str().unwrap(),
@@ -207,12 +222,14 @@ fn foreign_fit(dir: &Path, name: &str, choose: &str, seed: &str) -> (Value, f64)
         "u",
         "--seed",
         seed,
-        "--choose",
-        choose,
         "--out",
         out.to_str().unwrap(),
         "--json",
-    ]));
+    ];
+    if let Some(choose) = choose {
+        args.extend(["--choose", choose]);
+    }
+    let fit = json(&lawer(&args));
     let snapshot = out.join("policy.lawer");
     let flown = json(&lawer(&[
         "run",
@@ -237,16 +254,16 @@ fn ratings(c: &Value) -> (f64, f64) {
 fn choosing_the_export_offline_gains_where_the_data_answer_and_abstains_where_not() {
     let dir = tmpdir("foreign-choice");
     foreign(&dir, "mediocre", "0.5");
-    foreign(&dir, "expert", "1");
+    let behaviour = foreign(&dir, "expert", "1");
     // Narrow noise around a mediocre controller (30 episodes): a candidate of the same fit
     // is rated better by both models, on steps the data answer, and flies better.
-    let (fitted, plain) = foreign_fit(&dir, "mediocre", "fitted", "0");
+    let (fitted, plain) = foreign_fit(&dir, "mediocre", Some("fitted"), "0");
     assert!(
         fitted["offline_choice"].is_null(),
         "{}",
         fitted["offline_choice"]
     );
-    let (chosen, offline) = foreign_fit(&dir, "mediocre", "offline", "0");
+    let (chosen, offline) = foreign_fit(&dir, "mediocre", Some("offline"), "0");
     let c = &chosen["offline_choice"];
     assert_eq!(c["exported"], true, "{c}");
     assert!(
@@ -265,13 +282,20 @@ fn choosing_the_export_offline_gains_where_the_data_answer_and_abstains_where_no
         offline > plain + 5.0,
         "plant: chosen {offline}, fitted {plain}"
     );
-    // 20 expert swing-ups: the best-scored candidate's rating is mostly the worst reward
-    // filled in where the model found no datum, so it is not exported, however it rates.
-    let (fitted, plain) = foreign_fit(&dir, "expert", "fitted", "1");
-    let (chosen, offline) = foreign_fit(&dir, "expert", "offline", "1");
+    // 20 expert swing-ups: the FQI run's greedy policy spins past the top; the ladder's
+    // behaviour end (kappa <= 1/4) is rated better on steps the data answer and flies the
+    // expert's own return. A custom fit chooses so by default.
+    let (fitted, plain) = foreign_fit(&dir, "expert", Some("fitted"), "1");
+    let (chosen, offline) = foreign_fit(&dir, "expert", None, "1");
     let c = &chosen["offline_choice"];
-    assert!(c["unanswered"].as_f64().unwrap() > 0.5, "{c}");
-    assert_eq!(c["exported"], false, "{c}");
-    assert_eq!(offline, plain, "the FQI run's policy, flown the same");
-    assert_eq!(fitted["offline_estimate"], chosen["offline_estimate"]);
+    assert_eq!(c["exported"], true, "{c}");
+    assert!(c["kappa"].as_f64().unwrap() <= 0.25, "{c}");
+    assert!(c["unanswered"].as_f64().unwrap() <= 0.5, "{c}");
+    assert!(
+        offline > plain + 100.0 && (offline - behaviour).abs() < 0.05 * behaviour.abs(),
+        "plant: chosen {offline}, fitted {plain}, the expert {behaviour}"
+    );
+    let (before, after) = ratings(c);
+    assert_eq!(fitted["offline_estimate"]["value"].as_f64(), Some(before));
+    assert!(after > before, "{c}");
 }

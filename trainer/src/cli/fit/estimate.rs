@@ -4,7 +4,16 @@
 
 use super::{FitArgs, FitJob};
 use crate::cli::progress;
-use crate::guard::{narrowed, sharpened_mean, with_residuals, GREEDINESS, RESOLUTION};
+use crate::guard::{narrowed, sharpened_mean, with_residuals, RESOLUTION};
+
+/// The greediness multipliers `kappa` that `--choose offline` scores: lawer-safe's
+/// [`crate::guard::GREEDINESS`] and, below them, the behaviour's end of eq. 15: `kappa = 0` gives every
+/// datum `u_j = 1`, the local linear regression of the logged actions (the behaviour policy's
+/// mean), and `1/4` continues the ladder's halving towards it. Online the behaviour is the
+/// learner's own noisy explorer and cloning it gains nothing; a batch log may hold a
+/// controller better than the FQI run's greedy policy (docs/batch.md: on 20 expert swing-ups
+/// the FQI run's policy spins past the top, `kappa = 1/4` flies the expert's return).
+pub const BATCH_GREEDINESS: [f64; 8] = [1.0, 0.5, 2.0, 4.0, 8.0, 16.0, 0.25, 0.0];
 use crate::history::Transition;
 use crate::offline::episodes::Episodes;
 use crate::offline::estimate::{self, Estimate};
@@ -58,7 +67,7 @@ impl EstimateRule {
     /// The rule `--choose offline` scores the candidates by (with or without
     /// `--no-estimate`); `None` with `--choose fitted`.
     pub(super) fn for_choice(args: &FitArgs) -> Option<Self> {
-        (args.choose == super::Choose::Offline).then_some(EstimateRule {
+        (args.export_rule() == super::Choose::Offline).then_some(EstimateRule {
             horizon: args.horizon,
             replicates: 0,
             seed: args.seed,
@@ -126,14 +135,14 @@ pub const MAX_UNANSWERED: f64 = 0.5;
 
 impl EstimateRule {
     /// `--choose offline`: among lawer-safe's candidates of `fitted` (greediness `kappa` in
-    /// [`GREEDINESS`], kernel multiplier `beta` in [`RESOLUTION`]: eq. 15 of the same fit),
+    /// [`BATCH_GREEDINESS`], kernel multiplier `beta` in [`RESOLUTION`]: eq. 15 of the same fit),
     /// the one with the highest mean return in the data's pessimistic model (lawer-safe's:
     /// where the data's kernel mass is below one datum, the rest of the episode scores the
     /// data's worst reward) from [`CHOICE_STARTS`] of the data's starts; exported only if the
     /// estimate's own model (answering down to any datum, from all of the estimate's starts,
     /// most of them unseen by the choice) also rates it above `fitted` and answers at least
-    /// half of its steps ([`MAX_UNANSWERED`]). Otherwise, and where the data hold no start,
-    /// `fitted`.
+    /// half of its steps ([`MAX_UNANSWERED`]). Otherwise, and where the data hold no start or
+    /// the horizon is a single step, `fitted`.
     pub(super) fn choose<const S: usize, const A: usize, const SA: usize>(
         &self,
         config: &LawerParams,
@@ -154,7 +163,9 @@ impl EstimateRule {
             unanswered: None,
             exported: false,
         };
-        if few.is_empty() || horizon == 0 || data.is_empty() {
+        // One step scores a start's reward and nothing of where the policy leads: a log of
+        // independent rows (no two consecutive rows one episode) gives no choice.
+        if few.is_empty() || horizon < 2 || data.is_empty() {
             return (fitted, choice);
         }
         let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
@@ -166,7 +177,7 @@ impl EstimateRule {
         };
         let grid: Vec<(f64, f64)> = RESOLUTION
             .iter()
-            .flat_map(|&beta| GREEDINESS.iter().map(move |&kappa| (kappa, beta)))
+            .flat_map(|&beta| BATCH_GREEDINESS.iter().map(move |&kappa| (kappa, beta)))
             .collect();
         let candidate = |(kappa, beta): (f64, f64)| narrowed(sharpened_mean(&fitted, kappa), beta);
         let scores: Vec<f64> = grid
@@ -230,5 +241,19 @@ impl FitJob {
             e.map(|e| (e, start.elapsed().as_secs_f64()))
         });
         estimate.unzip()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::BATCH_GREEDINESS;
+    use crate::guard::GREEDINESS;
+
+    #[test]
+    fn the_batch_ladder_is_lawer_safe_s_then_down_to_cloning() {
+        // grid[0] must stay (1, 1), the FQI run's own policy, which a tie keeps.
+        assert_eq!(BATCH_GREEDINESS[..GREEDINESS.len()], GREEDINESS);
+        assert_eq!(BATCH_GREEDINESS[0], 1.0);
+        assert_eq!(BATCH_GREEDINESS.last(), Some(&0.0));
     }
 }

@@ -113,11 +113,13 @@ pub struct FitArgs {
     pub no_estimate: bool,
     /// Which eq. 15 policy is exported: `fitted`, the FQI run's (the paper's), or `offline`,
     /// the one of lawer-safe's candidates (greediness and kernel multipliers of the same
-    /// fit) that returns most in the data's pessimistic model from 20 of the data's episode
-    /// starts, if the offline estimate's model also rates it above the FQI run's policy: no
-    /// plant, no refit (docs/batch.md).
-    #[arg(long, value_enum, default_value_t = Choose::Fitted)]
-    pub choose: Choose,
+    /// fit, down to cloning the logged actions) that returns most in the data's pessimistic
+    /// model from 20 of the data's episode starts, if the offline estimate's model also rates
+    /// it above the FQI run's policy: no plant, no refit (docs/batch.md). Default: `offline`
+    /// for a custom system, `fitted` with --task (the paper's batch LAWER, which refits a
+    /// `lawer train` run's saved data to its policy).
+    #[arg(long, value_enum)]
+    pub choose: Option<Choose>,
     /// Only read and validate the file; fit nothing.
     #[arg(long)]
     pub check: bool,
@@ -126,11 +128,22 @@ pub struct FitArgs {
     pub json: bool,
 }
 
+impl FitArgs {
+    /// `--choose`, or its default: the data's model chooses the export of a custom system,
+    /// whose log may hold a behaviour better than the FQI run's greedy policy; a built-in
+    /// task's fit is the paper's.
+    pub fn export_rule(&self) -> Choose {
+        self.choose.unwrap_or(match self.task {
+            Some(_) => Choose::Fitted,
+            None => Choose::Offline,
+        })
+    }
+}
+
 /// `lawer fit --choose`: which eq. 15 policy of the fit is exported.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Choose {
     /// The FQI run's policy (the paper's).
-    #[default]
     Fitted,
     /// The candidate with the highest return in the data's pessimistic model, confirmed by
     /// the offline estimate's model.
