@@ -3,7 +3,7 @@
 # in one run on this machine: tree-based batch FQI (scikit-learn ExtraTrees) and IQL (d3rlpy's
 # defaults), fitted to the same files, every policy flown by one evaluator on the foreign plant
 # of scripts/foreign/pendulum.py (scripts/foreign/peers.py); lawer both with its default export
-# and with `--choose offline`. Prints a markdown table and writes OUT/peers.csv; a run whose
+# (chosen offline for a custom system) and with `--choose fitted` (the paper's). Prints a markdown table and writes OUT/peers.csv; a run whose
 # files are in OUT is not run again. Not part of CI: the peers are optional development
 # dependencies.
 #
@@ -48,12 +48,14 @@ done_() { [ -s "$1.json" ] && [ -s "$1.time" ]; }
 for set in $sets; do
   starts=(--starts "$out/$set.starts.csv")
   for seed in $seeds; do
-    for choose in fitted offline; do
-      learner=lawer; [ $choose = offline ] && learner=lawer-choose-offline
+    # `lawer`: the default (for a custom system the export chosen offline); `lawer-fitted`:
+    # `--choose fitted`, the FQI run's policy (the paper's).
+    for learner in lawer lawer-fitted; do
+      choose=(); [ $learner = lawer-fitted ] && choose=(--choose fitted)
       d="$out/$learner-$set-$seed"
       if ! done_ "$d"; then
         timed "$d.time" $lawer fit --data "$out/$set.csv" "${custom[@]}" --seed "$seed" \
-          --choose $choose --out "$d" --json > /dev/null
+          "${choose[@]}" --out "$d" --json > /dev/null
         "$py" scripts/foreign/peers.py lawer "$d/policy.lawer" "$d.json" "${starts[@]}" > /dev/null
       fi
       row "$set" $learner "$seed" "$d.json" "$d.time"
