@@ -3,9 +3,9 @@
 # in one run on this machine: tree-based batch FQI (scikit-learn ExtraTrees) and IQL (d3rlpy's
 # defaults), fitted to the same files, every policy flown by one evaluator on the foreign plant
 # of scripts/foreign/pendulum.py (scripts/foreign/peers.py); lawer both with its default export
-# (chosen offline for a custom system) and with `--choose fitted` (the paper's). Prints a markdown table and writes OUT/peers.csv; a run whose
-# files are in OUT is not run again. Not part of CI: the peers are optional development
-# dependencies.
+# (chosen offline for a custom system) and with `--choose fitted` (the paper's). Prints a
+# markdown table and writes OUT/peers.csv; a run whose files are in OUT is not run again. Not
+# part of CI: the peers are optional development dependencies.
 #
 #   python3 -m venv /tmp/peers && /tmp/peers/bin/pip install scikit-learn d3rlpy ./python
 #   PYTHON=/tmp/peers/bin/python bash scripts/batch-peers.sh [OUT]      (default out/batch-peers)

@@ -5,15 +5,6 @@
 use super::{FitArgs, FitJob};
 use crate::cli::progress;
 use crate::guard::{narrowed, sharpened_mean, with_residuals, RESOLUTION};
-
-/// The greediness multipliers `kappa` that `--choose offline` scores: lawer-safe's
-/// [`crate::guard::GREEDINESS`] and, below them, the behaviour's end of eq. 15: `kappa = 0` gives every
-/// datum `u_j = 1`, the local linear regression of the logged actions (the behaviour policy's
-/// mean), and `1/4` continues the ladder's halving towards it. Online the behaviour is the
-/// learner's own noisy explorer and cloning it gains nothing; a batch log may hold a
-/// controller better than the FQI run's greedy policy (docs/batch.md: on 20 expert swing-ups
-/// the FQI run's policy spins past the top, `kappa = 1/4` flies the expert's return).
-pub const BATCH_GREEDINESS: [f64; 8] = [1.0, 0.5, 2.0, 4.0, 8.0, 16.0, 0.25, 0.0];
 use crate::history::Transition;
 use crate::offline::episodes::Episodes;
 use crate::offline::estimate::{self, Estimate};
@@ -22,6 +13,15 @@ use crate::params::LawerParams;
 use crate::policy::LawerPolicy;
 use crate::problem::Problem;
 use std::time::Instant;
+
+/// The greediness multipliers `kappa` that `--choose offline` scores: lawer-safe's
+/// [`crate::guard::GREEDINESS`] and, below them, the behaviour's end of eq. 15: `kappa = 0`
+/// gives every datum `u_j = 1`, the local linear regression of the logged actions (the
+/// behaviour policy's mean), and `1/4` continues the ladder's halving towards it. Online the
+/// behaviour is the learner's own noisy explorer and cloning it gains nothing; a batch log may
+/// hold a controller better than the FQI run's greedy policy (docs/batch.md: on 20 expert
+/// swing-ups the FQI run's policy spins past the top, `kappa = 1/4` flies the expert's return).
+pub const BATCH_GREEDINESS: [f64; 8] = [1.0, 0.5, 2.0, 4.0, 8.0, 16.0, 0.25, 0.0];
 
 /// The longest horizon estimated when the data's episodes are longer (a log of one long run
 /// of a continuing task): `--horizon` sets another.
