@@ -478,6 +478,74 @@ fn integrator_csv(path: &Path) {
     std::fs::write(path, text).unwrap();
 }
 
+/// `--horizon` gives independent rows an estimate: rollouts of that many steps in the data's
+/// model from the rows' states, checked against the integrator itself flown by the runtime
+/// from the same states. Every row is kept: thinned to the default 4 per cell (80 rows) the
+/// wider kernels' curvature bias on the quadratic reward makes it -3.14 against -2.12
+/// (docs/batch.md, the offline estimate).
+#[test]
+fn a_given_horizon_estimates_independent_rows() {
+    let dir = tmpdir("custom-horizon");
+    let csv = dir.join("integrator.txt");
+    integrator_csv(&csv);
+    let out = dir.join("fit");
+    let fit = json(&lawer(&[
+        "fit",
+        "--data",
+        csv.to_str().unwrap(),
+        "--state-dims",
+        "1",
+        "--action-bounds",
+        "-1:1",
+        "--gamma",
+        "0.9",
+        "--iterations",
+        "30",
+        "--horizon",
+        "20",
+        "--per-cell",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(fit["offline_estimate_withheld"].is_null());
+    assert!(fit["offline_choice"]["withheld"].is_null());
+    let e = &fit["offline_estimate"];
+    assert_eq!(
+        (e["horizon"].as_u64(), e["starts"].as_u64()),
+        (Some(20), Some(100))
+    );
+    // The estimate's starts: 100 of the 3,000 rows (each its own episode), evenly spaced.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<f32> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+        .collect();
+    let bytes = std::fs::read(out.join("policy.lawer")).unwrap();
+    let policy = lawer_runtime::Policy::<1, 1>::load(&bytes).unwrap();
+    let truth = (0..100)
+        .map(|k| {
+            let mut s = rows[k * rows.len() / 100];
+            let mut total = 0.0f64;
+            for _ in 0..20 {
+                total -= f64::from(s * s);
+                s += 0.2 * policy.evaluate(&[s]).unwrap().mean[0];
+            }
+            total
+        })
+        .sum::<f64>()
+        / 100.0;
+    let value = e["value"].as_f64().unwrap();
+    assert!(truth < -1.0, "the starts spread over [-1.5, 1.5]: {truth}");
+    assert!(
+        (value - truth).abs() < 0.1 * truth.abs(),
+        "estimate {value} against the integrator's {truth}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn fit_learns_a_custom_system_from_its_dims_alone() {
     let dir = tmpdir("custom");
@@ -509,6 +577,19 @@ fn fit_learns_a_custom_system_from_its_dims_alone() {
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["bandwidth"]["state"], bw["state"]);
+    // Independent rows are episodes of one step: no estimate, no choice, and the report
+    // says why rather than giving a one-step return.
+    assert!(
+        fit["offline_estimate"].is_null(),
+        "{}",
+        fit["offline_estimate"]
+    );
+    let why = fit["offline_estimate_withheld"]
+        .as_str()
+        .unwrap_or_default();
+    assert!(why.contains("one step"), "{why}");
+    assert_eq!(fit["offline_choice"]["withheld"], why);
+    assert_eq!(fit["offline_choice"]["exported"], true);
 
     let snapshot = out.join("policy.lawer");
     let info = json(&lawer(&["inspect", snapshot.to_str().unwrap(), "--json"]));

@@ -43,6 +43,34 @@ fn evenly<const S: usize>(all: &[[f64; S]], k: usize) -> Vec<[f64; S]> {
     (0..k).map(|i| all[i * all.len() / k]).collect()
 }
 
+/// Why the data give neither an offline estimate nor a choice of export.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Withheld {
+    /// No transition, or no episode start to fly from.
+    NoStart,
+    /// A horizon of one step scores a start's reward and nothing of where the policy leads
+    /// (a log of independent rows has a median episode length of 1).
+    OneStep,
+}
+
+impl Withheld {
+    /// What the report says.
+    pub(super) fn message(self) -> &'static str {
+        match self {
+            Withheld::NoStart => "the data hold no episode start to fly from",
+            Withheld::OneStep => {
+                "a horizon of one step scores only the start's reward (the data's episodes are one row long: independent rows); give --horizon N, N >= 2, to fly N steps in the data's model"
+            }
+        }
+    }
+}
+
+impl serde::Serialize for Withheld {
+    fn serialize<Z: serde::Serializer>(&self, s: Z) -> Result<Z::Ok, Z::Error> {
+        s.serialize_str(self.message())
+    }
+}
+
 /// What the estimate needs besides the data and the policy.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct EstimateRule {
@@ -74,8 +102,27 @@ impl EstimateRule {
         })
     }
 
-    /// The rollout estimate of `policy`'s mean action on `data` with `problem`'s kernels, from the starts of
-    /// `episodes`; `None` where the data hold no episode start.
+    /// The steps each estimated episode flies (`--horizon`, or the data's median episode
+    /// length up to [`MAX_HORIZON`]), or why the data give no estimate.
+    fn horizon<const S: usize, const A: usize>(
+        &self,
+        data: &[Transition<S, A>],
+        episodes: &Episodes<S>,
+    ) -> Result<usize, Withheld> {
+        let horizon = self
+            .horizon
+            .unwrap_or_else(|| episodes.median_length().min(MAX_HORIZON));
+        if episodes.starts.is_empty() || data.is_empty() {
+            Err(Withheld::NoStart)
+        } else if horizon < 2 {
+            Err(Withheld::OneStep)
+        } else {
+            Ok(horizon)
+        }
+    }
+
+    /// The rollout estimate of `policy`'s mean action on `data` with `problem`'s kernels, from
+    /// the starts of `episodes`, or why there is none.
     pub(super) fn estimate<const S: usize, const A: usize, const SA: usize>(
         &self,
         config: &LawerParams,
@@ -83,20 +130,15 @@ impl EstimateRule {
         data: &[Transition<S, A>],
         episodes: &Episodes<S>,
         policy: &LawerPolicy<S, A>,
-    ) -> Option<Estimate> {
-        let horizon = self
-            .horizon
-            .unwrap_or_else(|| episodes.median_length().min(MAX_HORIZON));
-        if episodes.starts.is_empty() || horizon == 0 || data.is_empty() {
-            return None;
-        }
+    ) -> Result<Estimate, Withheld> {
+        let horizon = self.horizon(data, episodes)?;
         let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
         let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
         let model = DataModel::new(data, &points, (&sk, &ak), config.ridge_q, config.cutoff)
             .with_min_support(0.0);
         let mean = |s: &[f64; S]| policy.mean(s);
         let starts = estimate_starts(episodes);
-        Some(estimate::by_rollouts::<S, A, SA>(
+        Ok(estimate::by_rollouts::<S, A, SA>(
             &model,
             &mean,
             &starts,
@@ -124,8 +166,11 @@ pub(super) struct OfflineChoice {
     /// The fraction of the candidate's confirming steps where the estimate's model found
     /// no datum (scored at the data's worst reward).
     pub unanswered: Option<f64>,
-    /// Whether the candidate is exported (it scored best and the confirmation agreed).
+    /// Whether the candidate is exported (it scored best and the confirmation agreed; the
+    /// FQI run's policy, `kappa = beta = 1`, where the choice was withheld).
     pub exported: bool,
+    /// Why no candidate was scored, where none was.
+    pub withheld: Option<Withheld>,
 }
 
 /// The largest fraction of a candidate's confirming steps that may be unanswered: a rating
@@ -141,8 +186,8 @@ impl EstimateRule {
     /// data's worst reward) from [`CHOICE_STARTS`] of the data's starts; exported only if the
     /// estimate's own model (answering down to any datum, from all of the estimate's starts,
     /// most of them unseen by the choice) also rates it above `fitted` and answers at least
-    /// half of its steps ([`MAX_UNANSWERED`]). Otherwise, and where the data hold no start or
-    /// the horizon is a single step, `fitted`.
+    /// half of its steps ([`MAX_UNANSWERED`]). Otherwise, and where the estimate is withheld
+    /// ([`Withheld`]), `fitted`.
     pub(super) fn choose<const S: usize, const A: usize, const SA: usize>(
         &self,
         config: &LawerParams,
@@ -151,23 +196,23 @@ impl EstimateRule {
         episodes: &Episodes<S>,
         fitted: LawerPolicy<S, A>,
     ) -> (LawerPolicy<S, A>, OfflineChoice) {
-        let horizon = self
-            .horizon
-            .unwrap_or_else(|| episodes.median_length().min(MAX_HORIZON));
-        let all = estimate_starts(episodes);
-        let few = evenly(&all, CHOICE_STARTS);
         let mut choice = OfflineChoice {
             kappa: 1.0,
             beta: 1.0,
             confirmation: None,
             unanswered: None,
-            exported: false,
+            exported: true,
+            withheld: None,
         };
-        // One step scores a start's reward and nothing of where the policy leads: a log of
-        // independent rows (no two consecutive rows one episode) gives no choice.
-        if few.is_empty() || horizon < 2 || data.is_empty() {
-            return (fitted, choice);
-        }
+        let horizon = match self.horizon(data, episodes) {
+            Ok(h) => h,
+            Err(why) => {
+                choice.withheld = Some(why);
+                return (fitted, choice);
+            }
+        };
+        let all = estimate_starts(episodes);
+        let few = evenly(&all, CHOICE_STARTS);
         let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
         let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
         let model = DataModel::new(data, &points, (&sk, &ak), config.ridge_q, config.cutoff);
@@ -188,7 +233,6 @@ impl EstimateRule {
         let best = (0..scores.len()).fold(0, |b, i| if scores[i] > scores[b] { i } else { b });
         (choice.kappa, choice.beta) = grid[best];
         if best == 0 {
-            choice.exported = true;
             return (fitted, choice);
         }
         let plain = model.with_min_support(0.0);
@@ -224,23 +268,27 @@ impl FitJob {
         }
     }
 
-    /// The offline estimate of `policy` (with a spinner meanwhile) and its seconds; `None`
-    /// with `--no-estimate` or where the data hold no episode start.
+    /// The offline estimate of `policy` (with a spinner meanwhile) or why the data give none,
+    /// and its seconds; all `None` with `--no-estimate`.
     pub(super) fn offline_estimate<const S: usize, const A: usize, const SA: usize>(
         &self,
         problem: &Problem<S, A>,
         data: &[Transition<S, A>],
         episodes: &Episodes<S>,
         policy: &LawerPolicy<S, A>,
-    ) -> (Option<Estimate>, Option<f64>) {
+    ) -> (Option<Estimate>, Option<Withheld>, Option<f64>) {
+        let Some(rule) = self.estimate else {
+            return (None, None, None);
+        };
         let start = Instant::now();
-        let estimate = self.estimate.and_then(|rule| {
-            let spinner = progress::spinner("offline estimate of the return".to_string());
-            let e = rule.estimate::<S, A, SA>(&self.config, problem, data, episodes, policy);
-            spinner.finish_and_clear();
-            e.map(|e| (e, start.elapsed().as_secs_f64()))
-        });
-        estimate.unzip()
+        let spinner = progress::spinner("offline estimate of the return".to_string());
+        let e = rule.estimate::<S, A, SA>(&self.config, problem, data, episodes, policy);
+        spinner.finish_and_clear();
+        let seconds = Some(start.elapsed().as_secs_f64());
+        match e {
+            Ok(e) => (Some(e), None, seconds),
+            Err(why) => (None, Some(why), seconds),
+        }
     }
 }
 

@@ -308,7 +308,7 @@ impl FitJob {
         let seconds = start.elapsed().as_secs_f64();
         let bytes = snapshot_bytes(&policy, "the fitted policy")?;
         let (returns, runtime_return) = plant.map(|(f, _)| f(&policy, &bytes)).unzip();
-        let (estimate, estimate_seconds) =
+        let (estimate, withheld, estimate_seconds) =
             self.offline_estimate::<S, A, SA>(&problem, &transitions, &episodes, &policy);
         let plant_from_starts = plant
             .zip(estimate.as_ref())
@@ -335,6 +335,7 @@ impl FitJob {
             "fit_seconds": seconds,
             "episodes": episodes.count,
             "offline_estimate": estimate,
+            "offline_estimate_withheld": withheld,
             "offline_estimate_seconds": estimate_seconds,
             "return_from_data_starts": plant_from_starts,
             "snapshot_bytes": bytes.len(),

@@ -63,12 +63,49 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
             100.0 * e["low_support_fraction"].as_f64().unwrap_or(f64::NAN),
         );
     }
+    if let Some(why) = report["offline_estimate_withheld"].as_str() {
+        say!("  no offline estimate: {why}");
+    }
+    print_choice(&report["offline_choice"]);
     say!(
         "  {} bytes, {} support points -> {}",
         report["snapshot_bytes"],
         report["support_points"],
         snapshot.display()
     );
+}
+
+/// What `--choose offline` decided (`choice`: the report's `offline_choice`), in one line.
+fn print_choice(choice: &Value) {
+    if choice.is_null() {
+        return;
+    }
+    let num = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    let (kappa, beta) = (num(&choice["kappa"]), num(&choice["beta"]));
+    let rated = |c: &Value| {
+        format!(
+            "rated {:.2} against the FQI run's {:.2} in the estimate's model, {:.0}% of its steps unanswered",
+            num(&c["confirmation"][1]),
+            num(&c["confirmation"][0]),
+            100.0 * num(&c["unanswered"])
+        )
+    };
+    if let Some(why) = choice["withheld"].as_str() {
+        say!("  export: the FQI run's policy, no choice on the data's model: {why}");
+    } else if choice["confirmation"].is_null() {
+        say!("  export: the FQI run's policy, rated best of the candidates on the data's model");
+    } else if choice["exported"] == true {
+        say!(
+            "  export: eq. 15 with greediness x{kappa} and kernels x{beta} ({})",
+            rated(choice)
+        );
+    } else {
+        say!(
+            "  export: the FQI run's policy; the best-scored candidate (greediness x{kappa}, kernels x{beta}) was refused: {} (exported only when rated higher with at most {:.0}% unanswered)",
+            rated(choice),
+            100.0 * super::estimate::MAX_UNANSWERED
+        );
+    }
 }
 
 /// The `--check` answer: the file `path` is valid, with `n` transitions.
