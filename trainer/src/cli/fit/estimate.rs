@@ -178,6 +178,13 @@ pub(super) struct OfflineChoice {
 /// candidate exported on a rating 69% filler, which lost 43 from the bottom).
 pub const MAX_UNANSWERED: f64 = 0.5;
 
+/// Whether the estimate's own model confirms a candidate rated `after` over the FQI run's
+/// policy rated `before`: it rates the candidate higher, on steps at least half of which it
+/// answered ([`MAX_UNANSWERED`]).
+fn confirms(before: &Estimate, after: &Estimate) -> bool {
+    after.value > before.value && after.unanswered_fraction <= MAX_UNANSWERED
+}
+
 impl EstimateRule {
     /// `--choose offline`: among lawer-safe's candidates of `fitted` (greediness `kappa` in
     /// [`BATCH_GREEDINESS`], kernel multiplier `beta` in [`RESOLUTION`]: eq. 15 of the same fit),
@@ -240,7 +247,7 @@ impl EstimateRule {
         let (before, after) = (rate(&plain, &fitted, &all), rate(&plain, &best, &all));
         choice.confirmation = Some((before.value, after.value));
         choice.unanswered = Some(after.unanswered_fraction);
-        choice.exported = after.value > before.value && after.unanswered_fraction <= MAX_UNANSWERED;
+        choice.exported = confirms(&before, &after);
         if choice.exported {
             (with_residuals(best), choice)
         } else {
@@ -294,8 +301,39 @@ impl FitJob {
 
 #[cfg(test)]
 mod tests {
-    use super::BATCH_GREEDINESS;
+    use super::{confirms, Estimate, BATCH_GREEDINESS, MAX_UNANSWERED};
     use crate::guard::GREEDINESS;
+
+    fn rated(value: f64, unanswered_fraction: f64) -> Estimate {
+        Estimate {
+            value,
+            interval: [value, value],
+            level: 0.9,
+            replicates: 0,
+            starts: 20,
+            horizon: 150,
+            low_support_fraction: 0.0,
+            unanswered_fraction,
+        }
+    }
+
+    /// No log here makes the best-scored candidate's confirmation mostly filler any more
+    /// (docs/batch.md): the rule is checked on its own.
+    #[test]
+    fn a_confirmation_mostly_filled_in_or_rated_lower_refuses() {
+        let fitted = rated(-200.0, 0.0);
+        assert!(confirms(&fitted, &rated(-150.0, 0.0)));
+        assert!(confirms(&fitted, &rated(-150.0, MAX_UNANSWERED)));
+        assert!(
+            !confirms(&fitted, &rated(-150.0, 0.69)),
+            "the review's 69% filler"
+        );
+        assert!(
+            !confirms(&fitted, &rated(-200.0, 0.0)),
+            "a tie keeps the FQI run's"
+        );
+        assert!(!confirms(&fitted, &rated(-250.0, 0.0)));
+    }
 
     #[test]
     fn the_batch_ladder_is_lawer_safe_s_then_down_to_cloning() {
