@@ -462,6 +462,11 @@ fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
 
 /// A 1-D integrator `s' = s + 0.2 a`, `r = -s^2`, states and actions spread evenly.
 fn integrator_csv(path: &Path) {
+    integrator_rows(path, false);
+}
+
+/// [`integrator_csv`], every row terminal if `terminal`.
+fn integrator_rows(path: &Path, terminal: bool) {
     let mut text = String::from("s0,a0,reward,next_s0,done\n");
     let mut x: u64 = 12345;
     for _ in 0..3000 {
@@ -473,7 +478,12 @@ fn integrator_csv(path: &Path) {
         };
         let s = -1.5 + 3.0 * uniform();
         let a = -1.0 + 2.0 * uniform();
-        text.push_str(&format!("{s:?} {a:?} {:?} {:?} 0\n", -s * s, s + 0.2 * a));
+        let done = u8::from(terminal);
+        text.push_str(&format!(
+            "{s:?} {a:?} {:?} {:?} {done}\n",
+            -s * s,
+            s + 0.2 * a
+        ));
     }
     std::fs::write(path, text).unwrap();
 }
@@ -542,6 +552,51 @@ fn a_given_horizon_estimates_independent_rows() {
     assert!(
         (value - truth).abs() < 0.1 * truth.abs(),
         "estimate {value} against the integrator's {truth}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Rows that each end their episode (a contextual bandit, every row terminal) are one step
+/// long and that step is the whole return: the estimate is given, the mean reward at the
+/// rows' states.
+#[test]
+fn terminal_rows_are_estimated_one_step_deep() {
+    let dir = tmpdir("custom-terminal");
+    let csv = dir.join("integrator.txt");
+    integrator_rows(&csv, true);
+    let out = dir.join("fit");
+    let fit = json(&lawer(&[
+        "fit",
+        "--data",
+        csv.to_str().unwrap(),
+        "--state-dims",
+        "1",
+        "--action-bounds",
+        "-1:1",
+        "--per-cell",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(fit["offline_estimate_withheld"].is_null());
+    assert!(fit["offline_choice"]["withheld"].is_null());
+    let e = &fit["offline_estimate"];
+    assert_eq!(e["horizon"].as_u64(), Some(1));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+        .collect();
+    let truth = (0..100)
+        .map(|k| -rows[k * rows.len() / 100].powi(2))
+        .sum::<f64>()
+        / 100.0;
+    let value = e["value"].as_f64().unwrap();
+    assert!(
+        (value - truth).abs() < 0.05 * truth.abs(),
+        "estimate {value} against the rows' mean reward {truth}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

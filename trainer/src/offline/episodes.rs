@@ -14,6 +14,9 @@ pub struct Episodes<const S: usize> {
     pub starts: Vec<[f64; S]>,
     /// Episodes in the file.
     pub count: usize,
+    /// Episodes that ended on a terminal flag (the others ran on to the next start, or to
+    /// the end of the file).
+    pub terminated: usize,
     /// Lengths of the finished episodes (and of the last one), in file order, bounded like the
     /// starts; only for the median.
     lengths: Vec<usize>,
@@ -35,6 +38,7 @@ impl<const S: usize> Episodes<S> {
             }
         }
         self.running += 1;
+        self.terminated += usize::from(terminal);
         self.last = Some((*next, terminal));
     }
 

@@ -48,7 +48,11 @@ pub struct Rollout {
 /// bootstrap `multiplicity` of the transitions if given ([`DataModel::predict`]). A step that
 /// enters a state the model forbids ([`DataModel::with_forbidden`]) from one it allows ends it
 /// as a refusal does; an episode that starts inside the forbidden states (a start in a puddle)
-/// is not failed for being there, only if it enters them again after leaving.
+/// is not failed for being there, only if it enters them again after leaving. Where the data
+/// hold terminal flags, each step's reward (and any filler after a refusal) counts with the
+/// model's chance that the episode is still running ([`model::Prediction::terminal`]): the
+/// expected return of an episode that the plant may end early; an episode certain to have
+/// ended stops there, every step counted as answered.
 pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     model: &DataModel<'_, S, A>,
     policy: &(impl Fn(&[f64; S]) -> [f64; A] + ?Sized),
@@ -58,24 +62,31 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
 ) -> Rollout {
     let mut buf: Vec<Neighbour<S>> = Vec::new();
     let (mut s, mut value, mut low_support) = (start, 0.0, 0);
+    // The chance that the episode is still running: exactly 1 without terminal flags.
+    let mut running = 1.0;
     for t in 0..steps {
         let a = policy(&s);
         match model.predict::<SA>(&s, &a, multiplicity, &mut buf) {
             Some(p) if model.forbids(&p.next) && !model.forbids(&s) => {
+                let filler = (steps - t - 1) as f64 * model.worst_reward();
                 return Rollout {
-                    value: value + p.reward + (steps - t - 1) as f64 * model.worst_reward(),
+                    value: value + running * p.reward + running * filler,
                     supported: t + 1,
                     low_support: low_support + usize::from(p.support < model::MIN_SUPPORT),
-                }
+                };
             }
             Some(p) => {
-                value += p.reward;
+                value += running * p.reward;
                 s = p.next;
                 low_support += usize::from(p.support < model::MIN_SUPPORT);
+                running *= 1.0 - p.terminal;
+                if running == 0.0 {
+                    break;
+                }
             }
             None => {
                 return Rollout {
-                    value: value + (steps - t) as f64 * model.worst_reward(),
+                    value: value + running * (steps - t) as f64 * model.worst_reward(),
                     supported: t,
                     low_support,
                 }
@@ -279,5 +290,40 @@ mod tests {
         assert_eq!(b_free.supported, 10);
         assert_eq!(b.supported, 2, "{b:?}");
         assert!(b.value < b_free.value, "{b:?} {b_free:?}");
+    }
+
+    /// The same plant with a goal: reaching `s >= 1` ends the episode (logged as terminal),
+    /// every step pays 1. Pushed right from 0.55 the plant ends it on the fifth step; a
+    /// rollout that ignored the flags would run on past the data and score the filler.
+    #[test]
+    fn a_rollout_stops_paying_where_the_data_end_episodes() {
+        let data: Vec<Transition<1, 1>> = logged()
+            .into_iter()
+            .map(|t| Transition {
+                r: 1.0,
+                terminal: t.next[0] >= 1.0,
+                ..t
+            })
+            .collect();
+        let points: Vec<[f64; 1]> = data.iter().map(|t| t.s).collect();
+        let sk = Kernel::from_bandwidth(&[100.0], [false]);
+        let ak = Kernel::from_bandwidth(&[4.0], [false]);
+        let model = DataModel::new(&data, &points, (&sk, &ak), 1e-2, 1e-3).with_min_support(0.0);
+        let right = |_: &[f64; 1]| [1.0];
+        let out = rollout::<1, 1, 2>(&model, &right, [0.55], 30, None);
+        assert!((4.0..6.5).contains(&out.value), "{out:?}");
+        // Without flags the same data pay for all 30 steps.
+        let free: Vec<Transition<1, 1>> = data
+            .iter()
+            .map(|t| Transition {
+                terminal: false,
+                ..*t
+            })
+            .collect();
+        let model = DataModel::new(&free, &points, (&sk, &ak), 1e-2, 1e-3).with_min_support(0.0);
+        assert_eq!(
+            rollout::<1, 1, 2>(&model, &right, [0.55], 30, None).value,
+            30.0
+        );
     }
 }

@@ -1,6 +1,6 @@
 //! The data as a model of the plant: at a query `(s, a)`, eq. 13's locally weighted linear
 //! smoother over `[1, s, a]` (weights `w_j(s) w_j^a(a)`, the Q-function's kernels) applied to
-//! the logged transitions' state changes and rewards instead of to Q targets. Where the
+//! the logged transitions' state changes, rewards and terminal flags instead of to Q targets. Where the
 //! kernel mass of the data near the query is below [`MIN_SUPPORT`], the model refuses: the
 //! regression would extrapolate, and an evaluation must not trust it there.
 
@@ -22,6 +22,10 @@ pub struct Prediction<const S: usize> {
     pub next: [f64; S],
     /// The predicted reward.
     pub reward: f64,
+    /// The predicted chance that the step ends the episode: the logged terminal flags
+    /// (gymnasium's `terminated`, not a time limit) smoothed as the rewards are, clamped to
+    /// `[0, 1]`; exactly 0 where no neighbour is terminal.
+    pub terminal: f64,
     /// The joint kernel mass behind it.
     pub support: f64,
 }
@@ -172,10 +176,13 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
         }
         let support = found.support;
         let mask = self.state_kernel.angle;
-        let (mut change, mut reward) = ([0.0; S], 0.0);
+        let (mut change, mut reward, mut terminal) = ([0.0; S], 0.0, 0.0);
         for (j, h) in row {
             let t = &self.data[j as usize];
             reward += h * t.r;
+            if t.terminal {
+                terminal += h;
+            }
             for k in 0..S {
                 let d = t.next[k] - t.s[k];
                 change[k] += h * if mask[k] { wrap_difference(d) } else { d };
@@ -192,6 +199,7 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
         Some(Prediction {
             next,
             reward,
+            terminal: f64::clamp(terminal, 0.0, 1.0),
             support,
         })
     }

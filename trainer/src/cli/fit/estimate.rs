@@ -49,7 +49,8 @@ pub(super) enum Withheld {
     /// No transition, or no episode start to fly from.
     NoStart,
     /// A horizon of one step scores a start's reward and nothing of where the policy leads
-    /// (a log of independent rows has a median episode length of 1).
+    /// (a log of independent rows has a median episode length of 1). Not where most of the
+    /// data's episodes end on a terminal flag: there one step is the whole episode.
     OneStep,
 }
 
@@ -59,7 +60,7 @@ impl Withheld {
         match self {
             Withheld::NoStart => "the data hold no episode start to fly from",
             Withheld::OneStep => {
-                "a horizon of one step scores only the start's reward (the data's episodes are one row long: independent rows); give --horizon N, N >= 2, to fly N steps in the data's model"
+                "a horizon of one step scores only the start's reward (the data's episodes are one row long and not terminal: independent rows); give --horizon N, N >= 2, to fly N steps in the data's model"
             }
         }
     }
@@ -114,7 +115,7 @@ impl EstimateRule {
             .unwrap_or_else(|| episodes.median_length().min(MAX_HORIZON));
         if episodes.starts.is_empty() || data.is_empty() {
             Err(Withheld::NoStart)
-        } else if horizon < 2 {
+        } else if horizon < 2 && 2 * episodes.terminated <= episodes.count {
             Err(Withheld::OneStep)
         } else {
             Ok(horizon)

@@ -66,7 +66,10 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
     if let Some(why) = report["offline_estimate_withheld"].as_str() {
         say!("  no offline estimate: {why}");
     }
-    print_choice(&report["offline_choice"]);
+    print_choice(
+        &report["offline_choice"],
+        &report["offline_estimate_withheld"],
+    );
     say!(
         "  {} bytes, {} support points -> {}",
         report["snapshot_bytes"],
@@ -75,8 +78,9 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
     );
 }
 
-/// What `--choose offline` decided (`choice`: the report's `offline_choice`), in one line.
-fn print_choice(choice: &Value) {
+/// What `--choose offline` decided (`choice`: the report's `offline_choice`), in one line;
+/// `said` is the reason the estimate was withheld, where the summary gave one.
+fn print_choice(choice: &Value, said: &Value) {
     if choice.is_null() {
         return;
     }
@@ -90,7 +94,9 @@ fn print_choice(choice: &Value) {
             100.0 * num(&c["unanswered"])
         )
     };
-    if let Some(why) = choice["withheld"].as_str() {
+    if choice["withheld"].is_string() && choice["withheld"] == *said {
+        say!("  export: the FQI run's policy, no choice on the data's model either");
+    } else if let Some(why) = choice["withheld"].as_str() {
         say!("  export: the FQI run's policy, no choice on the data's model: {why}");
     } else if choice["confirmation"].is_null() {
         say!("  export: the FQI run's policy, rated best of the candidates on the data's model");
