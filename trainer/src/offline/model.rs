@@ -176,12 +176,16 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
         }
         let support = found.support;
         let mask = self.state_kernel.angle;
-        let (mut change, mut reward, mut terminal) = ([0.0; S], 0.0, 0.0);
+        // The rewards of the terminal neighbours apart: where the flags' smoother leaves
+        // [0, 1] and is clamped, the reward follows the clamp (`consistent`).
+        let (mut change, mut reward, mut ending, mut terminal) = ([0.0; S], 0.0, 0.0, 0.0);
         for (j, h) in row {
             let t = &self.data[j as usize];
-            reward += h * t.r;
             if t.terminal {
+                ending += h * t.r;
                 terminal += h;
+            } else {
+                reward += h * t.r;
             }
             for k in 0..S {
                 let d = t.next[k] - t.s[k];
@@ -196,11 +200,53 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
                 x
             }
         });
+        let (reward, terminal) = consistent(reward, ending, terminal);
         Some(Prediction {
             next,
             reward,
-            terminal: f64::clamp(terminal, 0.0, 1.0),
+            terminal,
             support,
         })
+    }
+}
+
+/// The expected reward and the terminal chance of a step from the smoother's sums over the
+/// continuing neighbours' rewards (`going`), the terminal neighbours' rewards (`ending`) and
+/// the terminal neighbours' weights (`terminal`; the row's weights sum to 1). Within [0, 1]
+/// the chance is the smoother's and the reward its sum over all neighbours; beyond, the
+/// chance is clamped and the reward is the mean over the side that the clamp keeps (an
+/// episode certain to end pays what the ending steps pay, one certain to go on what the
+/// continuing steps pay), not the sum that the unclamped weights gave.
+fn consistent(going: f64, ending: f64, terminal: f64) -> (f64, f64) {
+    if terminal > 1.0 {
+        (ending / terminal, 1.0)
+    } else if terminal < 0.0 {
+        (going / (1.0 - terminal), 0.0)
+    } else {
+        (ending + going, terminal)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::consistent;
+
+    /// A goal that pays 100 on its terminal step and -1 otherwise: where eq. 13's signed
+    /// weights put more (or less) than all of the row's weight on terminal neighbours, the
+    /// clamped chance keeps the reward of the side it keeps, never 130 or -30.
+    #[test]
+    fn the_reward_follows_the_clamped_terminal_chance() {
+        // Within [0, 1]: the smoother's own sums, the chance as it is.
+        assert_eq!(consistent(-0.7, 30.0, 0.3), (29.3, 0.3));
+        // 1.3 of the weight on terminal neighbours paying 100 each: certain to end, paying 100.
+        let (r, p) = consistent(0.3, 130.0, 1.3);
+        assert_eq!(p, 1.0);
+        assert!((r - 100.0).abs() < 1e-12, "{r}");
+        // -0.3 on them: certain to go on, paying the continuing neighbours' -1.
+        let (r, p) = consistent(-1.3, -30.0, -0.3);
+        assert_eq!(p, 0.0);
+        assert!((r + 1.0).abs() < 1e-12, "{r}");
+        // No terminal neighbour: exactly the sum over the others, as before the flags.
+        assert_eq!(consistent(-0.25, 0.0, 0.0), (-0.25, 0.0));
     }
 }
