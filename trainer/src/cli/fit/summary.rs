@@ -52,9 +52,14 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
             .map_or(String::new(), |t| {
                 format!("; the plant from the same starts: {t:.2}")
             });
+        // At most MAX_STARTS of the log's starts, evenly spaced: say so where there are more.
+        let (flown, all) = (e["starts"].as_u64(), report["episodes"].as_u64());
+        let starts = match (flown, all) {
+            (Some(k), Some(n)) if n > k => format!("{k} of the data's {n} episode starts"),
+            _ => format!("the data's {} episode starts", e["starts"]),
+        };
         say!(
-            "  offline estimate (rollouts in the data's model, no plant): mean return {v:.2} over the data's {} episode starts, {} steps, {:.0}% interval [{:.2}, {:.2}] of {} bootstrap replicates; {:.1}% of its steps on low support{truth}",
-            e["starts"],
+            "  offline estimate (rollouts in the data's model, no plant): mean return {v:.2} over {starts}, {} steps, {:.0}% interval [{:.2}, {:.2}] of {} bootstrap replicates; {:.1}% of its steps on low support{truth}",
             e["horizon"],
             100.0 * e["level"].as_f64().unwrap_or(f64::NAN),
             e["interval"][0].as_f64().unwrap_or(f64::NAN),
