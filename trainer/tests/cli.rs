@@ -488,6 +488,35 @@ fn integrator_rows(path: &Path, terminal: bool) {
     std::fs::write(path, text).unwrap();
 }
 
+/// The states of an integrator file's rows, in order.
+fn integrator_states(path: &Path) -> Vec<f64> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+        .collect()
+}
+
+/// `lawer fit` of an integrator file as a custom 1-D system into `out`, with `extra`
+/// arguments; its JSON report.
+fn fit_integrator(csv: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "fit",
+        "--data",
+        csv.to_str().unwrap(),
+        "--state-dims",
+        "1",
+        "--action-bounds",
+        "-1:1",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    json(&lawer(&args))
+}
+
 /// `--horizon` gives independent rows an estimate: rollouts of that many steps in the data's
 /// model from the rows' states, checked against the integrator itself flown by the runtime
 /// from the same states. Every row is kept: thinned to the default 4 per cell (80 rows) the
@@ -499,26 +528,20 @@ fn a_given_horizon_estimates_independent_rows() {
     let csv = dir.join("integrator.txt");
     integrator_csv(&csv);
     let out = dir.join("fit");
-    let fit = json(&lawer(&[
-        "fit",
-        "--data",
-        csv.to_str().unwrap(),
-        "--state-dims",
-        "1",
-        "--action-bounds",
-        "-1:1",
-        "--gamma",
-        "0.9",
-        "--iterations",
-        "30",
-        "--horizon",
-        "20",
-        "--per-cell",
-        "0",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]));
+    let fit = fit_integrator(
+        &csv,
+        &out,
+        &[
+            "--gamma",
+            "0.9",
+            "--iterations",
+            "30",
+            "--horizon",
+            "20",
+            "--per-cell",
+            "0",
+        ],
+    );
     assert!(fit["offline_estimate_withheld"].is_null());
     assert!(fit["offline_choice"]["withheld"].is_null());
     let e = &fit["offline_estimate"];
@@ -527,12 +550,7 @@ fn a_given_horizon_estimates_independent_rows() {
         (Some(20), Some(100))
     );
     // The estimate's starts: 100 of the 3,000 rows (each its own episode), evenly spaced.
-    let text = std::fs::read_to_string(&csv).unwrap();
-    let rows: Vec<f32> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
-        .collect();
+    let rows: Vec<f32> = integrator_states(&csv).iter().map(|&s| s as f32).collect();
     let bytes = std::fs::read(out.join("policy.lawer")).unwrap();
     let policy = lawer_runtime::Policy::<1, 1>::load(&bytes).unwrap();
     let truth = (0..100)
@@ -565,30 +583,12 @@ fn terminal_rows_are_estimated_one_step_deep() {
     let csv = dir.join("integrator.txt");
     integrator_rows(&csv, true);
     let out = dir.join("fit");
-    let fit = json(&lawer(&[
-        "fit",
-        "--data",
-        csv.to_str().unwrap(),
-        "--state-dims",
-        "1",
-        "--action-bounds",
-        "-1:1",
-        "--per-cell",
-        "0",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]));
+    let fit = fit_integrator(&csv, &out, &["--per-cell", "0"]);
     assert!(fit["offline_estimate_withheld"].is_null());
     assert!(fit["offline_choice"]["withheld"].is_null());
     let e = &fit["offline_estimate"];
     assert_eq!(e["horizon"].as_u64(), Some(1));
-    let text = std::fs::read_to_string(&csv).unwrap();
-    let rows: Vec<f64> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
-        .collect();
+    let rows = integrator_states(&csv);
     let truth = (0..100)
         .map(|k| -rows[k * rows.len() / 100].powi(2))
         .sum::<f64>()
