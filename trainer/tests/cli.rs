@@ -462,14 +462,14 @@ fn fit_refits_saved_training_data_and_reports_bad_files_by_line_and_column() {
 
 /// A 1-D integrator `s' = s + 0.2 a`, `r = -s^2`, states and actions spread evenly.
 fn integrator_csv(path: &Path) {
-    integrator_rows(path, false);
+    integrator_rows(path, |_| false);
 }
 
-/// [`integrator_csv`], every row terminal if `terminal`.
-fn integrator_rows(path: &Path, terminal: bool) {
+/// [`integrator_csv`], row `i` terminal where `terminal(i)`.
+fn integrator_rows(path: &Path, terminal: fn(usize) -> bool) {
     let mut text = String::from("s0,a0,reward,next_s0,done\n");
     let mut x: u64 = 12345;
-    for _ in 0..3000 {
+    for i in 0..3000 {
         let mut uniform = || {
             x = x
                 .wrapping_mul(6364136223846793005)
@@ -478,7 +478,7 @@ fn integrator_rows(path: &Path, terminal: bool) {
         };
         let s = -1.5 + 3.0 * uniform();
         let a = -1.0 + 2.0 * uniform();
-        let done = u8::from(terminal);
+        let done = u8::from(terminal(i));
         text.push_str(&format!(
             "{s:?} {a:?} {:?} {:?} {done}\n",
             -s * s,
@@ -581,7 +581,7 @@ fn a_given_horizon_estimates_independent_rows() {
 fn terminal_rows_are_estimated_one_step_deep() {
     let dir = tmpdir("custom-terminal");
     let csv = dir.join("integrator.txt");
-    integrator_rows(&csv, true);
+    integrator_rows(&csv, |_| true);
     let out = dir.join("fit");
     let fit = fit_integrator(&csv, &out, &["--per-cell", "0"]);
     assert!(fit["offline_estimate_withheld"].is_null());
@@ -598,6 +598,23 @@ fn terminal_rows_are_estimated_one_step_deep() {
         (value - truth).abs() < 0.05 * truth.abs(),
         "estimate {value} against the rows' mean reward {truth}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The default thinning keeps a crowded cell's terminal rows first: 20 of 3,000 rows end
+/// their episode, and every thinning seed keeps all 20 of the 80 rows it keeps (before,
+/// MountainCar's goal rows were thinned away on some seeds: docs/batch.md).
+#[test]
+fn thinning_keeps_the_terminal_rows() {
+    let dir = tmpdir("custom-ends");
+    let csv = dir.join("integrator.txt");
+    integrator_rows(&csv, |i| i % 150 == 0);
+    for seed in ["0", "1", "2"] {
+        let fit = fit_integrator(&csv, &dir.join(seed), &["--seed", seed]);
+        assert!(fit["transitions_kept"].as_u64().unwrap() < 100, "{fit}");
+        assert_eq!(fit["terminal_rows"].as_u64(), Some(20));
+        assert_eq!(fit["terminal_rows_kept"].as_u64(), Some(20), "seed {seed}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -17,7 +17,11 @@
 //! ([`Thinning::stratify`]; with 4 per cell and one action dim, the quarters of the range)
 //! and taken round by round, one per stratum, and within a stratum a uniform pseudo-random
 //! choice: those whose content hash ([`content_hash`], salted by [`Thinning::seed`]) is
-//! smallest (bottom-k sampling). The choice depends on the values and the seed alone, not on
+//! smallest (bottom-k sampling). Terminal transitions come before the rest (rounds of them
+//! first, then rounds of the others): a goal that the log reaches once in a crowded cell is
+//! not thinned away. It leans the kept share of a cell's terminal rows above the file's (at
+//! most all of them where the cell keeps no other), so the data's model ends episodes there
+//! a little more readily; dropping the row instead would erase the goal. The choice depends on the values and the seed alone, not on
 //! the order of the rows, so a shuffled file keeps the same transitions; they come out in the
 //! order of the stream. Another seed is another equally likely choice: the spread of the
 //! returns over seeds is the thinning's own variance (docs/batch.md).
@@ -91,12 +95,23 @@ struct Forgotten<const S: usize, const A: usize> {
     rows: Vec<Transition<S, A>>,
 }
 
-/// One action stratum of a cell: its smallest-hash candidates (at most `per_cell`), each with
-/// its hash and its position in the stream.
+/// One action stratum of a cell: its first-ranked candidates (at most `per_cell`), each with
+/// its [`Rank`] and its position in the stream.
 #[derive(Clone, Debug)]
 struct Stratum<const S: usize, const A: usize> {
     index: u32,
-    candidates: Vec<(u64, usize, Transition<S, A>)>,
+    candidates: Vec<(Rank, usize, Transition<S, A>)>,
+}
+
+/// A candidate's rank in its cell, smallest first: terminal transitions before the rest, then
+/// the content hash. A terminal row is not one more visit of its cell: it is the only record
+/// that an episode ends there (a goal), which eq. 13's smoother of the offline model and the
+/// FQI's backups (no bootstrap) need. Logs without terminal flags rank by the hash alone.
+type Rank = (bool, u64);
+
+/// The rank of `t` under `seed`.
+fn rank<const S: usize, const A: usize>(t: &Transition<S, A>, seed: u64) -> Rank {
+    (!t.terminal, content_hash(t, seed))
 }
 
 /// The most strata per action dim.
@@ -182,7 +197,7 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
                 f.rows.push(t);
             }
         }
-        let (hash, position) = (content_hash(&t, self.rule.seed), self.seen);
+        let (hash, position) = (rank(&t, self.rule.seed), self.seen);
         self.seen += 1;
         let index = self.strata.of(&t.a);
         let cell = self
@@ -204,8 +219,8 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
             c.push((hash, position, t));
             return;
         }
-        // Full: replace the largest hash if this one is smaller (ties keep the first-come,
-        // and equal hashes are equal transitions).
+        // Full: replace the largest rank if this one is smaller (ties keep the first-come,
+        // and equal ranks are equal transitions).
         let worst = (0..c.len()).max_by_key(|&i| c[i].0);
         if let Some(w) = worst.filter(|&w| hash < c[w].0) {
             c[w] = (hash, position, t);
@@ -231,8 +246,8 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
     /// The kept transitions, in stream order: the whole stream if it was forgotten already
     /// (no cell of the online grid over `per_cell`); else every cell's candidates where they
     /// are at most `per_cell`, and `per_cell` of them taken round by round across its strata
-    /// (each round the next-smallest hash of every stratum, the smallest hashes first) where
-    /// they are more.
+    /// (each round the next-ranked candidate of every stratum, the smallest ranks first, the
+    /// terminal candidates' rounds before the others') where they are more.
     pub fn finish(self) -> Vec<Transition<S, A>> {
         if let Some(f) = self.forgotten {
             return f.rows;
@@ -252,19 +267,30 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
             strata
                 .iter_mut()
                 .for_each(|s| s.candidates.sort_by_key(|c| c.0));
+            // The terminal candidates first, round by round across the strata, then the rest.
             let mut taken = 0;
-            for round in 0.. {
-                let mut this_round: Vec<&(u64, usize, Transition<S, A>)> = strata
-                    .iter()
-                    .filter_map(|s| s.candidates.get(round))
-                    .collect();
-                this_round.sort_by_key(|c| c.0);
-                for c in this_round.into_iter().take(per_cell - taken) {
-                    kept.push((c.1, c.2));
-                    taken += 1;
-                }
-                if taken == per_cell {
-                    break;
+            for terminal in [true, false] {
+                for round in 0.. {
+                    let mut this_round: Vec<&(Rank, usize, Transition<S, A>)> = strata
+                        .iter()
+                        .filter_map(|s| {
+                            let split = s.candidates.partition_point(|c| c.2.terminal);
+                            let part = if terminal {
+                                &s.candidates[..split]
+                            } else {
+                                &s.candidates[split..]
+                            };
+                            part.get(round)
+                        })
+                        .collect();
+                    if this_round.is_empty() || taken == per_cell {
+                        break;
+                    }
+                    this_round.sort_by_key(|c| c.0);
+                    for c in this_round.into_iter().take(per_cell - taken) {
+                        kept.push((c.1, c.2));
+                        taken += 1;
+                    }
                 }
             }
         }
@@ -452,5 +478,35 @@ mod tests {
         let rows = [t(0.1, 0.1, -4.9), t(0.1, 0.1, -4.8), t(0.1, 0.1, -4.7)];
         rows.iter().for_each(|r| thin.push(*r));
         assert_eq!(thin.finish(), rows.to_vec());
+    }
+
+    #[test]
+    fn a_crowded_cell_keeps_its_terminal_rows_first() {
+        let row = |i: usize, terminal: bool| Transition {
+            terminal,
+            ..t(0.1, 0.1, -5.0 + 10.0 * i as f64 / 99.0)
+        };
+        for seed in 0..20 {
+            let rule = Thinning {
+                seed,
+                ..rule(4, true)
+            };
+            // 100 rows in one cell, 2 of them terminal: both kept on every seed.
+            let mut thin = Thinner::new(kernel(), BOUNDS, rule);
+            (0..100).for_each(|i| thin.push(row(i, i == 17 || i == 60)));
+            let kept = thin.finish();
+            assert_eq!(kept.len(), 4);
+            let ends: Vec<_> = kept.iter().filter(|x| x.terminal).map(|x| x.a[0]).collect();
+            assert_eq!(ends.len(), 2, "seed {seed}: {kept:?}");
+            // 30 terminal rows: the cap holds, all terminal, one per action quarter.
+            let mut thin = Thinner::new(kernel(), BOUNDS, rule);
+            (0..100).for_each(|i| thin.push(row(i, i % 3 == 0 && i < 90)));
+            let mut kept: Vec<_> = thin.finish();
+            assert!(kept.iter().all(|x| x.terminal), "seed {seed}");
+            kept.sort_by(|x, y| x.a[0].total_cmp(&y.a[0]));
+            for (q, x) in kept.iter().enumerate() {
+                assert!(x.a[0] >= -5.0 + 2.5 * q as f64 && x.a[0] <= -2.5 + 2.5 * q as f64);
+            }
+        }
     }
 }

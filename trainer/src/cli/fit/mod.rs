@@ -334,6 +334,8 @@ impl FitJob {
             "returns_from_starts": returns,
             "fit_seconds": seconds,
             "episodes": episodes.count,
+            "terminal_rows": episodes.terminated,
+            "terminal_rows_kept": transitions.iter().filter(|t| t.terminal).count(),
             "offline_estimate": estimate,
             "offline_estimate_withheld": withheld,
             "offline_estimate_seconds": estimate_seconds,

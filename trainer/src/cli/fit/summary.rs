@@ -6,25 +6,7 @@ use serde_json::Value;
 /// Prints the summary of `report` (the JSON that `report.json` holds).
 pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
     let bw = &report["bandwidth"];
-    let thinning = &report["thinning"];
-    let mib = |key: &str| thinning[key].as_f64().unwrap_or(f64::NAN) / f64::from(1 << 20);
-    let budget = if thinning["rule"] == "budget" {
-        format!(
-            "; the FQI on all of them would need about {:.0} MiB of the {:.0} MiB budget",
-            mib("fqi_memory_all"),
-            mib("fqi_memory_budget")
-        )
-    } else {
-        String::new()
-    };
-    let kept = match thinning["cells"].as_u64() {
-        Some(cells) => format!(
-            " (kept {} in {cells} cells, at most {} per cell{budget})",
-            report["transitions_kept"], thinning["per_cell"]
-        ),
-        None if !budget.is_empty() => format!(" (all kept{budget})"),
-        None => String::new(),
-    };
+    let kept = kept_text(report);
     say!(
         "{}: fitted {} transitions{kept} in {} FQI iterations ({:.1} s); D = {} {}, D_A = {}",
         report["task"].as_str().unwrap_or("?"),
@@ -81,6 +63,37 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
         report["support_points"],
         snapshot.display()
     );
+}
+
+/// What the thinning kept, in words: " (kept K in C cells, at most P per cell, ..)", or empty
+/// where everything was kept without a budget.
+fn kept_text(report: &Value) -> String {
+    let thinning = &report["thinning"];
+    let mib = |key: &str| thinning[key].as_f64().unwrap_or(f64::NAN) / f64::from(1 << 20);
+    let budget = if thinning["rule"] == "budget" {
+        format!(
+            "; the FQI on all of them would need about {:.0} MiB of the {:.0} MiB budget",
+            mib("fqi_memory_all"),
+            mib("fqi_memory_budget")
+        )
+    } else {
+        String::new()
+    };
+    let ends = match report["terminal_rows"].as_u64() {
+        Some(n) if n > 0 => format!(
+            ", terminal rows first: {} of {n}",
+            report["terminal_rows_kept"]
+        ),
+        _ => String::new(),
+    };
+    match thinning["cells"].as_u64() {
+        Some(cells) => format!(
+            " (kept {} in {cells} cells, at most {} per cell{ends}{budget})",
+            report["transitions_kept"], thinning["per_cell"]
+        ),
+        None if !budget.is_empty() => format!(" (all kept{budget})"),
+        None => String::new(),
+    }
 }
 
 /// What `--choose offline` decided (`choice`: the report's `offline_choice`), in one line;
