@@ -601,9 +601,10 @@ fn terminal_rows_are_estimated_one_step_deep() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The default thinning keeps a crowded cell's terminal rows first: 20 of 3,000 rows end
-/// their episode, and every thinning seed keeps all 20 of the 80 rows it keeps (before,
-/// MountainCar's goal rows were thinned away on some seeds: docs/batch.md).
+/// The default thinning keeps a crowded cell's terminal rows at the file's share, and at least
+/// one: 20 of 3,000 rows end their episode, in a dozen of the cells, each a crowded cell of
+/// about 150 rows (a share of 0.03 of its 4). Before, a seed kept 0 or 1 of the 20; now each
+/// cell with one keeps one, and the kept share stays at most the floor's quarter.
 #[test]
 fn thinning_keeps_the_terminal_rows() {
     let dir = tmpdir("custom-ends");
@@ -611,9 +612,12 @@ fn thinning_keeps_the_terminal_rows() {
     integrator_rows(&csv, |i| i % 150 == 0);
     for seed in ["0", "1", "2"] {
         let fit = fit_integrator(&csv, &dir.join(seed), &["--seed", seed]);
-        assert!(fit["transitions_kept"].as_u64().unwrap() < 100, "{fit}");
+        let kept = fit["transitions_kept"].as_u64().unwrap();
+        let ends = fit["terminal_rows_kept"].as_u64().unwrap();
+        assert!(kept < 100, "{fit}");
         assert_eq!(fit["terminal_rows"].as_u64(), Some(20));
-        assert_eq!(fit["terminal_rows_kept"].as_u64(), Some(20), "seed {seed}");
+        assert!((10..=20).contains(&ends), "seed {seed}: {ends} of 20 kept");
+        assert!(4 * ends <= kept, "seed {seed}: {ends} of {kept}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -17,11 +17,13 @@
 //! ([`Thinning::stratify`]; with 4 per cell and one action dim, the quarters of the range)
 //! and taken round by round, one per stratum, and within a stratum a uniform pseudo-random
 //! choice: those whose content hash ([`content_hash`], salted by [`Thinning::seed`]) is
-//! smallest (bottom-k sampling). Terminal transitions come before the rest (rounds of them
-//! first, then rounds of the others): a goal that the log reaches once in a crowded cell is
-//! not thinned away. It leans the kept share of a cell's terminal rows above the file's (at
-//! most all of them where the cell keeps no other), so the data's model ends episodes there
-//! a little more readily; dropping the row instead would erase the goal. The choice depends on the values and the seed alone, not on
+//! smallest (bottom-k sampling). A crowded cell keeps both outcomes, terminal or not: its
+//! terminal rows take the file's share of the cap, rounded, but at least one where the cell
+//! has any and at most `per_cell - 1` where it has other rows too (more only where the others
+//! cannot fill the cap; [`Cell::terminal_quota`]). So a goal that the log reaches once in a
+//! crowded cell is not thinned away, and a cell where episodes end by chance keeps about
+//! that chance. The floor of one leans the kept share above the file's where the share is
+//! below half a row's worth (an eighth for 4 per cell); without it the goal is lost. The choice depends on the values and the seed alone, not on
 //! the order of the rows, so a shuffled file keeps the same transitions; they come out in the
 //! order of the stream. Another seed is another equally likely choice: the spread of the
 //! returns over seeds is the thinning's own variance (docs/batch.md).
@@ -75,14 +77,14 @@ impl Default for Thinning {
 }
 
 /// A stream of transitions thinned by a [`Thinning`] rule: [`Thinner::push`] each one, then
-/// [`Thinner::finish`]. Memory is bounded by the cells times `per_cell` candidates per
-/// stratum, not by the stream.
+/// [`Thinner::finish`]. Memory is bounded by the cells times `2 per_cell` candidates per
+/// stratum (`per_cell` of each outcome), not by the stream.
 #[derive(Clone, Debug)]
 pub struct Thinner<const S: usize, const A: usize> {
     kernel: Kernel<f64, S>,
     rule: Thinning,
     strata: Strata<A>,
-    cells: HashMap<[i64; S], Vec<Stratum<S, A>>>,
+    cells: HashMap<[i64; S], Cell<S, A>>,
     seen: usize,
     forgotten: Option<Forgotten<S, A>>,
 }
@@ -95,8 +97,41 @@ struct Forgotten<const S: usize, const A: usize> {
     rows: Vec<Transition<S, A>>,
 }
 
-/// One action stratum of a cell: its first-ranked candidates (at most `per_cell`), each with
-/// its [`Rank`] and its position in the stream.
+/// One cell of the grid: its strata and how many of the stream's rows, and of its terminal
+/// rows, fell in it.
+#[derive(Clone, Debug, Default)]
+struct Cell<const S: usize, const A: usize> {
+    strata: Vec<Stratum<S, A>>,
+    rows: usize,
+    terminal: usize,
+}
+
+impl<const S: usize, const A: usize> Cell<S, A> {
+    /// How many terminal rows a crowded cell keeps of `per_cell`, given `candidates` of them
+    /// and `others` non-terminal candidates: the file's share of the cap, rounded, but at
+    /// least one where the cell has any, and at most `per_cell - 1` where it also has other
+    /// rows (so both outcomes stay); more only where the others cannot fill the cap.
+    fn terminal_quota(&self, per_cell: usize, candidates: usize, others: usize) -> usize {
+        if self.terminal == 0 {
+            return 0;
+        }
+        // round(per_cell * terminal / rows) in u128: no overflow whatever the cap.
+        let (cap, ends, rows) = (per_cell as u128, self.terminal as u128, self.rows as u128);
+        let share = usize::try_from((2 * cap * ends + rows) / (2 * rows)).unwrap_or(per_cell);
+        let most = if self.rows > self.terminal && per_cell > 1 {
+            per_cell - 1
+        } else {
+            per_cell
+        };
+        share
+            .clamp(1, most)
+            .max(per_cell.saturating_sub(others))
+            .min(candidates)
+    }
+}
+
+/// One action stratum of a cell: its first-ranked candidates (at most `per_cell` terminal
+/// and `per_cell` other ones), each with its [`Rank`] and its position in the stream.
 #[derive(Clone, Debug)]
 struct Stratum<const S: usize, const A: usize> {
     index: u32,
@@ -104,8 +139,8 @@ struct Stratum<const S: usize, const A: usize> {
 }
 
 /// A candidate's rank in its cell, smallest first: terminal transitions before the rest, then
-/// the content hash. A terminal row is not one more visit of its cell: it is the only record
-/// that an episode ends there (a goal), which eq. 13's smoother of the offline model and the
+/// the content hash. A terminal row is not one more visit of its cell: it is the record that
+/// an episode ends there (a goal), which eq. 13's smoother of the offline model and the
 /// FQI's backups (no bootstrap) need. Logs without terminal flags rank by the hash alone.
 type Rank = (bool, u64);
 
@@ -204,24 +239,30 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
             .cells
             .entry(cell_on_circle(&self.kernel, &t.s, self.rule.cell))
             .or_default();
-        let stratum = match cell.iter().position(|s| s.index == index) {
-            Some(i) => &mut cell[i],
+        cell.rows += 1;
+        cell.terminal += usize::from(t.terminal);
+        let strata = &mut cell.strata;
+        let stratum = match strata.iter().position(|s| s.index == index) {
+            Some(i) => &mut strata[i],
             None => {
-                cell.push(Stratum {
+                strata.push(Stratum {
                     index,
                     candidates: Vec::with_capacity(1),
                 });
-                cell.last_mut().expect("just pushed")
+                strata.last_mut().expect("just pushed")
             }
         };
+        // At most `per_cell` candidates of each outcome (terminal or not), so that a crowded
+        // cell can keep both.
         let c = &mut stratum.candidates;
-        if c.len() < self.rule.per_cell {
+        let alike = (0..c.len()).filter(|&i| c[i].2.terminal == t.terminal);
+        if alike.clone().count() < self.rule.per_cell {
             c.push((hash, position, t));
             return;
         }
-        // Full: replace the largest rank if this one is smaller (ties keep the first-come,
-        // and equal ranks are equal transitions).
-        let worst = (0..c.len()).max_by_key(|&i| c[i].0);
+        // Full: replace the largest rank of the same outcome if this one is smaller (ties
+        // keep the first-come, and equal ranks are equal transitions).
+        let worst = alike.max_by_key(|&i| c[i].0);
         if let Some(w) = worst.filter(|&w| hash < c[w].0) {
             c[w] = (hash, position, t);
         }
@@ -246,48 +287,49 @@ impl<const S: usize, const A: usize> Thinner<S, A> {
     /// The kept transitions, in stream order: the whole stream if it was forgotten already
     /// (no cell of the online grid over `per_cell`); else every cell's candidates where they
     /// are at most `per_cell`, and `per_cell` of them taken round by round across its strata
-    /// (each round the next-ranked candidate of every stratum, the smallest ranks first, the
-    /// terminal candidates' rounds before the others') where they are more.
+    /// (each round the next-ranked candidate of every stratum, the smallest ranks first: the
+    /// terminal candidates' rounds up to the cell's quota, then the others') where they are
+    /// more.
     pub fn finish(self) -> Vec<Transition<S, A>> {
         if let Some(f) = self.forgotten {
             return f.rows;
         }
         let per_cell = self.rule.per_cell;
         let mut kept: Vec<(usize, Transition<S, A>)> = Vec::new();
-        for (_, mut strata) in self.cells {
-            let total: usize = strata.iter().map(|s| s.candidates.len()).sum();
+        for (_, mut cell) in self.cells {
+            let total: usize = cell.strata.iter().map(|s| s.candidates.len()).sum();
             if total <= per_cell {
                 kept.extend(
-                    strata
+                    cell.strata
                         .iter()
                         .flat_map(|s| s.candidates.iter().map(|c| (c.1, c.2))),
                 );
                 continue;
             }
-            strata
+            cell.strata
                 .iter_mut()
                 .for_each(|s| s.candidates.sort_by_key(|c| c.0));
-            // The terminal candidates first, round by round across the strata, then the rest.
-            let mut taken = 0;
-            for terminal in [true, false] {
+            let strata = &cell.strata;
+            // Each stratum's candidates: its terminal ones, then the others (their ranks).
+            let split = |s: &Stratum<S, A>| s.candidates.partition_point(|c| c.2.terminal);
+            let ends: usize = strata.iter().map(split).sum();
+            let quota = cell.terminal_quota(per_cell, ends, total - ends);
+            // The terminal candidates' rounds up to the quota, then the others' to the cap.
+            for (terminal, limit) in [(true, quota), (false, per_cell - quota)] {
+                let mut taken = 0;
                 for round in 0.. {
                     let mut this_round: Vec<&(Rank, usize, Transition<S, A>)> = strata
                         .iter()
                         .filter_map(|s| {
-                            let split = s.candidates.partition_point(|c| c.2.terminal);
-                            let part = if terminal {
-                                &s.candidates[..split]
-                            } else {
-                                &s.candidates[split..]
-                            };
-                            part.get(round)
+                            let (ends, others) = s.candidates.split_at(split(s));
+                            if terminal { ends } else { others }.get(round)
                         })
                         .collect();
-                    if this_round.is_empty() || taken == per_cell {
+                    if this_round.is_empty() || taken == limit {
                         break;
                     }
                     this_round.sort_by_key(|c| c.0);
-                    for c in this_round.into_iter().take(per_cell - taken) {
+                    for c in this_round.into_iter().take(limit - taken) {
                         kept.push((c.1, c.2));
                         taken += 1;
                     }
@@ -481,32 +523,41 @@ mod tests {
     }
 
     #[test]
-    fn a_crowded_cell_keeps_its_terminal_rows_first() {
+    fn a_crowded_cell_keeps_the_file_s_share_of_terminal_rows_and_at_least_one() {
         let row = |i: usize, terminal: bool| Transition {
             terminal,
             ..t(0.1, 0.1, -5.0 + 10.0 * i as f64 / 99.0)
         };
-        for seed in 0..20 {
-            let rule = Thinning {
-                seed,
-                ..rule(4, true)
-            };
-            // 100 rows in one cell, 2 of them terminal: both kept on every seed.
-            let mut thin = Thinner::new(kernel(), BOUNDS, rule);
-            (0..100).for_each(|i| thin.push(row(i, i == 17 || i == 60)));
-            let kept = thin.finish();
-            assert_eq!(kept.len(), 4);
-            let ends: Vec<_> = kept.iter().filter(|x| x.terminal).map(|x| x.a[0]).collect();
-            assert_eq!(ends.len(), 2, "seed {seed}: {kept:?}");
-            // 30 terminal rows: the cap holds, all terminal, one per action quarter.
-            let mut thin = Thinner::new(kernel(), BOUNDS, rule);
-            (0..100).for_each(|i| thin.push(row(i, i % 3 == 0 && i < 90)));
-            let mut kept: Vec<_> = thin.finish();
-            assert!(kept.iter().all(|x| x.terminal), "seed {seed}");
-            kept.sort_by(|x, y| x.a[0].total_cmp(&y.a[0]));
-            for (q, x) in kept.iter().enumerate() {
-                assert!(x.a[0] >= -5.0 + 2.5 * q as f64 && x.a[0] <= -2.5 + 2.5 * q as f64);
+        // 100 rows in one cell, `ends` of them terminal (spread over the actions): the
+        // terminal rows kept of 4, on every seed.
+        for (ends, expected) in [(1, 1), (2, 1), (30, 1), (60, 2), (80, 3), (95, 3), (100, 4)] {
+            for seed in 0..10 {
+                let rule = Thinning {
+                    seed,
+                    ..rule(4, true)
+                };
+                let mut thin = Thinner::new(kernel(), BOUNDS, rule);
+                (0..100).for_each(|i| thin.push(row(i, (i * ends) % 100 < ends)));
+                let kept = thin.finish();
+                assert_eq!(kept.len(), 4);
+                let n = kept.iter().filter(|x| x.terminal).count();
+                assert_eq!(n, expected, "{ends} of 100, seed {seed}: {kept:?}");
             }
         }
+        // A cap near usize::MAX: the quota's arithmetic does not overflow.
+        let huge = Thinning {
+            per_cell: usize::MAX / 2,
+            ..rule(4, false)
+        };
+        let cell = Cell::<2, 1> {
+            strata: Vec::new(),
+            rows: 3,
+            terminal: 1,
+        };
+        assert_eq!(cell.terminal_quota(huge.per_cell, 1, 2), 1);
+        // Without strata (one stratum holds every row), the other rows still fill the cap.
+        let mut thin = Thinner::new(kernel(), BOUNDS, rule(4, false));
+        (0..100).for_each(|i| thin.push(row(i, i < 10)));
+        assert_eq!(thin.finish().iter().filter(|x| x.terminal).count(), 1);
     }
 }

@@ -81,7 +81,7 @@ fn kept_text(report: &Value) -> String {
     };
     let ends = match report["terminal_rows"].as_u64() {
         Some(n) if n > 0 => format!(
-            ", terminal rows first: {} of {n}",
+            ", {} of the file's {n} terminal rows",
             report["terminal_rows_kept"]
         ),
         _ => String::new(),
