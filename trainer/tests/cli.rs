@@ -628,22 +628,7 @@ fn fit_learns_a_custom_system_from_its_dims_alone() {
     let csv = dir.join("integrator.txt");
     integrator_csv(&csv);
     let out = dir.join("fit");
-    let fit = json(&lawer(&[
-        "fit",
-        "--data",
-        csv.to_str().unwrap(),
-        "--state-dims",
-        "1",
-        "--action-bounds",
-        "-1:1",
-        "--gamma",
-        "0.9",
-        "--iterations",
-        "30",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]));
+    let fit = fit_integrator(&csv, &out, &["--gamma", "0.9", "--iterations", "30"]);
     assert_eq!(fit["task"], "custom");
     assert_eq!(fit["return"], serde_json::Value::Null, "no plant to run on");
     let bw = &fit["bandwidth"];
