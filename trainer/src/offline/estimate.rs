@@ -5,8 +5,13 @@
 //!
 //! - The model answers wherever its regression has a datum within the kernel cut-off; a step
 //!   on a kernel mass below [`super::model::MIN_SUPPORT`] (one datum's worth at the query) is counted as low
-//!   support and reported, since there the model extrapolates. A step with no datum at all
-//!   ends the episode's model, and its remaining steps are scored at the data's worst reward.
+//!   support and reported, since there the model extrapolates. A step whose action is
+//!   beyond every logged one near its state (no joint weight within the cut-off, some state
+//!   weight) is answered from the state neighbours alone, linear in the action
+//!   ([`super::model::DataModel::with_state_fallback`], counted in `extrapolated_fraction`);
+//!   a step with no datum near its state at all ends the episode's model, and its remaining
+//!   steps are scored at the data's worst reward. The estimate's model is the caller's:
+//!   `lawer fit` builds it with the fallback, a ranking of candidates without.
 //! - Uncertainty: the Bayesian bootstrap over transitions
 //!   ([`super::exponential_multiplicity`], Exp(1) weights) reweights the model's regressions,
 //!   and the [`LEVEL`] percentile interval of the replicates' estimates is reported. Not the
@@ -66,6 +71,10 @@ pub struct Estimate {
     pub low_support_fraction: f64,
     /// Fraction of the steps after the model found no datum (scored at the worst reward).
     pub unanswered_fraction: f64,
+    /// Fraction of the steps answered from the state neighbours alone, the policy's action
+    /// beyond the logged ones near that state (a model [`DataModel::with_state_fallback`];
+    /// these steps are low-support steps too).
+    pub extrapolated_fraction: f64,
 }
 
 /// The estimate of `policy`'s mean return over `horizon` steps from `starts` in `model`
@@ -92,6 +101,7 @@ pub fn by_rollouts<const S: usize, const A: usize, const SA: usize>(
     let steps = (plain.len() * horizon).max(1) as f64;
     let low = plain.iter().map(|r| r.low_support).sum::<usize>() as f64 / steps;
     let lost = plain.iter().map(|r| horizon - r.supported).sum::<usize>() as f64 / steps;
+    let beyond = plain.iter().map(|r| r.extrapolated).sum::<usize>() as f64 / steps;
     let value = mean(&plain);
     let m = starts.len().clamp(1, REPLICATE_STARTS);
     let picks: Vec<usize> = (0..m).map(|k| k * starts.len() / m).collect();
@@ -122,6 +132,7 @@ pub fn by_rollouts<const S: usize, const A: usize, const SA: usize>(
         horizon,
         low_support_fraction: low,
         unanswered_fraction: lost,
+        extrapolated_fraction: beyond,
     }
 }
 

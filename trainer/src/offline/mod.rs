@@ -42,6 +42,9 @@ pub struct Rollout {
     /// Steps answered on a kernel mass below [`model::MIN_SUPPORT`] (by a model that answers
     /// there, [`DataModel::with_min_support`]).
     pub low_support: usize,
+    /// Steps answered from the state neighbours alone, the action beyond the logged ones
+    /// ([`DataModel::with_state_fallback`]).
+    pub extrapolated: usize,
 }
 
 /// `policy`'s return over `steps` steps from `start` in `model` (`SA = S + A`), with the
@@ -61,7 +64,7 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
     multiplicity: Option<&[f64]>,
 ) -> Rollout {
     let mut buf: Vec<Neighbour<S>> = Vec::new();
-    let (mut s, mut value, mut low_support) = (start, 0.0, 0);
+    let (mut s, mut value, mut low_support, mut extrapolated) = (start, 0.0, 0, 0);
     // The chance that the episode is still running: exactly 1 without terminal flags.
     let mut running = 1.0;
     for t in 0..steps {
@@ -73,12 +76,14 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
                     value: value + running * p.reward + running * filler,
                     supported: t + 1,
                     low_support: low_support + usize::from(p.support < model::MIN_SUPPORT),
+                    extrapolated: extrapolated + usize::from(p.extrapolated),
                 };
             }
             Some(p) => {
                 value += running * p.reward;
                 s = p.next;
                 low_support += usize::from(p.support < model::MIN_SUPPORT);
+                extrapolated += usize::from(p.extrapolated);
                 running *= 1.0 - p.terminal;
                 if running == 0.0 {
                     break;
@@ -89,6 +94,7 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
                     value: value + running * (steps - t) as f64 * model.worst_reward(),
                     supported: t,
                     low_support,
+                    extrapolated,
                 }
             }
         }
@@ -97,6 +103,7 @@ pub fn rollout<const S: usize, const A: usize, const SA: usize>(
         value,
         supported: steps,
         low_support,
+        extrapolated,
     }
 }
 

@@ -28,6 +28,9 @@ pub struct Prediction<const S: usize> {
     pub terminal: f64,
     /// The joint kernel mass behind it.
     pub support: f64,
+    /// Whether no datum's joint weight reached the cut-off and the state neighbours answered
+    /// ([`DataModel::with_state_fallback`]).
+    pub extrapolated: bool,
 }
 
 /// The data's neighbours of one query `(s, a)`: `(index, joint weight, scaled [s, a]
@@ -38,6 +41,8 @@ pub struct Query<const SA: usize> {
     pub rows: Vec<(u32, f64, [f64; SA])>,
     /// `sum_j w_j(s) w_j^a(a)`: the data's kernel mass at the query.
     pub support: f64,
+    /// Whether the rows are the state neighbours' ([`DataModel::with_state_fallback`]).
+    pub fallback: bool,
 }
 
 /// Logged transitions indexed as a model of the plant.
@@ -50,6 +55,7 @@ pub struct DataModel<'a, const S: usize, const A: usize> {
     cutoff: f64,
     worst_reward: f64,
     min_support: f64,
+    state_fallback: bool,
     forbidden: Option<&'a Forbidden<'a, S>>,
 }
 
@@ -76,6 +82,7 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
             cutoff,
             worst_reward: data.iter().map(|t| t.r).fold(f64::INFINITY, f64::min),
             min_support: MIN_SUPPORT,
+            state_fallback: false,
             forbidden: None,
         }
     }
@@ -99,6 +106,21 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
     /// (default [`MIN_SUPPORT`]; 0: wherever the regression has any datum within the cut-off).
     pub fn with_min_support(mut self, min_support: f64) -> Self {
         self.min_support = min_support;
+        self
+    }
+
+    /// The same model answering, where no datum's joint weight `w_j(s) w_j^a(a)` reaches
+    /// the cut-off but some state weight `w_j(s)` does, from those state neighbours alone:
+    /// eq. 13's regression over `[1, s, a]` with the weights `w_j(s)`, linear in the action
+    /// beyond the logged ones. The query's support stays the joint mass (below the cut-off,
+    /// so the step counts as low support). For an estimate of one policy: a policy that acts
+    /// more decisively than the behaviour did (a log of random forces, a controller that
+    /// pushes harder on the way to the goal) leaves the action kernel's reach where the
+    /// states are well logged, and there the plant's response to the action is what the
+    /// neighbours' regression on it says, not the data's worst reward. Not for ranking
+    /// candidates, where leaving the data must not win.
+    pub fn with_state_fallback(mut self) -> Self {
+        self.state_fallback = true;
         self
     }
 
@@ -134,7 +156,20 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
                 rows.push((n.index, w, d));
             }
         }
-        Query { rows, support }
+        let fallback = rows.is_empty() && self.state_fallback;
+        if fallback {
+            for n in buf.iter() {
+                let t = &self.data[n.index as usize];
+                let (w, d) = joint_input::<S, A, SA>(self.action_kernel, n.weight, &n.z, &t.a, a);
+                support += w;
+                rows.push((n.index, n.weight, d));
+            }
+        }
+        Query {
+            rows,
+            support,
+            fallback,
+        }
     }
 
     /// Eq. 13's smoother row over a query's neighbours, every weight multiplied by
@@ -174,7 +209,7 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
         if row.is_empty() {
             return None;
         }
-        let support = found.support;
+        let (support, extrapolated) = (found.support, found.fallback);
         let mask = self.state_kernel.angle;
         // The rewards of the terminal neighbours apart: where the flags' smoother leaves
         // [0, 1] and is clamped, the reward follows the clamp (`consistent`).
@@ -206,6 +241,7 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
             reward,
             terminal,
             support,
+            extrapolated,
         })
     }
 }
@@ -229,7 +265,57 @@ fn consistent(going: f64, ending: f64, terminal: f64) -> (f64, f64) {
 
 #[cfg(test)]
 mod tests {
-    use super::consistent;
+    use super::{consistent, DataModel, MIN_SUPPORT};
+    use crate::history::Transition;
+    use lawer_shared::kernel::Kernel;
+
+    /// `s' = s + 0.2 a`, reward `-s^2`, logged on [-1, 1] with small actions only
+    /// (|a| <= 0.1): a policy pushing with a = 0.8 leaves the action kernel's reach
+    /// everywhere. The state fallback answers from the state neighbours' regression on the
+    /// action, linear beyond the logged ones (exact here: the plant is linear), and counts the
+    /// step as low support; without it the model has no datum and refuses.
+    #[test]
+    fn the_state_fallback_answers_an_action_beyond_the_logged_ones() {
+        let data: Vec<Transition<1, 1>> = (0..400)
+            .map(|i| {
+                let (s, a) = (
+                    -1.0 + i as f64 / 200.0,
+                    0.1 * ((i * 7) % 11) as f64 / 5.0 - 0.1,
+                );
+                Transition {
+                    s: [s],
+                    a: [a],
+                    r: -s * s,
+                    next: [s + 0.2 * a],
+                    terminal: false,
+                }
+            })
+            .collect();
+        let points: Vec<[f64; 1]> = data.iter().map(|t| t.s).collect();
+        let sk = Kernel::from_bandwidth(&[400.0], [false]);
+        let ak = Kernel::from_bandwidth(&[400.0], [false]);
+        let plain = DataModel::new(&data, &points, (&sk, &ak), 1e-2, 1e-3).with_min_support(0.0);
+        let mut buf = Vec::new();
+        assert!(plain.predict::<2>(&[0.3], &[0.8], None, &mut buf).is_none());
+        // Within the logged actions both answer alike.
+        let near = plain.predict::<2>(&[0.3], &[0.05], None, &mut buf).unwrap();
+        let fallback = plain.with_state_fallback();
+        let same = fallback
+            .predict::<2>(&[0.3], &[0.05], None, &mut buf)
+            .unwrap();
+        assert_eq!(near.next[0].to_bits(), same.next[0].to_bits());
+        assert_eq!(near.support.to_bits(), same.support.to_bits());
+        let far = fallback
+            .predict::<2>(&[0.3], &[0.8], None, &mut buf)
+            .unwrap();
+        assert!((far.next[0] - 0.46).abs() < 2e-3, "{far:?}");
+        assert!((far.reward + 0.09).abs() < 2e-3, "{far:?}");
+        assert!(far.support < MIN_SUPPORT, "{far:?}");
+        // No state neighbour at all: refused still.
+        assert!(fallback
+            .predict::<2>(&[3.0], &[0.8], None, &mut buf)
+            .is_none());
+    }
 
     /// A goal that pays 100 on its terminal step and -1 otherwise: where eq. 13's signed
     /// weights put more (or less) than all of the row's weight on terminal neighbours, the

@@ -136,7 +136,8 @@ impl EstimateRule {
         let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
         let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
         let model = DataModel::new(data, &points, (&sk, &ak), config.ridge_q, config.cutoff)
-            .with_min_support(0.0);
+            .with_min_support(0.0)
+            .with_state_fallback();
         let mean = |s: &[f64; S]| policy.mean(s);
         let starts = estimate_starts(episodes);
         Ok(estimate::by_rollouts::<S, A, SA>(
@@ -165,7 +166,9 @@ pub(super) struct OfflineChoice {
     /// all of its starts), where the candidate is not the FQI run's policy itself.
     pub confirmation: Option<(f64, f64)>,
     /// The fraction of the candidate's confirming steps where the estimate's model found
-    /// no datum (scored at the data's worst reward).
+    /// no datum for the action: answered from the state neighbours alone
+    /// ([`Estimate::extrapolated_fraction`]) or, with none either, scored at the data's worst
+    /// reward ([`Estimate::unanswered_fraction`]).
     pub unanswered: Option<f64>,
     /// Whether the candidate is exported (it scored best and the confirmation agreed; the
     /// FQI run's policy, `kappa = beta = 1`, where the choice was withheld).
@@ -174,16 +177,22 @@ pub(super) struct OfflineChoice {
     pub withheld: Option<Withheld>,
 }
 
-/// The largest fraction of a candidate's confirming steps that may be unanswered: a rating
-/// that is mostly the worst reward filled in says little about the policy (a review found a
-/// candidate exported on a rating 69% filler, which lost 43 from the bottom).
+/// The largest fraction of a candidate's confirming steps that may be unanswered by a datum
+/// near the action: a rating that is mostly the worst reward filled in, or mostly the state
+/// neighbours' extrapolation to actions nobody logged, says little about the policy (a review
+/// found a candidate exported on a rating 69% filler, which lost 43 from the bottom).
 pub const MAX_UNANSWERED: f64 = 0.5;
+
+/// The fraction of `e`'s steps without a datum near the action (extrapolated or unanswered).
+fn unanswered(e: &Estimate) -> f64 {
+    e.unanswered_fraction + e.extrapolated_fraction
+}
 
 /// Whether the estimate's own model confirms a candidate rated `after` over the FQI run's
 /// policy rated `before`: it rates the candidate higher, on steps at least half of which it
-/// answered ([`MAX_UNANSWERED`]).
+/// answered from data near the action ([`MAX_UNANSWERED`]).
 fn confirms(before: &Estimate, after: &Estimate) -> bool {
-    after.value > before.value && after.unanswered_fraction <= MAX_UNANSWERED
+    after.value > before.value && unanswered(after) <= MAX_UNANSWERED
 }
 
 impl EstimateRule {
@@ -243,11 +252,11 @@ impl EstimateRule {
         if best == 0 {
             return (fitted, choice);
         }
-        let plain = model.with_min_support(0.0);
+        let plain = model.with_min_support(0.0).with_state_fallback();
         let best = candidate(grid[best]);
         let (before, after) = (rate(&plain, &fitted, &all), rate(&plain, &best, &all));
         choice.confirmation = Some((before.value, after.value));
-        choice.unanswered = Some(after.unanswered_fraction);
+        choice.unanswered = Some(unanswered(&after));
         choice.exported = confirms(&before, &after);
         if choice.exported {
             (with_residuals(best), choice)
@@ -315,6 +324,7 @@ mod tests {
             horizon: 150,
             low_support_fraction: 0.0,
             unanswered_fraction,
+            extrapolated_fraction: 0.0,
         }
     }
 
@@ -334,6 +344,19 @@ mod tests {
             "a tie keeps the FQI run's"
         );
         assert!(!confirms(&fitted, &rated(-250.0, 0.0)));
+        // Steps answered from the state neighbours alone count against it as filler did.
+        let beyond = Estimate {
+            extrapolated_fraction: 0.4,
+            ..rated(-150.0, 0.2)
+        };
+        assert!(!confirms(&fitted, &beyond));
+        assert!(confirms(
+            &fitted,
+            &Estimate {
+                unanswered_fraction: 0.1,
+                ..beyond
+            }
+        ));
     }
 
     #[test]

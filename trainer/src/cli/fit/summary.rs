@@ -41,13 +41,13 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
             _ => format!("the data's {} episode starts", e["starts"]),
         };
         say!(
-            "  offline estimate (rollouts in the data's model, no plant): mean return {v:.2} over {starts}, {} steps, {:.0}% interval [{:.2}, {:.2}] of {} bootstrap replicates; {:.1}% of its steps on low support{truth}",
+            "  offline estimate (rollouts in the data's model, no plant): mean return {v:.2} over {starts}, {} steps, {:.0}% interval [{:.2}, {:.2}] of {} bootstrap replicates; {}{truth}",
             e["horizon"],
             100.0 * e["level"].as_f64().unwrap_or(f64::NAN),
             e["interval"][0].as_f64().unwrap_or(f64::NAN),
             e["interval"][1].as_f64().unwrap_or(f64::NAN),
             e["replicates"],
-            100.0 * e["low_support_fraction"].as_f64().unwrap_or(f64::NAN),
+            support_text(e),
         );
     }
     if let Some(why) = report["offline_estimate_withheld"].as_str() {
@@ -63,6 +63,23 @@ pub(super) fn print_summary(report: &Value, snapshot: &std::path::Path) {
         report["support_points"],
         snapshot.display()
     );
+}
+
+/// Where the estimate's steps stood on the data, in words: the low-support share, and of
+/// it the steps answered from the state neighbours alone and those not answered, where any.
+fn support_text(e: &Value) -> String {
+    let pct = |k: &str| 100.0 * e[k].as_f64().unwrap_or(0.0);
+    let mut text = format!(
+        "{:.1}% of its steps on low support",
+        pct("low_support_fraction")
+    );
+    let (beyond, lost) = (pct("extrapolated_fraction"), pct("unanswered_fraction"));
+    if beyond > 0.0 || lost > 0.0 {
+        text += &format!(
+            " ({beyond:.1}% with no datum near the action, answered from the state's neighbours; {lost:.1}% with no datum near the state, scored at the data's worst reward)"
+        );
+    }
+    text
 }
 
 /// What the thinning kept, in words: " (kept K in C cells, at most P per cell, ..)", or empty
