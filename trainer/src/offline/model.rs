@@ -174,7 +174,11 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
 
     /// Eq. 13's smoother row over a query's neighbours, every weight multiplied by
     /// `multiplicity[j]` (a bootstrap replicate; `None`: all 1). Empty where the regression
-    /// has no data.
+    /// has no data. The cut-off chose the neighbours ([`DataModel::neighbours`]); it is not
+    /// applied again to the multiplied weights: a replicate that drew a neighbour with a
+    /// small multiplicity reweights it, it does not lose it (that made replicates refuse
+    /// where the data's model answers, and put every replicate of a policy that just
+    /// reaches a goal below the estimate).
     pub fn row<const SA: usize>(
         &self,
         query: &Query<SA>,
@@ -184,7 +188,7 @@ impl<'a, const S: usize, const A: usize> DataModel<'a, S, A> {
             let m = multiplicity.map_or(1.0, |m| m.get(j as usize).copied().unwrap_or(0.0));
             (m > 0.0).then_some((j, w * m, d))
         });
-        q_smoother_row::<SA>(self.ridge, self.cutoff, weighted)
+        q_smoother_row::<SA>(self.ridge, 0.0, weighted)
     }
 
     /// The model at `(s, a)` (`SA = S + A`), with every transition's weight in the regression
@@ -315,6 +319,41 @@ mod tests {
         assert!(fallback
             .predict::<2>(&[3.0], &[0.8], None, &mut buf)
             .is_none());
+    }
+
+    /// A query whose few neighbours weigh just above the cut-off (about 0.002 against
+    /// 0.001): a bootstrap replicate that draws them at 0.4 reweights them, it does not lose
+    /// them, so it answers where the data's model answers (a replicate that refused there
+    /// scored the worst reward for the rest of its episode).
+    #[test]
+    fn a_replicate_reweights_the_neighbours_the_cut_off_chose() {
+        let data: Vec<Transition<1, 1>> = [-0.01, 0.0, 0.01]
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| Transition {
+                s: [s],
+                a: [0.1 * i as f64],
+                r: -1.0,
+                next: [s + 0.5],
+                terminal: false,
+            })
+            .collect();
+        let points: Vec<[f64; 1]> = data.iter().map(|t| t.s).collect();
+        let sk = Kernel::from_bandwidth(&[1.0], [false]);
+        let ak = Kernel::from_bandwidth(&[1.0], [false]);
+        let model = DataModel::new(&data, &points, (&sk, &ak), 1e-2, 1e-3).with_min_support(0.0);
+        let (mut buf, at) = (Vec::new(), [500f64.ln().sqrt()]);
+        let plain = model.predict::<2>(&at, &[0.1], None, &mut buf).unwrap();
+        assert!(plain.support < 0.01, "{plain:?}");
+        let drawn = model
+            .predict::<2>(&at, &[0.1], Some(&[0.4; 3]), &mut buf)
+            .unwrap();
+        // The same weights times a common factor: the same regression.
+        assert!(
+            (drawn.next[0] - plain.next[0]).abs() < 1e-9,
+            "{drawn:?} {plain:?}"
+        );
+        assert_eq!(drawn.support.to_bits(), plain.support.to_bits());
     }
 
     /// A goal that pays 100 on its terminal step and -1 otherwise: where eq. 13's signed
