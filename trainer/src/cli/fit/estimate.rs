@@ -135,9 +135,13 @@ impl EstimateRule {
         let horizon = self.horizon(data, episodes)?;
         let (sk, ak) = (problem.state_kernel(), problem.action_kernel());
         let points: Vec<[f64; S]> = data.iter().map(|t| t.s).collect();
-        let model = DataModel::new(data, &points, (&sk, &ak), config.ridge_q, config.cutoff)
-            .with_min_support(0.0)
-            .with_state_fallback();
+        let model = estimating(DataModel::new(
+            data,
+            &points,
+            (&sk, &ak),
+            config.ridge_q,
+            config.cutoff,
+        ));
         let mean = |s: &[f64; S]| policy.mean(s);
         let starts = estimate_starts(episodes);
         Ok(estimate::by_rollouts::<S, A, SA>(
@@ -149,6 +153,15 @@ impl EstimateRule {
             self.seed,
         ))
     }
+}
+
+/// The estimate's model of the data from `model`: answering down to any datum, and from the
+/// state's neighbours where the action is beyond every logged one near it. The report's
+/// estimate and the export's confirmation rate with this one model.
+fn estimating<'a, const S: usize, const A: usize>(
+    model: DataModel<'a, S, A>,
+) -> DataModel<'a, S, A> {
+    model.with_min_support(0.0).with_state_fallback()
 }
 
 /// The starts a candidate is scored from when the export is chosen offline (evenly spaced
@@ -252,7 +265,7 @@ impl EstimateRule {
         if best == 0 {
             return (fitted, choice);
         }
-        let plain = model.with_min_support(0.0).with_state_fallback();
+        let plain = estimating(model);
         let best = candidate(grid[best]);
         let (before, after) = (rate(&plain, &fitted, &all), rate(&plain, &best, &all));
         choice.confirmation = Some((before.value, after.value));
